@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 
 use trackplan::coverage;
-use trackplan::grid::HexGrid;
+use trackplan::hex::HexGrid;
 use trackplan::pipeline::{plan, Prepared};
 use trackplan::planner::Budget;
 use trackplan::scenario::{Preset, RawScenario};
@@ -142,20 +142,19 @@ fn bench_planner(quick: bool) -> Result<()> {
                 let mut instance = prepared.instance();
                 for delta in [0.1, 0.3, 0.5, 0.7, 0.9] {
                     instance.delta = delta;
-                    let (report, _) =
-                        plan(&instance, &super::default_sweep_budget()).map_err(bad)?;
+                    let report = plan(&instance, &super::default_sweep_budget()).map_err(bad)?;
                     total += 1;
-                    if report.status != "budget" {
+                    if report.status().is_proven() {
                         proven += 1;
                     }
-                    if report.hops.is_some() {
+                    if report.planned().is_some() {
                         feasible += 1;
                     }
-                    let t = report.stats.solve_ms.unwrap_or(f64::NAN);
+                    let t = report.stats().solve_ms;
                     if t > worst.0 {
                         worst = (
                             t,
-                            format!("bs {bs}, seed {seed}, delta {delta}: {}", report.status),
+                            format!("bs {bs}, seed {seed}, delta {delta}: {}", report.status()),
                         );
                     }
                     times.push(t);
@@ -193,17 +192,17 @@ fn bench_scale(quick: bool) -> Result<()> {
                     time_ms: Some(budget_ms),
                     max_labels: None,
                 };
-                let (report, _) = plan(&instance, &budget).map_err(bad)?;
-                times.push(report.stats.solve_ms.unwrap_or(f64::NAN));
+                let report = plan(&instance, &budget).map_err(bad)?;
+                times.push(report.stats().solve_ms);
                 let show = |v: Option<usize>| v.map_or("-".to_string(), |h| h.to_string());
                 println!(
                     "  {:.0} m, seed {seed}, delta {delta}: {}, {} hops (bound {}, shortest {}), solve {:.0} ms (budget {budget_ms} ms), coverage {:.0} ms",
                     size,
-                    report.status,
-                    show(report.hops),
-                    show(report.lower_bound_hops),
-                    show(report.shortest.as_ref().map(|p| p.hops)),
-                    report.stats.solve_ms.unwrap_or(f64::NAN),
+                    report.status(),
+                    show(report.planned().map(|p| p.hops)),
+                    show(report.lower_bound_hops()),
+                    show(report.shortest().map(|p| p.hops)),
+                    report.stats().solve_ms,
                     cov_ms
                 );
             }

@@ -12,14 +12,16 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-use trackplan::pipeline::{self, PlanReport, Prepared};
+use trackplan::formats::{self, PlanFileOptions};
+use trackplan::maps::{self as map_input, count};
+use trackplan::pipeline::{self, PathReport, Plan, Prepared};
 use trackplan::planner::{write_lp, write_lp_paper, Budget, Instance};
 use trackplan::scenario::{
     self, Preset, RawScenario, Scenario, DEFAULT_SEED, DEFAULT_STATION_COUNT,
 };
-use trackplan::simulate::{simulate, SimulationReport};
+use trackplan::simulate::{simulate_plan, SimulationReport};
 
-use files::{bad, count, create_folder, extension, read_text, write_atomic, Outputs};
+use files::{bad, create_folder, extension, read_text, write_atomic, Outputs};
 
 /// Plans UAV flights that stay trackable over terrestrial wireless networks.
 #[derive(Parser, Debug)]
@@ -57,7 +59,7 @@ pub struct ScenarioInput {
     #[arg(value_name = "SCENARIO.toml")]
     pub scenario: Option<PathBuf>,
     /// A built-in scenario instead of a file.
-    #[arg(long, value_enum, conflicts_with = "scenario")]
+    #[arg(long, value_parser = preset_parser(), conflicts_with = "scenario")]
     pub preset: Option<Preset>,
     /// Number of randomly placed stations (with --preset) [default: 25].
     #[arg(long, requires = "preset")]
@@ -93,6 +95,13 @@ impl ScenarioInput {
     }
 }
 
+/// `--preset NAME`: the library's presets, with their descriptions in `--help`.
+fn preset_parser() -> impl clap::builder::TypedValueParser<Value = Preset> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(Preset::ALL.map(|p| PossibleValue::new(p.name()).help(p.about())))
+        .try_map(|name| name.parse::<Preset>())
+}
+
 #[derive(Args, Debug)]
 pub struct DemoArgs {
     /// Output folder.
@@ -117,6 +126,15 @@ pub enum MapValue {
     Sinr,
     /// Packet loss P_i.
     Loss,
+}
+
+impl From<MapValue> for map_input::MapValue {
+    fn from(v: MapValue) -> Self {
+        match v {
+            MapValue::Sinr => map_input::MapValue::Sinr,
+            MapValue::Loss => map_input::MapValue::Loss,
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -299,21 +317,19 @@ fn coverage(a: &CoverageArgs) -> Result<()> {
     }
     let map_format = a.map.as_deref().map(maps::format_of).transpose()?;
     let prepared = Prepared::new(a.input.load()?);
-    let bytes = if ext == "json" {
-        let mut s = serde_json::to_string_pretty(&prepared.coverage.cells)?;
-        s.push('\n');
-        s.into_bytes()
+    let text = if ext == "json" {
+        formats::coverage_json(prepared.coverage())
     } else {
-        coverage_csv(&prepared).into_bytes()
+        formats::coverage_csv(prepared.coverage())
     };
     let mut outputs = Outputs::default();
-    outputs.add(&a.out, bytes);
+    outputs.add(&a.out, text.into_bytes());
     if let (Some(path), Some(format)) = (&a.map, map_format) {
-        let map = maps::coverage_map(&prepared, a.map_value, None);
+        let map = map_input::coverage_map(&prepared, a.map_value.into(), None);
         outputs.add(path, maps::render(&map, format)?);
     }
     outputs.write()?;
-    let s = prepared.coverage.summary();
+    let s = prepared.coverage().summary();
     eprintln!(
         "{} AUs, {:.1}% with a link, mean loss {:.4}, SINR {:.1} to {:.1} dB ({}, seed {})",
         s.aus,
@@ -321,35 +337,10 @@ fn coverage(a: &CoverageArgs) -> Result<()> {
         s.mean_p_loss,
         s.min_sinr_db,
         s.max_sinr_db,
-        count(prepared.scenario.stations.len(), "station"),
-        prepared.scenario.seed
+        count(prepared.scenario().stations().len(), "station"),
+        prepared.scenario().seed()
     );
     Ok(())
-}
-
-/// The coverage CSV: `id,q,r,x_m,y_m,serving_bs,rx_power_dbm,sinr_db,mcs,ber,frame_success,p_loss`.
-pub fn coverage_csv(prepared: &Prepared) -> String {
-    let mut out = String::from(
-        "id,q,r,x_m,y_m,serving_bs,rx_power_dbm,sinr_db,mcs,ber,frame_success,p_loss\n",
-    );
-    for c in &prepared.coverage.cells {
-        out.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{},{:.4},{:.4},{},{:e},{:e},{:e}\n",
-            c.id,
-            c.q,
-            c.r,
-            c.x_m,
-            c.y_m,
-            c.serving_bs,
-            c.rx_power_dbm,
-            c.sinr_db,
-            c.mcs.map(|m| m.to_string()).unwrap_or_default(),
-            c.ber,
-            c.frame_success,
-            c.p_loss
-        ));
-    }
-    out
 }
 
 /// What `plan` plans on.
@@ -400,33 +391,36 @@ fn plan(a: &PlanArgs) -> Result<()> {
     if let Some(d) = a.delta {
         instance.delta = check_delta(d)?;
     }
-    let (mut report, _) =
+    let plan =
         pipeline::plan(&instance, &a.budget.budget_or(default_plan_budget())).map_err(bad)?;
-    let solve_ms = report.stats.solve_ms;
-    if a.no_timing {
-        report.stats.solve_ms = None;
-    }
-    let simulation = match a.simulate {
-        Some(n) => simulate_report(&source, &instance, &report, n, a.sim_seed)?,
-        None => None,
+    let simulation = match (a.simulate, plan.planned()) {
+        (Some(flights), Some(planned)) => {
+            // An instance file records no message period: one message a second is assumed.
+            let period_s = match &source {
+                Source::Scenario(p) => p.scenario().uav().message_period_s,
+                Source::Instance => 1.0,
+            };
+            let seed = a.sim_seed.or(instance.seed).unwrap_or(DEFAULT_SEED);
+            simulate_plan(&instance, planned, period_s, flights, seed)
+        }
+        _ => None,
     };
     let mut outputs = Outputs::default();
     if let Some(path) = &a.out {
-        let mut value = serde_json::to_value(&report)?;
-        if let Source::Scenario(p) = &source {
-            value["scenario"] = serde_json::Value::String(p.scenario.name.clone());
-        }
-        if let Some(sim) = &simulation {
-            value["simulation"] = serde_json::to_value(sim)?;
-        }
-        let mut text = serde_json::to_string_pretty(&value)?;
-        text.push('\n');
-        outputs.add(path, text.into_bytes());
+        let options = PlanFileOptions {
+            timing: !a.no_timing,
+            scenario: match &source {
+                Source::Scenario(p) => Some(p.scenario().name()),
+                Source::Instance => None,
+            },
+            simulation: simulation.as_ref(),
+        };
+        outputs.add(path, formats::plan_file_json(&plan, &options).into_bytes());
     }
     if let (Some(path), Some(format)) = (&a.map, map_format) {
         let map = match &source {
-            Source::Scenario(p) => maps::coverage_map(p, a.map_value, Some(&report)),
-            Source::Instance => maps::instance_map(&instance, Some(&report)),
+            Source::Scenario(p) => map_input::coverage_map(p, a.map_value.into(), Some(&plan)),
+            Source::Instance => map_input::instance_map(&instance, Some(&plan)),
         };
         outputs.add(path, maps::render(&map, format)?);
     }
@@ -436,7 +430,7 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 "--export needs a scenario (for the altitude and the origin), not --instance",
             ));
         };
-        let plane = match (&a.origin, p.scenario.plane()) {
+        let plane = match (&a.origin, p.scenario().plane()) {
             (Some(text), _) => {
                 let (lat, lon) = trackplan::geo::parse_lat_lon(text)
                     .map_err(|e| bad(format!("--origin: {e}")))?;
@@ -450,71 +444,26 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 ))
             }
         };
-        if report.path.is_empty() {
+        let Some(planned) = plan.planned().filter(|p| !p.path.is_empty()) else {
             return Err(bad("--export: there is no planned path to export"));
-        }
-        let points: Vec<(f64, f64)> = report.path.iter().map(|p| (p.x_m, p.y_m)).collect();
+        };
+        let points: Vec<(f64, f64)> = planned.path.iter().map(|p| (p.x_m, p.y_m)).collect();
         let input = trackplan::geo::MissionInput {
             plane: &plane,
             points_m: &points,
-            altitude_m: p.scenario.uav.altitude_m,
-            name: format!("trackplan {} delta {}", p.scenario.name, report.delta),
+            altitude_m: p.scenario().uav().altitude_m,
+            name: format!("trackplan {} delta {}", p.scenario().name(), plan.delta()),
         };
         let text = trackplan::geo::try_write_mission(format, &input).map_err(bad)?;
         outputs.add(path, text.into_bytes());
     }
     outputs.write()?;
-    print_plan_summary(&report, solve_ms, a.simulate.is_some(), simulation.as_ref());
+    print_plan_summary(&plan, a.simulate.is_some(), simulation.as_ref());
     Ok(())
 }
 
-fn simulate_report(
-    source: &Source,
-    instance: &Instance,
-    report: &PlanReport,
-    flights: u64,
-    seed: Option<u64>,
-) -> Result<Option<SimulationReport>> {
-    if flights == 0 || flights > trackplan::simulate::MAX_FLIGHTS {
-        return Err(bad(format!(
-            "--simulate: give 1 to {} flights, got {flights}",
-            trackplan::simulate::MAX_FLIGHTS
-        )));
-    }
-    let (Some(hops), Some(delay)) = (report.hops, report.delay_s) else {
-        return Ok(None);
-    };
-    let period_s = match source {
-        Source::Scenario(p) => p.scenario.uav.message_period_s,
-        Source::Instance => 1.0,
-    };
-    let losses: Vec<f64> = report
-        .path
-        .iter()
-        .map(|pt| {
-            instance
-                .index_of(pt.id)
-                .map(|k| instance.nodes[k].p_loss)
-                .unwrap_or(1.0)
-        })
-        .collect();
-    let seed = seed.or(instance.seed).unwrap_or(DEFAULT_SEED);
-    Ok(simulate(
-        &losses,
-        delay / hops.max(1) as f64,
-        period_s,
-        flights,
-        seed,
-    ))
-}
-
-fn print_plan_summary(
-    report: &PlanReport,
-    solve_ms: Option<f64>,
-    simulated: bool,
-    simulation: Option<&SimulationReport>,
-) {
-    let line = |name: &str, p: &pipeline::PathReport| {
+fn print_plan_summary(plan: &Plan, simulated: bool, simulation: Option<&SimulationReport>) {
+    let line = |name: &str, p: &PathReport| {
         eprintln!(
             "  {name:<9} {:>5} hops {:>9.1} m {:>8.1} s  delivery {:.4}",
             p.hops, p.length_m, p.delay_s, p.delivery_ratio
@@ -522,24 +471,20 @@ fn print_plan_summary(
     };
     eprintln!(
         "status: {}{} (delta = {})",
-        report.status,
-        report
-            .reason
-            .as_ref()
-            .map(|r| format!(": {r}"))
-            .unwrap_or_default(),
-        report.delta
+        plan.status(),
+        plan.reason().map(|r| format!(": {r}")).unwrap_or_default(),
+        plan.delta()
     );
-    if let Some(s) = &report.shortest {
+    if let Some(s) = plan.shortest() {
         line("shortest", s);
     }
-    if let Some(p) = report.planned() {
-        line("planned", &p);
+    if let Some(p) = plan.planned() {
+        line("planned", p);
     }
-    if let Some(lb) = report.lower_bound_hops {
+    if let Some(lb) = plan.lower_bound_hops() {
         eprintln!("  lower bound: {lb} hops");
     }
-    if simulated && simulation.is_none() && report.hops == Some(0) {
+    if simulated && simulation.is_none() && plan.planned().is_some_and(|p| p.hops == 0) {
         eprintln!("  simulation: the path has no move, so no message to simulate");
     }
     if let Some(sim) = simulation {
@@ -548,11 +493,10 @@ fn print_plan_summary(
             sim.delivery_ratio, sim.ci95.0, sim.ci95.1, sim.flights, sim.seed
         );
     }
+    let stats = plan.stats();
     eprintln!(
         "  solved in {:.1} ms ({} labels, {} iterations)",
-        solve_ms.unwrap_or(f64::NAN),
-        report.stats.labels,
-        report.stats.iterations
+        stats.solve_ms, stats.labels, stats.iterations
     );
 }
 
@@ -591,14 +535,14 @@ fn demo(a: &DemoArgs) -> Result<()> {
     create_folder(&a.out)?;
     let sc = Scenario::preset(Preset::Demo, DEMO_STATIONS, DEMO_SEED).map_err(bad)?;
     let prepared = Prepared::new(sc);
-    let s = prepared.coverage.summary();
+    let s = prepared.coverage().summary();
     write_atomic(
         &a.out.join("coverage.csv"),
-        coverage_csv(&prepared).as_bytes(),
+        formats::coverage_csv(prepared.coverage()).as_bytes(),
     )?;
-    let sinr = maps::coverage_map(&prepared, MapValue::Sinr, None);
+    let sinr = map_input::coverage_map(&prepared, map_input::MapValue::Sinr, None);
     write_atomic(&a.out.join("sinr.png"), &maps::render(&sinr, maps::PNG)?)?;
-    let scenario_text = scenario::to_toml(&prepared.scenario);
+    let scenario_text = scenario::to_toml(prepared.scenario());
     write_atomic(&a.out.join("scenario.toml"), scenario_text.as_bytes())?;
     println!(
         "trackplan demo: preset `demo` (Table 1 with EIRP capped at 20 dBm: 0 dBi antennas), {} stations, seed {}",
@@ -630,14 +574,13 @@ fn demo(a: &DemoArgs) -> Result<()> {
     let mut instance = prepared.instance();
     for delta in [0.1, 0.9] {
         instance.delta = delta;
-        let (mut report, _) = pipeline::plan(&instance, &default_sweep_budget()).map_err(bad)?;
-        // Timings vary from run to run; the demo's files must not.
-        let solve_ms = report.stats.solve_ms.take().unwrap_or(f64::NAN);
+        let plan = pipeline::plan(&instance, &default_sweep_budget()).map_err(bad)?;
+        // Timings vary from run to run; the demo's files must not (the JSON leaves them out).
+        let solve_ms = plan.stats().solve_ms;
         let name = format!("plan-{delta}");
-        let mut text = serde_json::to_string_pretty(&report)?;
-        text.push('\n');
+        let text = formats::plan_json(&plan);
         write_atomic(&a.out.join(format!("{name}.json")), text.as_bytes())?;
-        let map = maps::coverage_map(&prepared, MapValue::Sinr, Some(&report));
+        let map = map_input::coverage_map(&prepared, map_input::MapValue::Sinr, Some(&plan));
         write_atomic(
             &a.out.join(format!("{name}.png")),
             &maps::render(&map, maps::PNG)?,
@@ -646,20 +589,19 @@ fn demo(a: &DemoArgs) -> Result<()> {
             &a.out.join(format!("{name}.svg")),
             &maps::render(&map, maps::SVG)?,
         )?;
-        let sh = report.shortest.as_ref();
+        let sh = plan.shortest();
+        let planned = plan.planned();
         let dash = "-".to_string();
         println!(
             "{:>5}  {:<10} {:>5} {:>9} {:>9}   {:>5} {:>9} {:>9}  {:>8.1}",
             delta,
-            report.status,
-            report.hops.map(|v| v.to_string()).unwrap_or(dash.clone()),
-            report
-                .length_m
-                .map(|v| format!("{v:.1}"))
+            plan.status().as_str(),
+            planned.map(|p| p.hops.to_string()).unwrap_or(dash.clone()),
+            planned
+                .map(|p| format!("{:.1}", p.length_m))
                 .unwrap_or(dash.clone()),
-            report
-                .delivery_ratio
-                .map(|v| format!("{v:.3}"))
+            planned
+                .map(|p| format!("{:.3}", p.delivery_ratio))
                 .unwrap_or(dash.clone()),
             sh.map(|p| p.hops.to_string()).unwrap_or(dash.clone()),
             sh.map(|p| format!("{:.1}", p.length_m))

@@ -1,16 +1,17 @@
-//! `trackplan scenario --bs-file ...`: base stations from OpenCelliD, plain CSV or GeoJSON files.
+//! `trackplan scenario --bs-file ...`: the flags; the work is `trackplan::stations`.
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use trackplan::geo::{
-    parse_geojson, parse_lat_lon, parse_opencellid, parse_plain_csv, parse_size, BadRowPolicy,
-    GeoJsonOptions, LocalTangentPlane, OpenCellIdOptions, ParsedStations, PlainCsvOptions,
+use trackplan::geo::{parse_lat_lon, parse_size};
+use trackplan::scenario::{RawGeo, RawScenario};
+use trackplan::stations::{
+    apply_origin_and_size as set_origin_and_size, apply_station_text, StationFileError,
+    StationFileOptions, StationFormat,
 };
-use trackplan::scenario::{RawGeo, RawScenario, RawStation};
 
-use super::files::{bad, count, extension, read_text};
+use super::files::{bad, extension, read_text};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BsFormat {
@@ -53,21 +54,25 @@ pub struct StationFileArgs {
 
 /// Applies --origin and --size to a raw scenario.
 pub fn apply_origin_and_size(a: &StationFileArgs, raw: &mut RawScenario) -> Result<()> {
-    if let Some(size) = &a.size {
-        let (w, h) = parse_size(size).map_err(|e| bad(format!("--size {size}: {e}")))?;
-        raw.area.width_m = w;
-        raw.area.height_m = h;
-        raw.mission.destination_m = None;
-    }
-    if let Some(origin) = &a.origin {
-        let (lat, lon) =
-            parse_lat_lon(origin).map_err(|e| bad(format!("--origin {origin}: {e}")))?;
-        raw.geo = Some(RawGeo {
-            origin_lat_deg: lat,
-            origin_lon_deg: lon,
-            ground_alt_m: a.ground_alt_m,
-        });
-    }
+    let size = a
+        .size
+        .as_deref()
+        .map(|size| parse_size(size).map_err(|e| bad(format!("--size {size}: {e}"))))
+        .transpose()?;
+    let origin = a
+        .origin
+        .as_deref()
+        .map(|origin| {
+            let (lat, lon) =
+                parse_lat_lon(origin).map_err(|e| bad(format!("--origin {origin}: {e}")))?;
+            Ok::<_, anyhow::Error>(RawGeo {
+                origin_lat_deg: lat,
+                origin_lon_deg: lon,
+                ground_alt_m: a.ground_alt_m,
+            })
+        })
+        .transpose()?;
+    set_origin_and_size(raw, size, origin);
     Ok(())
 }
 
@@ -78,99 +83,27 @@ pub fn apply_station_file(a: &StationFileArgs, raw: &mut RawScenario) -> Result<
         return Ok(Vec::new());
     };
     let text = read_text(path)?;
-    let policy = if a.skip_bad_rows {
-        BadRowPolicy::Skip
-    } else {
-        BadRowPolicy::Reject
-    };
-    let area_m = (raw.area.width_m, raw.area.height_m);
     let format = match a.bs_format {
-        BsFormat::Auto => match extension(path).as_str() {
-            "geojson" | "json" => BsFormat::Geojson,
-            _ => {
-                let first = text.lines().next().unwrap_or("").to_ascii_lowercase();
-                let radio = first.split(',').next().unwrap_or("").trim().to_string();
-                if first.starts_with("radio,")
-                    || ["gsm", "umts", "cdma", "lte", "nr"].contains(&radio.as_str())
-                {
-                    BsFormat::Opencellid
-                } else {
-                    BsFormat::Csv
-                }
-            }
-        },
-        other => other,
+        BsFormat::Auto => StationFormat::detect(&extension(path), &text),
+        BsFormat::Opencellid => StationFormat::OpenCellId,
+        BsFormat::Csv => StationFormat::PlainCsv,
+        BsFormat::Geojson => StationFormat::GeoJson,
     };
-    let plane = || -> Result<LocalTangentPlane> {
-        let g = raw.geo.as_ref().ok_or_else(|| {
-            bad("--bs-file: latitude/longitude stations need --origin LAT,LON (or a [geo] table)")
-        })?;
-        LocalTangentPlane::new(g.origin_lat_deg, g.origin_lon_deg, g.ground_alt_m)
-            .map_err(|e| bad(format!("--origin: {e}")))
+    let options = StationFileOptions {
+        format,
+        radios: a.radio.clone(),
+        merge_m: a.merge_m,
+        skip_bad_rows: a.skip_bad_rows,
     };
     let where_ = path.display().to_string();
-    let parsed: ParsedStations = match format {
-        BsFormat::Opencellid => {
-            let mut opts = OpenCellIdOptions::new(area_m);
-            opts.radios = a.radio.clone();
-            opts.merge_radius_m = a.merge_m;
-            opts.on_bad_row = policy;
-            parse_opencellid(&text, &plane()?, &opts)
-        }
-        BsFormat::Csv => parse_plain_csv(&text, &PlainCsvOptions { on_bad_row: policy }),
-        BsFormat::Geojson => parse_geojson(
-            &text,
-            &plane()?,
-            &GeoJsonOptions {
-                area_m: Some(area_m),
-                on_bad_row: policy,
-            },
-        ),
-        BsFormat::Auto => unreachable!("resolved above"),
-    }
-    .map_err(|e| {
-        let hint = if policy == BadRowPolicy::Reject {
-            " (use --skip-bad-rows to skip malformed rows and report them)"
-        } else {
-            ""
-        };
-        bad(format!("{where_}: {e}{hint}"))
+    let stem = path.file_stem().and_then(|s| s.to_str());
+    let notes = apply_station_text(raw, &text, &options, stem).map_err(|e| match e {
+        StationFileError::NoOrigin => bad(format!("--bs-file: {e}")),
+        StationFileError::Origin(_) => bad(e),
+        _ => bad(format!("{where_}: {e}")),
     })?;
-    let mut notes = vec![format!(
-        "{where_}: {} ({} cells merged into sites, {} outside the area, {} of other radio types, {} malformed rows skipped)",
-        count(parsed.stations.len(), "station"),
-        parsed.merged,
-        parsed.outside_area,
-        parsed.other_radio,
-        parsed.skipped.len()
-    )];
-    for s in &parsed.skipped {
-        notes.push(format!(
-            "{where_}: skipped line {} ({}): {}",
-            s.line, s.field, s.reason
-        ));
-    }
-    if parsed.stations.is_empty() {
-        return Err(bad(format!(
-            "{where_}: no station left inside the area [0, {}] x [0, {}] m",
-            area_m.0, area_m.1
-        )));
-    }
-    if let Some(stem) = path.file_stem().and_then(|s| s.to_str()) {
-        raw.name = stem.to_string();
-    }
-    raw.stations.random = None;
-    raw.stations.list = parsed
-        .stations
+    Ok(notes
         .into_iter()
-        .map(|s| RawStation {
-            x_m: Some(s.x_m),
-            y_m: Some(s.y_m),
-            height_m: s.height_m,
-            power_dbm: s.power_dbm,
-            label: s.label,
-            ..RawStation::default()
-        })
-        .collect();
-    Ok(notes)
+        .map(|n| format!("{where_}: {n}"))
+        .collect())
 }

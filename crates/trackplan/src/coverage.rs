@@ -1,4 +1,4 @@
-//! The loss map: for every AU, the chain of MODEL.md sections 2-3 (paper Section 3.3).
+//! The loss map: for every AU, the radio chain of `docs/model.md` (paper Section 3.3).
 //!
 //! For AU `i` and station `s`, the mean received power over the hexagon (eq. 5-8) is
 //! `Pr_s(i) = P_t,s + G_e + G_r,s + 10 log10(mean gain over the hexagon)`; the AU is served by the
@@ -14,30 +14,35 @@
 
 use rayon::prelude::*;
 use serde::Serialize;
-use trackplan_radio::{
-    crossover_distance_m, evaluate_link, fresnel_switch_distance_m, Db, Dbm, Propagation,
-    PropagationRule,
-};
+use trackplan_hex::{AuId, HexGrid, PointM};
+use trackplan_radio::{evaluate_link, Db, Dbm, Propagation};
 
-use crate::grid::HexGrid;
 use crate::scenario::Scenario;
 
 /// One AU of the loss map; the fields are the columns of `trackplan coverage`'s output.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct AuCoverage {
-    pub id: usize,
+    /// The AU.
+    pub id: AuId,
+    /// Axial column of the AU's hexagon.
     pub q: i32,
+    /// Axial row of the AU's hexagon.
     pub r: i32,
+    /// Centre of the AU, metres east.
     pub x_m: f64,
+    /// Centre of the AU, metres north.
     pub y_m: f64,
     /// Index of the serving station in the scenario's list.
     pub serving_bs: usize,
     /// Mean received power over the hexagon from the serving station, dBm.
     pub rx_power_dbm: f64,
+    /// SINR of the serving station's link (eq. 9), dB.
     pub sinr_db: f64,
     /// Index of the MCS in the AMC table; `None`: no link (SINR below the lowest threshold).
     pub mcs: Option<usize>,
+    /// Bit error rate at that MCS (eq. 10-11); 0.5 without a link.
     pub ber: f64,
+    /// Probability that a position message arrives (eq. 12).
     pub frame_success: f64,
     /// `P_i = 1 - P_succ`.
     pub p_loss: f64,
@@ -46,21 +51,35 @@ pub struct AuCoverage {
 /// The loss map of a scenario over its grid, in AU id order.
 #[derive(Clone, Debug)]
 pub struct CoverageMap {
-    pub cells: Vec<AuCoverage>,
+    cells: Vec<AuCoverage>,
 }
 
 /// Summary numbers of a loss map.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct CoverageSummary {
+    /// Number of AUs.
     pub aus: usize,
     /// Share of AUs with a link (an MCS).
     pub linked_share: f64,
+    /// Mean of `P_i` over the AUs.
     pub mean_p_loss: f64,
+    /// Lowest SINR of any AU, dB.
     pub min_sinr_db: f64,
+    /// Highest SINR of any AU, dB.
     pub max_sinr_db: f64,
 }
 
 impl CoverageMap {
+    /// Every AU, in id order.
+    pub fn cells(&self) -> &[AuCoverage] {
+        &self.cells
+    }
+
+    /// The AU `id`.
+    pub fn cell(&self, id: AuId) -> &AuCoverage {
+        &self.cells[id.index()]
+    }
+
     /// Summary numbers.
     pub fn summary(&self) -> CoverageSummary {
         let n = self.cells.len().max(1) as f64;
@@ -164,9 +183,10 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
     let a = grid.au_radius_m();
     let cells = (0..grid.len())
         .into_par_iter()
-        .map_init(Vec::new, |scratch, id| {
-            let (x, y) = grid.centre(id);
-            let (serving_bs, pr_mw) = best_server(&model, &emitters, &index, scratch, x, y, a, z);
+        .map_init(Vec::new, |scratch, k| {
+            let id = AuId::new(k);
+            let centre = grid.centre(id);
+            let (serving_bs, pr_mw) = best_server(&model, &emitters, &index, scratch, centre, a, z);
             let rx = Dbm::from_mw(pr_mw);
             let sinr: Db = rx - scenario.radio.noise_plus_interference;
             let link = evaluate_link(sinr, &scenario.radio.amc, &scenario.radio.link);
@@ -175,8 +195,8 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
                 id,
                 q: axial.q,
                 r: axial.r,
-                x_m: x,
-                y_m: y,
+                x_m: centre.x_m,
+                y_m: centre.y_m,
                 serving_bs,
                 rx_power_dbm: rx.0,
                 sinr_db: sinr.0,
@@ -190,7 +210,7 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
     CoverageMap { cells }
 }
 
-/// The station with the highest mean received power over the hexagon at `(x, y)`, and that power in
+/// The station with the highest mean received power over the hexagon at `centre`, and that power in
 /// mW. Ties go to the lower index.
 ///
 /// Rings of buckets are visited outwards from the AU's bucket; for each station seen, its gain bounds
@@ -203,11 +223,11 @@ fn best_server(
     emitters: &[Emitter],
     index: &StationIndex,
     candidates: &mut Vec<(u32, f64)>,
-    x: f64,
-    y: f64,
+    centre: PointM,
     a: f64,
     z: f64,
 ) -> (usize, f64) {
+    let PointM { x_m: x, y_m: y } = centre;
     candidates.clear();
     let mut best_lower = f64::NEG_INFINITY;
     let (bx, by) = StationIndex::bucket_of(index.cell_m, index.nx, index.ny, x, y);
@@ -264,20 +284,13 @@ fn best_server(
 fn gain_bounds(model: &Propagation, d_min: f64, d_max: f64, z_uav: f64, z_bs: f64) -> (f64, f64) {
     let g = |d: f64| model.gain([d, 0.0, z_uav], [0.0, 0.0, z_bs]);
     let (mut lo, mut hi) = (g(d_max), g(d_min));
-    let switch = match model.rule {
-        PropagationRule::Crossover => Some(crossover_distance_m(z_uav, z_bs, model.wavelength_m)),
-        PropagationRule::Fresnel => {
-            Some(fresnel_switch_distance_m(z_uav, z_bs, model.wavelength_m))
-        }
-        PropagationRule::FreeSpace | PropagationRule::TwoRay => None,
-    };
-    if let Some(s) = switch {
-        if s > d_min && s < d_max {
-            for d in [s * (1.0 - 1e-12), s, s * (1.0 + 1e-12)] {
-                let v = g(d);
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
+    // Free space switches at infinity and forced two-ray at 0: neither lies inside the range.
+    let s = model.switch_distance_m(z_uav, z_bs);
+    if s > d_min && s < d_max {
+        for d in [s * (1.0 - 1e-12), s, s * (1.0 + 1e-12)] {
+            let v = g(d);
+            lo = lo.min(v);
+            hi = hi.max(v);
         }
     }
     (lo, hi)
@@ -287,6 +300,7 @@ fn gain_bounds(model: &Propagation, d_min: f64, d_max: f64, z_uav: f64, z_bs: f6
 mod tests {
     use super::*;
     use crate::scenario::Preset;
+    use trackplan_radio::PropagationRule;
 
     #[test]
     fn paper_preset_is_covered_everywhere_and_demo_has_holes() {
@@ -295,7 +309,7 @@ mod tests {
         let map = compute(&paper, &grid);
         let s = map.summary();
         assert_eq!(s.aus, 986);
-        // MODEL.md: with Table 1 SINR is at least about 9 dB everywhere (even with few stations).
+        // docs/model.md: with Table 1 SINR is at least about 9 dB everywhere (even with few stations).
         assert!(s.min_sinr_db > 8.0, "{s:?}");
         assert_eq!(s.linked_share, 1.0);
         let demo = Scenario::preset(Preset::Demo, 5, 7).unwrap();

@@ -1,4 +1,4 @@
-//! The experiments of the paper's Section 4 (MODEL.md section 5): station counts x runs x deltas.
+//! The experiments of the paper's Section 4 (`docs/model.md`, "The sweep"): station counts x runs x deltas.
 //!
 //! A *layout* is one (station count, run) pair: its stations are drawn from a seed derived from the
 //! sweep's base seed, the station count and the run index ([`layout_seed`]), so every layout is the
@@ -12,22 +12,39 @@ use serde::{Deserialize, Serialize};
 use trackplan_planner::Budget;
 use trackplan_render::{LineChart, Series};
 
-use crate::pipeline::{plan, Prepared};
+use crate::pipeline::{plan, PlanningError, Prepared};
 use crate::scenario::{RawRandomLayout, RawScenario, ScenarioError};
+
+/// Why a layout of a sweep could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The layout's scenario is invalid (the message names the field).
+    #[error("{0}")]
+    Scenario(#[from] ScenarioError),
+    /// The planner refused the layout's instance.
+    #[error("{0}")]
+    Planning(#[from] PlanningError),
+}
 
 /// What a sweep covers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepSpec {
+    /// Station counts of the layouts.
     pub station_counts: Vec<usize>,
+    /// Delivery thresholds planned on every layout.
     pub deltas: Vec<f64>,
+    /// Random layouts per station count.
     pub runs: usize,
+    /// Base seed; each layout's seed derives from it ([`layout_seed`]).
     pub seed: u64,
 }
 
 /// One (station count, run) pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct LayoutKey {
+    /// Station count.
     pub bs: usize,
+    /// Run index, from 0.
     pub run: usize,
 }
 
@@ -122,16 +139,27 @@ pub fn parse_counts(text: &str) -> Result<Vec<usize>, String> {
 /// One row of `runs.csv`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunRow {
+    /// Station count.
     pub bs: usize,
+    /// Run index.
     pub run: usize,
+    /// Seed of the layout.
     pub seed: u64,
+    /// Delivery threshold.
     pub delta: f64,
+    /// `optimal`, `infeasible` or `budget`.
     pub status: String,
+    /// Moves of the planned path.
     pub hops: Option<usize>,
+    /// Length of the planned path, m.
     pub length_m: Option<f64>,
+    /// Flight time of the planned path, s.
     pub delay_s: Option<f64>,
+    /// Expected delivery ratio of the planned path.
     pub delivery_ratio: Option<f64>,
+    /// Length of the shortest path, m.
     pub shortest_length_m: Option<f64>,
+    /// Proven lower bound on the hops.
     pub lower_bound_hops: Option<usize>,
     /// Wall-clock solve time; `None` when the sweep runs without timing.
     pub solve_ms: Option<f64>,
@@ -222,7 +250,7 @@ pub fn run_layout(
     deltas: &[f64],
     budget: &Budget,
     timing: bool,
-) -> Result<Vec<RunRow>, ScenarioError> {
+) -> Result<Vec<RunRow>, SweepError> {
     let seed = layout_seed(spec.seed, key);
     let mut raw = base.clone();
     raw.seed = seed;
@@ -237,24 +265,22 @@ pub fn run_layout(
     let mut rows = Vec::with_capacity(deltas.len());
     for &delta in deltas {
         instance.delta = delta;
-        let (report, _) = plan(&instance, budget).map_err(|e| ScenarioError::Field {
-            field: "instance".into(),
-            message: e.to_string(),
-        })?;
+        let plan = plan(&instance, budget)?;
+        let planned = plan.planned();
         rows.push(
             RunRow {
                 bs: key.bs,
                 run: key.run,
                 seed,
                 delta,
-                status: report.status.to_string(),
-                hops: report.hops,
-                length_m: report.length_m,
-                delay_s: report.delay_s,
-                delivery_ratio: report.delivery_ratio,
-                shortest_length_m: report.shortest.as_ref().map(|s| s.length_m),
-                lower_bound_hops: report.lower_bound_hops,
-                solve_ms: report.stats.solve_ms.filter(|_| timing),
+                status: plan.status().as_str().to_string(),
+                hops: planned.map(|p| p.hops),
+                length_m: planned.map(|p| p.length_m),
+                delay_s: planned.map(|p| p.delay_s),
+                delivery_ratio: planned.map(|p| p.delivery_ratio),
+                shortest_length_m: plan.shortest().map(|s| s.length_m),
+                lower_bound_hops: plan.lower_bound_hops(),
+                solve_ms: timing.then_some(plan.stats().solve_ms),
             }
             .quantized(),
         );
@@ -278,17 +304,23 @@ pub fn runs_csv(rows: &[RunRow]) -> String {
 /// One row of `summary.csv`: a (station count, delta) cell over its runs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SummaryRow {
+    /// Station count.
     pub bs: usize,
+    /// Delivery threshold.
     pub delta: f64,
+    /// Runs in the cell.
     pub runs: usize,
     /// Share of runs with a path that meets delta.
     pub feasible_share: f64,
     /// Share of runs whose answer is proven (optimal or infeasible).
     pub proven_share: f64,
+    /// Mean planned length over feasible runs, m.
     pub mean_length_m: Option<f64>,
+    /// Median planned length over feasible runs, m.
     pub median_length_m: Option<f64>,
     /// 95% bootstrap interval of the mean length over feasible runs ([`bootstrap_mean_interval`]).
     pub ci95_low_m: Option<f64>,
+    /// Upper end of that interval, m.
     pub ci95_high_m: Option<f64>,
     /// Mean of length / shortest length over feasible runs.
     pub mean_ratio_to_shortest: Option<f64>,

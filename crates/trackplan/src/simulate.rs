@@ -10,13 +10,20 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
+use trackplan_planner::Instance;
+
+use crate::pipeline::PathReport;
 
 /// The result of `n` simulated flights.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SimulationReport {
+    /// Number of simulated flights.
     pub flights: u64,
+    /// Seed of the simulation.
     pub seed: u64,
+    /// Position messages sent over all flights.
     pub messages_sent: u64,
+    /// Position messages delivered over all flights.
     pub messages_delivered: u64,
     /// Pooled delivered / sent.
     pub delivery_ratio: f64,
@@ -27,22 +34,39 @@ pub struct SimulationReport {
 /// Most flights one call simulates.
 pub const MAX_FLIGHTS: u64 = 10_000_000;
 
-/// Simulates `flights` flights along `losses` (the `P_i` of the path's AUs, O first), each move taking
-/// `move_time_s`, one message every `period_s`. `None` for a path of no move, no flight, more than
-/// [`MAX_FLIGHTS`] flights or a non-positive time.
+/// Simulates `flights` flights along `losses` (the `P_i` of the path's AUs, O first), move `k`
+/// taking `move_times_s[k]`, one message every `period_s`. `None` for a path of no move, no flight,
+/// more than [`MAX_FLIGHTS`] flights, a non-positive time, or a number of messages per flight
+/// above [`MAX_MESSAGES_PER_FLIGHT`].
 pub fn simulate(
     losses: &[f64],
-    move_time_s: f64,
+    move_times_s: &[f64],
     period_s: f64,
     flights: u64,
     seed: u64,
 ) -> Option<SimulationReport> {
     let hops = losses.len().checked_sub(1).filter(|&h| h > 0)?;
     let positive = |x: f64| x.is_finite() && x > 0.0;
-    if flights == 0 || flights > MAX_FLIGHTS || !positive(move_time_s) || !positive(period_s) {
+    if flights == 0
+        || flights > MAX_FLIGHTS
+        || move_times_s.len() != hops
+        || !move_times_s.iter().all(|&t| positive(t))
+        || !positive(period_s)
+    {
         return None;
     }
-    let total_s = hops as f64 * move_time_s;
+    // Start time of every move, and the total.
+    let mut starts_s = Vec::with_capacity(hops + 1);
+    let mut t = 0.0;
+    for &dt in move_times_s {
+        starts_s.push(t);
+        t += dt;
+    }
+    let total_s = t;
+    starts_s.push(total_s);
+    if total_s / period_s > MAX_MESSAGES_PER_FLIGHT as f64 {
+        return None;
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut sent, mut delivered) = (0u64, 0u64);
     // Per-flight sums for the interval, kept as running sums (memory does not grow with flights).
@@ -51,8 +75,13 @@ pub fn simulate(
         let phase = rng.random::<f64>() * period_s;
         let (mut s, mut d) = (0u64, 0u64);
         let mut t = phase;
+        // Messages are sent in time order, so the move under the drone only moves forward.
+        let mut k = 0;
         while t < total_s {
-            let loss = loss_at(losses, move_time_s, t);
+            while k + 1 < hops && t >= starts_s[k + 1] {
+                k += 1;
+            }
+            let loss = loss_at(losses, &starts_s, k, t);
             s += 1;
             if rng.random::<f64>() >= loss {
                 d += 1;
@@ -77,6 +106,43 @@ pub fn simulate(
         delivery_ratio: ratio,
         ci95,
     })
+}
+
+/// Most position messages one simulated flight may send (the work of a simulation is at most
+/// `flights x` this many draws).
+pub const MAX_MESSAGES_PER_FLIGHT: u64 = 10_000_000;
+
+/// Simulates `flights` flights along a planned path of `instance`: each AU's loss from the instance's
+/// nodes, each move's time from the instance's move between the two AUs, one message every
+/// `period_s`. `None` as for [`simulate`].
+pub fn simulate_plan(
+    instance: &Instance,
+    planned: &PathReport,
+    period_s: f64,
+    flights: u64,
+    seed: u64,
+) -> Option<SimulationReport> {
+    let index: Vec<usize> = planned
+        .path
+        .iter()
+        .map(|pt| instance.index_of(pt.id))
+        .collect::<Option<_>>()?;
+    let losses: Vec<f64> = index.iter().map(|&k| instance.nodes[k].p_loss).collect();
+    // The least time of any move between two consecutive AUs (the one the planner takes).
+    let mut times: std::collections::HashMap<(u64, u64), f64> = std::collections::HashMap::new();
+    for m in &instance.moves {
+        let t = times.entry((m.from, m.to)).or_insert(m.cost_s);
+        *t = t.min(m.cost_s);
+    }
+    let move_times_s = index
+        .windows(2)
+        .map(|w| {
+            times
+                .get(&(instance.nodes[w[0]].id, instance.nodes[w[1]].id))
+                .copied()
+        })
+        .collect::<Option<Vec<f64>>>()?;
+    simulate(&losses, &move_times_s, period_s, flights, seed)
 }
 
 /// Running sums over flights of sent `s_k` and delivered `d_k` messages.
@@ -113,12 +179,11 @@ impl RatioSums {
     }
 }
 
-/// Loss of the AU the UAV is over at time `t`: first half of move `k` over AU `k`, second half over
-/// AU `k + 1`.
-fn loss_at(losses: &[f64], move_time_s: f64, t: f64) -> f64 {
-    let k = ((t / move_time_s).floor() as usize).min(losses.len() - 2);
-    let within = t - k as f64 * move_time_s;
-    if within < move_time_s / 2.0 {
+/// Loss of the AU the UAV is over at time `t` during move `k` (which starts at `starts_s[k]`): first
+/// half of the move over AU `k`, second half over AU `k + 1`.
+fn loss_at(losses: &[f64], starts_s: &[f64], k: usize, t: f64) -> f64 {
+    let mid = (starts_s[k] + starts_s[k + 1]) / 2.0;
+    if t < mid {
         losses[k]
     } else {
         losses[k + 1]
@@ -131,11 +196,11 @@ mod tests {
 
     #[test]
     fn lossless_and_lossy_paths() {
-        let r = simulate(&[0.0; 11], 0.866, 1.0, 50, 1).unwrap();
+        let r = simulate(&[0.0; 11], &[0.866; 10], 1.0, 50, 1).unwrap();
         assert_eq!(r.delivery_ratio, 1.0);
-        let r = simulate(&[1.0; 11], 0.866, 1.0, 50, 1).unwrap();
+        let r = simulate(&[1.0; 11], &[0.866; 10], 1.0, 50, 1).unwrap();
         assert_eq!(r.delivery_ratio, 0.0);
-        assert!(simulate(&[0.5], 1.0, 1.0, 10, 1).is_none());
+        assert!(simulate(&[0.5], &[], 1.0, 10, 1).is_none());
     }
 
     #[test]
@@ -158,7 +223,7 @@ mod tests {
             .sum::<f64>()
             / 39.0;
         for seed in 0..5 {
-            let r = simulate(&losses, 0.866, 1.0, 2000, seed).unwrap();
+            let r = simulate(&losses, &vec![0.866; losses.len() - 1], 1.0, 2000, seed).unwrap();
             assert!(
                 r.ci95.0 <= analytic && analytic <= r.ci95.1,
                 "seed {seed}: {analytic} not in {:?}",
@@ -171,8 +236,17 @@ mod tests {
     fn same_seed_same_result() {
         let losses = [0.0, 0.2, 0.9, 0.1];
         assert_eq!(
-            simulate(&losses, 1.0, 0.3, 100, 9),
-            simulate(&losses, 1.0, 0.3, 100, 9)
+            simulate(&losses, &vec![1.0; losses.len() - 1], 0.3, 100, 9),
+            simulate(&losses, &vec![1.0; losses.len() - 1], 0.3, 100, 9)
         );
+    }
+
+    #[test]
+    fn moves_of_different_times_weigh_by_time() {
+        // 1 s then 3 s; the last AU loses everything: 2.5 s of 4 s are over lossless AUs.
+        let r = simulate(&[0.0, 0.0, 1.0], &[1.0, 3.0], 0.01, 2000, 3).unwrap();
+        assert!((r.delivery_ratio - 0.625).abs() < 0.01, "{r:?}");
+        assert!(simulate(&[0.0, 0.0, 1.0], &[1.0], 0.01, 10, 3).is_none());
+        assert!(simulate(&[0.0, 0.0], &[1.0], 1e-9, 10, 3).is_none());
     }
 }

@@ -1,0 +1,57 @@
+//! trackplan: plans UAV flights that stay trackable over terrestrial wireless networks.
+//!
+//! A drone flies from O to D and reports its position every `T` seconds over the base stations below
+//! it. trackplan cuts the area into hexagonal Area Units (AUs), estimates each AU's packet loss from
+//! the stations, and finds the fastest path whose expected ratio of delivered position messages is at
+//! least delta, proven optimal (or proven infeasible), beside the shortest path.
+//!
+//! The pipeline (see `ARCHITECTURE.md`; the model is `docs/model.md`):
+//!
+//! ```text
+//! Scenario --> HexGrid --> CoverageMap --> Instance --> Plan --> files (formats, maps, missions)
+//! scenario     hex         coverage        pipeline     pipeline  formats, maps
+//! ```
+//!
+//! - [`scenario`]: a [`scenario::RawScenario`] (TOML, a [`scenario::Preset`], a station file through
+//!   [`stations`]) validated into a [`scenario::Scenario`];
+//! - [`hex`]: the hexagonal AUs ([`hex::HexGrid`]), the one place that converts metres to AUs;
+//! - [`coverage`]: each AU's best server, SINR, MCS and loss, through the formulas of [`radio`];
+//! - [`pipeline`]: the loss map as a planning [`planner::Instance`], and [`pipeline::plan`];
+//! - [`planner`]: the exact constrained search, which knows nothing of radio;
+//! - [`formats`], [`maps`]: the output files as strings and the pictures' inputs;
+//! - [`simulate`], [`sweep`]: Monte Carlo flights and the paper's experiments.
+//!
+//! The library prints nothing and touches no files: only the `trackplan` binary does I/O.
+//!
+//! Planning the demo from Rust:
+//!
+//! ```
+//! use trackplan::pipeline::{plan, Prepared};
+//! use trackplan::planner::Budget;
+//! use trackplan::scenario::{Preset, Scenario};
+//!
+//! let scenario = Scenario::preset(Preset::Demo, 25, 11)?.with_delta(0.9)?;
+//! let prepared = Prepared::new(scenario);
+//! let plan = plan(&prepared.instance(), &Budget::default())?;
+//! let planned = plan.planned().expect("the demo has a path at delta 0.9");
+//! assert!(planned.delivery_ratio >= 0.9);
+//! assert!(planned.length_m >= plan.shortest().unwrap().length_m);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![deny(missing_docs)]
+
+pub mod coverage;
+pub mod formats;
+pub mod maps;
+pub mod pipeline;
+pub mod scenario;
+pub mod simulate;
+pub mod stations;
+pub mod sweep;
+
+pub use trackplan_geo as geo;
+pub use trackplan_hex as hex;
+pub use trackplan_planner as planner;
+pub use trackplan_radio as radio;
+pub use trackplan_render as render;

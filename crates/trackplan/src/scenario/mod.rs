@@ -1,0 +1,356 @@
+//! Scenarios: what is flown where, over which stations, with which radio.
+//!
+//! A scenario arrives as TOML ([`RawScenario`], serde-facing, unknown fields rejected), or from a
+//! built-in [`Preset`]. [`RawScenario::validate`] turns it into a [`Scenario`], whose every value is
+//! finite and in range; the rest of the crate trusts a `Scenario` and checks nothing again.
+//!
+//! - `raw`: the file's schema and its defaults;
+//! - `validate`: every check, once, section by section;
+//! - `preset`: the built-in scenarios;
+//! - `write`: [`to_toml`], a complete commented file that reads back to the same scenario.
+//!
+//! Defaults where the paper is silent (`docs/model.md`): station height 8 m, speed 10 m/s, one
+//! position message a second, the 802.11n MCS0-7 table, the `crossover` propagation rule.
+
+mod preset;
+mod raw;
+mod validate;
+mod write;
+
+use trackplan_hex::PointM;
+use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, PropagationRule};
+
+pub use preset::{Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
+pub use raw::{
+    RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
+    RawUav,
+};
+pub use validate::{check_delta, random_positions};
+pub use write::to_toml;
+
+/// Why a scenario was refused. The message names the field.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The TOML did not parse or has an unknown or mistyped field (the message gives the line).
+    #[error("{0}")]
+    Toml(String),
+    /// A field has a value out of range.
+    #[error("{field}: {message}")]
+    Field {
+        /// The field, as written in the file (`mission.delta`, `stations.list[3].x_m`).
+        field: String,
+        /// What is wrong with it, with the allowed range.
+        message: String,
+    },
+    /// Positions were given in latitude and longitude, but the conversion failed.
+    #[error("{field}: {message}")]
+    Geo {
+        /// The field, as written in the file.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+}
+
+pub(crate) fn field_error(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+    ScenarioError::Field {
+        field: field.into(),
+        message: message.into(),
+    }
+}
+
+/// The area and its AU size.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Area {
+    /// Width `X` of the area (west to east), m.
+    pub width_m: f64,
+    /// Height `Y` of the area (south to north), m.
+    pub height_m: f64,
+    /// Circumradius (= side) `a` of the hexagonal AUs, m.
+    pub au_radius_m: f64,
+}
+
+/// The drone.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Uav {
+    /// Flight altitude above ground (the transmit antenna height `Ht`), m.
+    pub altitude_m: f64,
+    /// Transmit power `P_t`.
+    pub tx_power: Dbm,
+    /// Antenna gain `G_e`, dBi.
+    pub antenna_gain: Db,
+    /// Ground speed `S`, m/s.
+    pub speed_m_per_s: f64,
+    /// One position message every `T` seconds.
+    pub message_period_s: f64,
+    /// Message (MPDU) size `D`, bytes.
+    pub message_bytes: u64,
+}
+
+/// Radio parameters shared by every station.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Radio {
+    /// Carrier frequency, Hz.
+    pub frequency_hz: f64,
+    /// Noise plus interference at the station, constant over the area (paper eq. 9).
+    pub noise_plus_interference: Dbm,
+    /// Which propagation model applies at which distance.
+    pub propagation: PropagationRule,
+    /// System loss `L` of the free-space and two-ray models.
+    pub system_loss: Db,
+    /// Bandwidth, symbol rate, frame size and decoder of the link.
+    pub link: LinkParams,
+    /// The AMC table, lowest threshold first.
+    pub amc: Vec<Mcs>,
+    /// Whether the AMC table is the built-in one (for printing).
+    pub amc_is_default: bool,
+}
+
+impl Radio {
+    /// The propagation model these parameters give.
+    pub fn propagation_model(&self) -> Propagation {
+        Propagation {
+            rule: self.propagation,
+            wavelength_m: wavelength_m(self.frequency_hz),
+            system_loss: self.system_loss.to_linear(),
+        }
+    }
+}
+
+/// A base station, in metres on the area's plane.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Station {
+    /// Metres east of the area's south-west corner.
+    pub x_m: f64,
+    /// Metres north of the area's south-west corner.
+    pub y_m: f64,
+    /// Antenna height `Hr` above ground, m.
+    pub height_m: f64,
+    /// Receive antenna gain `G_r`, dBi.
+    pub antenna_gain: Db,
+    /// Transmit power of the link with this station; `None`: the UAV's.
+    pub power: Option<Dbm>,
+    /// A name from the station file, if any.
+    pub label: Option<String>,
+}
+
+/// Where the stations came from (for printing and records).
+#[derive(Clone, Debug, PartialEq)]
+pub enum StationSource {
+    /// `count` stations drawn uniformly over the area from `seed`.
+    Random {
+        /// Number of stations.
+        count: usize,
+        /// Seed of the layout.
+        seed: u64,
+    },
+    /// An explicit list (written in the scenario or read from a station file).
+    List,
+}
+
+/// The geographic origin of the area's (0, 0) corner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeoOrigin {
+    /// WGS84 latitude of the area's south-west corner, degrees.
+    pub lat_deg: f64,
+    /// WGS84 longitude of the area's south-west corner, degrees.
+    pub lon_deg: f64,
+    /// Ground altitude at the origin, m.
+    pub ground_alt_m: f64,
+}
+
+/// The flight asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mission {
+    /// O, on the area's plane.
+    pub origin_m: PointM,
+    /// D, on the area's plane.
+    pub destination_m: PointM,
+    /// Required expected ratio of delivered position messages, in (0, 1].
+    pub delta: f64,
+}
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+///
+/// Only [`RawScenario::validate`] builds one, so every value is finite and in range; the fields are
+/// read through accessors and cannot be changed but through methods that check them again.
+pub struct Scenario {
+    pub(crate) name: String,
+    pub(crate) seed: u64,
+    pub(crate) area: Area,
+    pub(crate) uav: Uav,
+    pub(crate) radio: Radio,
+    /// Default height (m) and gain of the stations, as written back by [`to_toml`].
+    pub(crate) station_defaults: (f64, Db),
+    pub(crate) stations: Vec<Station>,
+    pub(crate) station_source: StationSource,
+    pub(crate) mission: Mission,
+    pub(crate) geo: Option<GeoOrigin>,
+}
+
+impl Scenario {
+    /// Parses and validates a scenario file.
+    pub fn from_toml(text: &str) -> Result<Scenario, ScenarioError> {
+        RawScenario::from_toml(text)?.validate()
+    }
+
+    /// A built-in preset with `count` stations drawn from `seed`.
+    pub fn preset(preset: Preset, count: usize, seed: u64) -> Result<Scenario, ScenarioError> {
+        RawScenario::preset(preset, count, seed).validate()
+    }
+
+    /// The same scenario with another threshold.
+    pub fn with_delta(mut self, delta: f64) -> Result<Scenario, ScenarioError> {
+        check_delta("mission.delta", delta)?;
+        self.mission.delta = delta;
+        Ok(self)
+    }
+
+    /// The geographic frame of the area, if the scenario has an origin.
+    pub fn plane(&self) -> Option<trackplan_geo::LocalTangentPlane> {
+        let g = self.geo?;
+        trackplan_geo::LocalTangentPlane::new(g.lat_deg, g.lon_deg, g.ground_alt_m).ok()
+    }
+
+    /// The scenario's name (recorded in outputs).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The seed recorded in every output.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The area and its AU size.
+    pub fn area(&self) -> &Area {
+        &self.area
+    }
+
+    /// The drone.
+    pub fn uav(&self) -> &Uav {
+        &self.uav
+    }
+
+    /// The radio parameters shared by every station.
+    pub fn radio(&self) -> &Radio {
+        &self.radio
+    }
+
+    /// The base stations.
+    pub fn stations(&self) -> &[Station] {
+        &self.stations
+    }
+
+    /// Where the stations came from.
+    pub fn station_source(&self) -> &StationSource {
+        &self.station_source
+    }
+
+    /// The flight asked for.
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    /// The geographic origin, if any.
+    pub fn geo(&self) -> Option<GeoOrigin> {
+        self.geo
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_differ_by_the_antenna_gains() {
+        let paper = Scenario::preset(Preset::Paper, 25, 7).unwrap();
+        let demo = Scenario::preset(Preset::Demo, 25, 7).unwrap();
+        assert_eq!(paper.stations.len(), 25);
+        assert_eq!(paper.stations, {
+            let mut s = demo.stations.clone();
+            for st in &mut s {
+                st.antenna_gain = Db(10.0);
+            }
+            s
+        });
+        assert_eq!(paper.uav.antenna_gain, Db(10.0));
+        assert_eq!(demo.uav.antenna_gain, Db(0.0));
+        assert_eq!(demo.stations[0].antenna_gain, Db(0.0));
+    }
+
+    #[test]
+    fn random_layouts_are_reproducible_and_nested() {
+        let area = Area {
+            width_m: 250.0,
+            height_m: 250.0,
+            au_radius_m: 5.0,
+        };
+        let a = random_positions(10, 3, &area);
+        assert_eq!(a, random_positions(10, 3, &area));
+        assert_eq!(&random_positions(20, 3, &area)[..10], &a[..]);
+        assert_ne!(a, random_positions(10, 4, &area));
+        assert!(a
+            .iter()
+            .all(|&(x, y)| (0.0..250.0).contains(&x) && (0.0..250.0).contains(&y)));
+    }
+
+    #[test]
+    fn printed_scenario_reads_back_identically() {
+        for preset in [Preset::Paper, Preset::Demo] {
+            let s = Scenario::preset(preset, 12, 99).unwrap();
+            let text = to_toml(&s);
+            let back = Scenario::from_toml(&text).unwrap();
+            assert_eq!(back.stations, s.stations);
+            assert_eq!(back.radio.amc, s.radio.amc);
+            assert_eq!(back.uav, s.uav);
+            assert_eq!(back.mission, s.mission);
+            assert_eq!(back.seed, s.seed);
+        }
+    }
+
+    fn minimal(extra: &str) -> String {
+        format!("[stations]\nrandom = {{ count = 3 }}\n{extra}")
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let cases = [
+            ("[area]\nau_radius_m = 0.0\n", "area.au_radius_m"),
+            ("[area]\nau_radius_m = -1.0\n", "area.au_radius_m"),
+            ("[mission]\ndelta = 1.5\n", "mission.delta"),
+            ("[mission]\ndelta = 0.0\n", "mission.delta"),
+            ("[mission]\ndelta = nan\n", "mission.delta"),
+            ("[uav]\naltitude_m = nan\n", "uav.altitude_m"),
+            ("[uav]\ntx_power_dbm = 1e300\n", "uav.tx_power_dbm"),
+            ("[uav]\nmessage_bytes = 100000000000\n", "uav.message_bytes"),
+            ("[area]\nwidth_m = 1e300\n", "area.width_m"),
+            ("[mission]\norigin_m = [-5.0, 0.0]\n", "mission.origin_m"),
+            (
+                "[mission]\ndestination_m = [10.0, 900.0]\n",
+                "mission.destination_m",
+            ),
+        ];
+        for (extra, field) in cases {
+            // Tables after [stations] would nest; put the extra table first.
+            let text = format!("{extra}{}", minimal(""));
+            let err = Scenario::from_toml(&text).unwrap_err().to_string();
+            assert!(err.contains(field), "{extra:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn unknown_fields_and_missing_stations_are_refused() {
+        let err = Scenario::from_toml("[area]\nwidth = 3.0\n[stations]\nrandom = { count = 3 }\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("width"), "{err}");
+        let err = Scenario::from_toml("[stations]\n").unwrap_err().to_string();
+        assert!(err.contains("stations"), "{err}");
+        let err = Scenario::from_toml("[stations]\n[[stations.list]]\nx_m = 500.0\ny_m = 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("stations.list[0]"), "{err}");
+    }
+}

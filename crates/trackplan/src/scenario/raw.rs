@@ -1,0 +1,238 @@
+//! The scenario file's schema (serde, unknown fields rejected) and its defaults.
+//!
+//! These types mirror the TOML as written; nothing here is checked. [`RawScenario::validate`]
+//! (in `validate.rs`) turns them into a [`Scenario`](super::Scenario).
+
+use serde::{Deserialize, Serialize};
+use trackplan_radio::{Decoder, LinkParams, Mcs, PropagationRule};
+
+use super::preset::DEFAULT_SEED;
+use super::ScenarioError;
+
+/// A scenario file as written (TOML). Every field but the stations has a default.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    /// Name recorded in outputs and map titles.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Seed recorded in every output; also the seed of a random layout that gives none.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The area and its AU size.
+    #[serde(default)]
+    pub area: RawArea,
+    /// The drone.
+    #[serde(default)]
+    pub uav: RawUav,
+    /// The radio shared by every station.
+    #[serde(default)]
+    pub radio: RawRadio,
+    /// The base stations: a random layout or a list.
+    pub stations: RawStations,
+    /// O, D and delta.
+    #[serde(default)]
+    pub mission: RawMission,
+    /// Geographic origin: the area's south-west corner (0, 0). Needed for latitude/longitude positions
+    /// and for mission files.
+    #[serde(default)]
+    pub geo: Option<RawGeo>,
+}
+
+fn default_name() -> String {
+    "scenario".to_string()
+}
+fn default_seed() -> u64 {
+    DEFAULT_SEED
+}
+
+/// `[area]`: the rectangle `[0, width_m] x [0, height_m]` and the AU size.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawArea {
+    /// Width `X`, m (default 250).
+    pub width_m: f64,
+    /// Height `Y`, m (default 250).
+    pub height_m: f64,
+    /// Circumradius `a` of the hexagonal AUs, m (default 5).
+    pub au_radius_m: f64,
+}
+impl Default for RawArea {
+    fn default() -> Self {
+        RawArea {
+            width_m: 250.0,
+            height_m: 250.0,
+            au_radius_m: 5.0,
+        }
+    }
+}
+
+/// `[uav]`: the drone and its position messages.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawUav {
+    /// Flight altitude above ground, m (default 10).
+    pub altitude_m: f64,
+    /// Transmit power, dBm (default 20).
+    pub tx_power_dbm: f64,
+    /// Antenna gain, dBi (default 10).
+    pub antenna_gain_dbi: f64,
+    /// Ground speed, m/s (default 10).
+    pub speed_m_per_s: f64,
+    /// One position message every this many seconds (default 1).
+    pub message_period_s: f64,
+    /// Message (MPDU) size, bytes (default 200).
+    pub message_bytes: u64,
+}
+impl Default for RawUav {
+    fn default() -> Self {
+        RawUav {
+            altitude_m: 10.0,
+            tx_power_dbm: 20.0,
+            antenna_gain_dbi: 10.0,
+            speed_m_per_s: 10.0,
+            message_period_s: 1.0,
+            message_bytes: 200,
+        }
+    }
+}
+
+/// `[radio]`: the link shared by every station.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawRadio {
+    /// Carrier frequency, Hz (default 2.4e9).
+    pub frequency_hz: f64,
+    /// Noise plus interference at the station, dBm (default -60).
+    pub noise_plus_interference_dbm: f64,
+    /// Propagation rule: `crossover` (default), `fresnel`, `free-space`, `two-ray`.
+    pub propagation: PropagationRule,
+    /// System loss of the free-space and two-ray models, dB (default 0).
+    pub system_loss_db: f64,
+    /// Channel bandwidth `B`, Hz (default 20e6).
+    pub bandwidth_hz: f64,
+    /// Symbol rate `R`, Hz (default 13e6).
+    pub symbol_rate_hz: f64,
+    /// Frame-error model: `paper` (eq. 12) or `nist`.
+    pub decoder: Decoder,
+    /// The AMC table; absent: the 802.11n 20 MHz MCS0-7 table.
+    pub amc: Option<Vec<Mcs>>,
+}
+impl Default for RawRadio {
+    fn default() -> Self {
+        let link = LinkParams::default();
+        RawRadio {
+            frequency_hz: 2.4e9,
+            noise_plus_interference_dbm: -60.0,
+            propagation: PropagationRule::default(),
+            system_loss_db: 0.0,
+            bandwidth_hz: link.bandwidth_hz,
+            symbol_rate_hz: link.symbol_rate_hz,
+            decoder: link.decoder,
+            amc: None,
+        }
+    }
+}
+
+/// `[stations]`: defaults and either a random layout or a list.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStations {
+    /// Default antenna height of every station, m.
+    #[serde(default = "default_bs_height")]
+    pub height_m: f64,
+    /// Default receive antenna gain of every station, dBi.
+    #[serde(default = "default_bs_gain")]
+    pub antenna_gain_dbi: f64,
+    /// A random layout: `count` stations uniform over the area, drawn from `seed`.
+    #[serde(default)]
+    pub random: Option<RawRandomLayout>,
+    /// Explicit stations.
+    #[serde(default)]
+    pub list: Vec<RawStation>,
+}
+pub(super) fn default_bs_height() -> f64 {
+    8.0
+}
+pub(super) fn default_bs_gain() -> f64 {
+    10.0
+}
+
+/// `random = { count = N, seed = S }`: N stations uniform over the area.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRandomLayout {
+    /// Number of stations.
+    pub count: usize,
+    /// Seed of the layout (default: the scenario's seed).
+    pub seed: Option<u64>,
+}
+
+/// One `[[stations.list]]` entry: a position in metres or in latitude and longitude.
+#[derive(Clone, Debug, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawStation {
+    /// Metres east of the south-west corner.
+    pub x_m: Option<f64>,
+    /// Metres north of the south-west corner.
+    pub y_m: Option<f64>,
+    /// WGS84 latitude, degrees (needs `[geo]`).
+    pub lat_deg: Option<f64>,
+    /// WGS84 longitude, degrees (needs `[geo]`).
+    pub lon_deg: Option<f64>,
+    /// Antenna height, m (default: `stations.height_m`).
+    pub height_m: Option<f64>,
+    /// Receive antenna gain, dBi (default: `stations.antenna_gain_dbi`).
+    pub antenna_gain_dbi: Option<f64>,
+    /// Transmit power of the link with this station, dBm (default: the UAV's `tx_power_dbm`).
+    pub power_dbm: Option<f64>,
+    /// A name, kept in outputs.
+    pub label: Option<String>,
+}
+
+/// `[mission]`: O, D and the delivery threshold.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawMission {
+    /// O, m; absent: (0, 0).
+    pub origin_m: Option<[f64; 2]>,
+    /// D, m; absent: (X, Y).
+    pub destination_m: Option<[f64; 2]>,
+    /// O as [latitude, longitude] (needs `[geo]`).
+    pub origin_latlon: Option<[f64; 2]>,
+    /// D as [latitude, longitude] (needs `[geo]`).
+    pub destination_latlon: Option<[f64; 2]>,
+    /// Required expected ratio of delivered position messages, in (0, 1] (default 0.5).
+    pub delta: f64,
+}
+impl Default for RawMission {
+    fn default() -> Self {
+        RawMission {
+            origin_m: None,
+            destination_m: None,
+            origin_latlon: None,
+            destination_latlon: None,
+            delta: 0.5,
+        }
+    }
+}
+
+/// `[geo]`: the geographic position of the area's south-west corner.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGeo {
+    /// WGS84 latitude, degrees.
+    pub origin_lat_deg: f64,
+    /// WGS84 longitude, degrees.
+    pub origin_lon_deg: f64,
+    /// Ground altitude at the origin, m (default 0).
+    #[serde(default)]
+    pub ground_alt_m: f64,
+}
+
+impl RawScenario {
+    /// Parses a scenario file without validating it.
+    pub fn from_toml(text: &str) -> Result<RawScenario, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))
+    }
+}

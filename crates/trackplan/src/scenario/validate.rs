@@ -1,0 +1,424 @@
+//! Every check of a scenario, written once: [`RawScenario::validate`] resolves defaults, the random
+//! layout and geographic positions, and builds the validated [`Scenario`].
+//!
+//! The sections are checked in file order (area, uav, radio, geo, stations, mission), so the first
+//! error reported is the first one in the file. Every message names its field and the allowed range.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use trackplan_geo::{GeoError, LocalTangentPlane};
+use trackplan_hex::PointM;
+use trackplan_radio::{validate_amc_table_for_decoder, Db, Dbm, LinkParams};
+
+use super::raw::{RawArea, RawGeo, RawMission, RawRadio, RawStation, RawStations, RawUav};
+use super::{
+    field_error, Area, GeoOrigin, Mission, Radio, RawScenario, Scenario, ScenarioError, Station,
+    StationSource, Uav,
+};
+
+/// Largest side of the area, m (1000 km).
+const MAX_SIDE_M: f64 = 1.0e6;
+/// Most AUs a scenario may have.
+const MAX_AUS: f64 = 5.0e7;
+/// Most stations of a random layout.
+const MAX_RANDOM_STATIONS: usize = 1_000_000;
+/// Range of a transmit power, dBm.
+const POWER_RANGE_DBM: (f64, f64) = (-100.0, 100.0);
+/// Range of an antenna gain, dBi.
+const GAIN_RANGE_DBI: (f64, f64) = (-50.0, 60.0);
+/// Largest height of a station or of the drone, m.
+const MAX_HEIGHT_M: f64 = 1.0e5;
+
+impl RawScenario {
+    /// Checks every value and resolves defaults, the random layout and geographic positions.
+    pub fn validate(self) -> Result<Scenario, ScenarioError> {
+        let area = validate_area(&self.area)?;
+        let uav = validate_uav(&self.uav)?;
+        let radio = validate_radio(&self.radio, &uav)?;
+        let geo = self.geo.as_ref().map(validate_geo).transpose()?;
+        let plane = geo
+            .map(|g| {
+                LocalTangentPlane::new(g.lat_deg, g.lon_deg, g.ground_alt_m).map_err(|e| {
+                    ScenarioError::Geo {
+                        field: "geo".into(),
+                        message: e.to_string(),
+                    }
+                })
+            })
+            .transpose()?;
+        let frame = Frame {
+            area: &area,
+            plane: plane.as_ref(),
+        };
+        let (station_defaults, stations, station_source) =
+            validate_stations(&self.stations, self.seed, &frame)?;
+        let mission = validate_mission(&self.mission, &frame)?;
+        Ok(Scenario {
+            name: self.name,
+            seed: self.seed,
+            area,
+            uav,
+            radio,
+            station_defaults,
+            stations,
+            station_source,
+            mission,
+            geo,
+        })
+    }
+}
+
+fn validate_area(raw: &RawArea) -> Result<Area, ScenarioError> {
+    let area = Area {
+        width_m: positive("area.width_m", raw.width_m)?,
+        height_m: positive("area.height_m", raw.height_m)?,
+        au_radius_m: positive("area.au_radius_m", raw.au_radius_m)?,
+    };
+    within("area.width_m", area.width_m, 0.0, MAX_SIDE_M)?;
+    within("area.height_m", area.height_m, 0.0, MAX_SIDE_M)?;
+    if area.au_radius_m * 1.5 > area.width_m.max(area.height_m) * 1e3 {
+        return Err(field_error(
+            "area.au_radius_m",
+            "is far larger than the area",
+        ));
+    }
+    let cells = (area.width_m / (1.5 * area.au_radius_m) + 1.0)
+        * (area.height_m / (1.732 * area.au_radius_m) + 1.0);
+    if cells > MAX_AUS {
+        return Err(field_error(
+            "area",
+            format!(
+                "{} m x {} m at au_radius_m = {} gives about {cells:.0} AUs; at most 50 million are supported",
+                area.width_m, area.height_m, area.au_radius_m
+            ),
+        ));
+    }
+    Ok(area)
+}
+
+fn validate_uav(raw: &RawUav) -> Result<Uav, ScenarioError> {
+    Ok(Uav {
+        altitude_m: positive_within("uav.altitude_m", raw.altitude_m, MAX_HEIGHT_M)?,
+        tx_power: power("uav.tx_power_dbm", raw.tx_power_dbm)?,
+        antenna_gain: gain("uav.antenna_gain_dbi", raw.antenna_gain_dbi)?,
+        speed_m_per_s: positive_within("uav.speed_m_per_s", raw.speed_m_per_s, 1.0e4)?,
+        message_period_s: positive_within("uav.message_period_s", raw.message_period_s, 1.0e6)?,
+        message_bytes: if (1..=1_000_000).contains(&raw.message_bytes) {
+            raw.message_bytes
+        } else {
+            return Err(field_error(
+                "uav.message_bytes",
+                format!("must be in [1, 1000000], got {}", raw.message_bytes),
+            ));
+        },
+    })
+}
+
+fn validate_radio(r: &RawRadio, uav: &Uav) -> Result<Radio, ScenarioError> {
+    let amc_is_default = r.amc.is_none();
+    let amc = r
+        .amc
+        .clone()
+        .unwrap_or_else(trackplan_radio::default_amc_table);
+    validate_amc_table_for_decoder(&amc, r.decoder)
+        .map_err(|e| field_error("radio.amc", e.to_string()))?;
+    let system_loss_db = within("radio.system_loss_db", r.system_loss_db, 0.0, 200.0)?;
+    Ok(Radio {
+        frequency_hz: positive_within("radio.frequency_hz", r.frequency_hz, 1.0e12)?,
+        noise_plus_interference: Dbm(within(
+            "radio.noise_plus_interference_dbm",
+            r.noise_plus_interference_dbm,
+            -250.0,
+            50.0,
+        )?),
+        propagation: r.propagation,
+        system_loss: Db(system_loss_db),
+        link: LinkParams {
+            bandwidth_hz: positive_within("radio.bandwidth_hz", r.bandwidth_hz, 1.0e12)?,
+            symbol_rate_hz: positive_within("radio.symbol_rate_hz", r.symbol_rate_hz, 1.0e12)?,
+            frame_bits: uav.message_bytes * 8,
+            decoder: r.decoder,
+        },
+        amc,
+        amc_is_default,
+    })
+}
+
+fn validate_geo(g: &RawGeo) -> Result<GeoOrigin, ScenarioError> {
+    let origin = GeoOrigin {
+        lat_deg: finite("geo.origin_lat_deg", g.origin_lat_deg)?,
+        lon_deg: finite("geo.origin_lon_deg", g.origin_lon_deg)?,
+        ground_alt_m: finite("geo.ground_alt_m", g.ground_alt_m)?,
+    };
+    if !(-90.0..=90.0).contains(&origin.lat_deg) {
+        return Err(field_error("geo.origin_lat_deg", "must be in [-90, 90]"));
+    }
+    if !(-180.0..=180.0).contains(&origin.lon_deg) {
+        return Err(field_error("geo.origin_lon_deg", "must be in [-180, 180]"));
+    }
+    Ok(origin)
+}
+
+/// Where positions are resolved: the area, and the geographic frame if the scenario has an origin.
+struct Frame<'a> {
+    area: &'a Area,
+    plane: Option<&'a LocalTangentPlane>,
+}
+
+impl Frame<'_> {
+    /// A latitude/longitude position of `field` on the area's plane. `lat_field` and `lon_field`
+    /// name its two parts in messages.
+    fn to_local(
+        &self,
+        field: &str,
+        (lat_field, lon_field): (&str, &str),
+        lat: f64,
+        lon: f64,
+    ) -> Result<PointM, ScenarioError> {
+        let plane = self.plane.ok_or_else(|| {
+            field_error(field, "latitude/longitude positions need a [geo] origin")
+        })?;
+        let geo = |e: GeoError| ScenarioError::Geo {
+            field: field.to_string(),
+            message: e.to_string(),
+        };
+        let lat = trackplan_geo::ltp::check_lat_deg(lat_field, lat).map_err(geo)?;
+        let lon = trackplan_geo::ltp::check_lon_deg(lon_field, lon).map_err(geo)?;
+        Ok(plane.to_local(lat, lon).into())
+    }
+
+    /// Refuses a point outside the area.
+    fn inside(&self, field: &str, p: PointM) -> Result<PointM, ScenarioError> {
+        let tol = 1e-9;
+        let a = self.area;
+        if p.x_m < -tol || p.y_m < -tol || p.x_m > a.width_m + tol || p.y_m > a.height_m + tol {
+            return Err(field_error(
+                field,
+                format!(
+                    "({}, {}) lies outside the area [0, {}] x [0, {}] m",
+                    p.x_m, p.y_m, a.width_m, a.height_m
+                ),
+            ));
+        }
+        Ok(p)
+    }
+}
+
+type Stations = ((f64, Db), Vec<Station>, StationSource);
+
+fn validate_stations(
+    raw: &RawStations,
+    scenario_seed: u64,
+    frame: &Frame,
+) -> Result<Stations, ScenarioError> {
+    let default_height = positive_within("stations.height_m", raw.height_m, MAX_HEIGHT_M)?;
+    let default_gain = gain("stations.antenna_gain_dbi", raw.antenna_gain_dbi)?;
+    let at_default = |p: PointM| Station {
+        x_m: p.x_m,
+        y_m: p.y_m,
+        height_m: default_height,
+        antenna_gain: default_gain,
+        power: None,
+        label: None,
+    };
+    let (stations, source) = match (&raw.random, raw.list.is_empty()) {
+        (Some(_), false) => {
+            return Err(field_error(
+                "stations",
+                "give either `random` or `list`, not both",
+            ))
+        }
+        (None, true) => return Err(field_error(
+            "stations",
+            "no stations: give `random = { count = N }` or at least one [[stations.list]] entry",
+        )),
+        (Some(random), true) => {
+            if random.count == 0 {
+                return Err(field_error("stations.random.count", "must be at least 1"));
+            }
+            if random.count > MAX_RANDOM_STATIONS {
+                return Err(field_error("stations.random.count", "at most 1000000"));
+            }
+            let seed = random.seed.unwrap_or(scenario_seed);
+            let stations = random_positions(random.count, seed, frame.area)
+                .into_iter()
+                .map(|p| at_default(p.into()))
+                .collect();
+            let source = StationSource::Random {
+                count: random.count,
+                seed,
+            };
+            (stations, source)
+        }
+        (None, false) => {
+            let stations = raw
+                .list
+                .iter()
+                .enumerate()
+                .map(|(k, s)| {
+                    validate_station(&format!("stations.list[{k}]"), s, frame, at_default)
+                })
+                .collect::<Result<_, _>>()?;
+            (stations, StationSource::List)
+        }
+    };
+    Ok(((default_height, default_gain), stations, source))
+}
+
+fn validate_station(
+    field: &str,
+    s: &RawStation,
+    frame: &Frame,
+    at_default: impl Fn(PointM) -> Station,
+) -> Result<Station, ScenarioError> {
+    let position = match (s.x_m, s.y_m, s.lat_deg, s.lon_deg) {
+        (Some(x), Some(y), None, None) => PointM::new(
+            finite(&format!("{field}.x_m"), x)?,
+            finite(&format!("{field}.y_m"), y)?,
+        ),
+        (None, None, Some(lat), Some(lon)) => frame.to_local(
+            field,
+            (&format!("{field}.lat_deg"), &format!("{field}.lon_deg")),
+            lat,
+            lon,
+        )?,
+        _ => {
+            return Err(field_error(
+                field,
+                "give either x_m and y_m, or lat_deg and lon_deg",
+            ))
+        }
+    };
+    let mut station = at_default(frame.inside(&format!("{field} position"), position)?);
+    if let Some(h) = s.height_m {
+        station.height_m = positive_within(&format!("{field}.height_m"), h, MAX_HEIGHT_M)?;
+    }
+    if let Some(g) = s.antenna_gain_dbi {
+        station.antenna_gain = gain(&format!("{field}.antenna_gain_dbi"), g)?;
+    }
+    if let Some(p) = s.power_dbm {
+        station.power = Some(power(&format!("{field}.power_dbm"), p)?);
+    }
+    station.label = s.label.clone();
+    Ok(station)
+}
+
+fn validate_mission(m: &RawMission, frame: &Frame) -> Result<Mission, ScenarioError> {
+    let point =
+        |name: &str, metres: Option<[f64; 2]>, latlon: Option<[f64; 2]>, default: PointM| {
+            let (m_field, ll_field) = (
+                format!("mission.{name}_m"),
+                format!("mission.{name}_latlon"),
+            );
+            match (metres, latlon) {
+                (Some(_), Some(_)) => Err(field_error(
+                    &m_field,
+                    format!("give {name}_m or {name}_latlon, not both"),
+                )),
+                (Some([x, y]), None) => Ok(PointM::new(
+                    finite(&format!("{m_field}[0]"), x)?,
+                    finite(&format!("{m_field}[1]"), y)?,
+                )),
+                (None, Some([lat, lon])) => frame.to_local(
+                    &ll_field,
+                    (&format!("{ll_field}[0]"), &format!("{ll_field}[1]")),
+                    lat,
+                    lon,
+                ),
+                (None, None) => Ok(default),
+            }
+        };
+    let area = frame.area;
+    let origin_m = point("origin", m.origin_m, m.origin_latlon, PointM::new(0.0, 0.0))?;
+    let destination_m = point(
+        "destination",
+        m.destination_m,
+        m.destination_latlon,
+        PointM::new(area.width_m, area.height_m),
+    )?;
+    frame.inside("mission.origin_m (O)", origin_m)?;
+    frame.inside("mission.destination_m (D)", destination_m)?;
+    check_delta("mission.delta", m.delta)?;
+    Ok(Mission {
+        origin_m,
+        destination_m,
+        delta: m.delta,
+    })
+}
+
+/// `count` positions uniform over the area, from a ChaCha8 stream seeded with `seed` (x then y for
+/// each station, so a layout is a prefix of any larger layout from the same seed).
+pub fn random_positions(count: usize, seed: u64, area: &Area) -> Vec<(f64, f64)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let x = rng.random::<f64>() * area.width_m;
+            let y = rng.random::<f64>() * area.height_m;
+            (x, y)
+        })
+        .collect()
+}
+
+fn finite(field: &str, value: f64) -> Result<f64, ScenarioError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(field_error(
+            field,
+            format!("must be a finite number, got {value}"),
+        ))
+    }
+}
+
+/// A finite value in `[lo, hi]` (physically sensible limits, so that nothing downstream overflows).
+fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64, ScenarioError> {
+    let value = finite(field, value)?;
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(field_error(
+            field,
+            format!("must be in [{lo}, {hi}], got {value}"),
+        ))
+    }
+}
+
+fn positive(field: &str, value: f64) -> Result<f64, ScenarioError> {
+    let value = finite(field, value)?;
+    if value > 0.0 {
+        Ok(value)
+    } else {
+        Err(field_error(field, format!("must be > 0, got {value}")))
+    }
+}
+
+/// A value > 0 and at most `hi`.
+fn positive_within(field: &str, value: f64, hi: f64) -> Result<f64, ScenarioError> {
+    within(field, positive(field, value)?, 0.0, hi)
+}
+
+fn power(field: &str, dbm: f64) -> Result<Dbm, ScenarioError> {
+    Ok(Dbm(within(
+        field,
+        dbm,
+        POWER_RANGE_DBM.0,
+        POWER_RANGE_DBM.1,
+    )?))
+}
+
+fn gain(field: &str, dbi: f64) -> Result<Db, ScenarioError> {
+    Ok(Db(within(field, dbi, GAIN_RANGE_DBI.0, GAIN_RANGE_DBI.1)?))
+}
+
+/// delta must lie in (0, 1].
+pub fn check_delta(field: &str, delta: f64) -> Result<f64, ScenarioError> {
+    let delta = finite(field, delta)?;
+    if delta > 0.0 && delta <= 1.0 {
+        Ok(delta)
+    } else {
+        Err(field_error(
+            field,
+            format!("must be in (0, 1], got {delta}"),
+        ))
+    }
+}

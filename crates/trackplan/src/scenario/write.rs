@@ -1,0 +1,178 @@
+//! Writing a scenario back as a complete, commented TOML file.
+
+use trackplan_radio::{Decoder, Mcs, PropagationRule};
+
+use super::{Scenario, StationSource};
+
+/// A complete, commented TOML scenario that [`Scenario::from_toml`] reads back to the same scenario.
+/// Stations are written as an explicit list (a random layout is resolved), with the layout's origin in
+/// a comment.
+pub fn to_toml(s: &Scenario) -> String {
+    let mut out = String::new();
+    let mut line = |text: &str| {
+        out.push_str(text);
+        out.push('\n');
+    };
+    line(
+        "# trackplan scenario. Units are in the field names: _m metres, _dbm, _db, _dbi, _hz, _s.",
+    );
+    line("# Positions are metres on the area's plane: x east, y north, (0, 0) the south-west corner.");
+    line(&format!("name = {}", toml_str(&s.name)));
+    line("# Seed recorded in every output (and the seed of a `random` station layout that gives none).");
+    line(&format!("seed = {}", s.seed));
+    line("");
+    line("[area]");
+    line(&format!("width_m = {}", f(s.area.width_m)));
+    line(&format!("height_m = {}", f(s.area.height_m)));
+    line("# Circumradius (= side) of the flat-topped hexagonal Area Units.");
+    line(&format!("au_radius_m = {}", f(s.area.au_radius_m)));
+    line("");
+    line("[uav]");
+    line("# Flight altitude above ground (= transmit antenna height Ht).");
+    line(&format!("altitude_m = {}", f(s.uav.altitude_m)));
+    line(&format!("tx_power_dbm = {}", f(s.uav.tx_power.0)));
+    line(&format!("antenna_gain_dbi = {}", f(s.uav.antenna_gain.0)));
+    line("# Constant ground speed S (Table 1 gives none; default 10 m/s).");
+    line(&format!("speed_m_per_s = {}", f(s.uav.speed_m_per_s)));
+    line("# One position message every T seconds (PckRate = 1/T).");
+    line(&format!("message_period_s = {}", f(s.uav.message_period_s)));
+    line("# Message (MPDU) size D.");
+    line(&format!("message_bytes = {}", s.uav.message_bytes));
+    line("");
+    line("[radio]");
+    line(&format!("frequency_hz = {}", f(s.radio.frequency_hz)));
+    line("# Noise plus interference at the station, constant (eq. 9).");
+    line(&format!(
+        "noise_plus_interference_dbm = {}",
+        f(s.radio.noise_plus_interference.0)
+    ));
+    line("# crossover (Friis up to 4 pi Ht Hr / lambda, two-ray beyond; continuous), fresnel (the paper's");
+    line("# first-Fresnel-zone rule; jumps at its switch), free-space or two-ray (forced).");
+    line(&format!(
+        "propagation = {}",
+        toml_str(match s.radio.propagation {
+            PropagationRule::Crossover => "crossover",
+            PropagationRule::Fresnel => "fresnel",
+            PropagationRule::FreeSpace => "free-space",
+            PropagationRule::TwoRay => "two-ray",
+        })
+    ));
+    line("# System loss L of the two-ray and free-space models, dB (>= 0).");
+    line(&format!("system_loss_db = {}", f(s.radio.system_loss.0)));
+    line("# Es/N0 = SINR * B / R: B the channel bandwidth, R the symbol rate (52 data subcarriers x 250 k");
+    line("# OFDM symbols/s for 802.11n at 20 MHz, 800 ns guard interval).");
+    line(&format!("bandwidth_hz = {}", f(s.radio.link.bandwidth_hz)));
+    line(&format!(
+        "symbol_rate_hz = {}",
+        f(s.radio.link.symbol_rate_hz)
+    ));
+    line("# paper: eq. 12, up to (n - k)/2 bit errors corrected (a Singleton bound, very optimistic);");
+    line("# nist: ns-3's NistErrorRateModel for the 802.11 convolutional code (realistic).");
+    line(&format!(
+        "decoder = {}",
+        toml_str(match s.radio.link.decoder {
+            Decoder::Paper => "paper",
+            Decoder::Nist => "nist",
+        })
+    ));
+    line("# AMC table: the highest MCS whose SINR threshold is met is used; below the lowest, no link.");
+    if s.radio.amc_is_default {
+        line("# (this is the built-in 802.11n 20 MHz single-stream table; remove it to use the default)");
+    }
+    line("amc = [");
+    for m in &s.radio.amc {
+        line(&format!(
+            "  {{ name = {}, modulation = {}, code_rate = {}, rate_mbps = {}, min_sinr_db = {} }},",
+            toml_str(&m.name),
+            toml_str(&serde_plain_modulation(m)),
+            f(m.code_rate),
+            f(m.rate_mbps),
+            f(m.min_sinr_db)
+        ));
+    }
+    line("]");
+    line("");
+    if let Some(g) = s.geo {
+        line(
+            "# Geographic origin: the area's south-west corner (0, 0); WGS84 degrees, metres AMSL.",
+        );
+        line("[geo]");
+        line(&format!("origin_lat_deg = {}", f(g.lat_deg)));
+        line(&format!("origin_lon_deg = {}", f(g.lon_deg)));
+        line(&format!("ground_alt_m = {}", f(g.ground_alt_m)));
+        line("");
+    }
+    line("[mission]");
+    line("# O and D, snapped to the AUs that contain them (with [geo], origin_latlon = [LAT, LON] and");
+    line("# destination_latlon may replace them).");
+    line(&format!(
+        "origin_m = [{}, {}]",
+        f(s.mission.origin_m.x_m),
+        f(s.mission.origin_m.y_m)
+    ));
+    line(&format!(
+        "destination_m = [{}, {}]",
+        f(s.mission.destination_m.x_m),
+        f(s.mission.destination_m.y_m)
+    ));
+    line("# Required expected ratio of delivered position messages, in (0, 1].");
+    line(&format!("delta = {}", f(s.mission.delta)));
+    line("");
+    line("[stations]");
+    line("# Defaults for every station below. Each station entry has x_m and y_m (or, with");
+    line("# [geo], lat_deg and lon_deg) and may set height_m, antenna_gain_dbi, power_dbm (the transmit");
+    line("# power of the link with this station, default the UAV's) and label.");
+    line(&format!("height_m = {}", f(s.station_defaults.0)));
+    line(&format!(
+        "antenna_gain_dbi = {}",
+        f(s.station_defaults.1 .0)
+    ));
+    match &s.station_source {
+        StationSource::Random { count, seed } => line(&format!(
+            "# {count} stations drawn uniformly over the area with seed {seed}; to draw them anew, replace\n\
+             # the list with: random = {{ count = {count}, seed = {seed} }}"
+        )),
+        StationSource::List => line(&format!("# {} stations.", s.stations.len())),
+    }
+    for st in &s.stations {
+        line("");
+        line("[[stations.list]]");
+        if let Some(label) = &st.label {
+            line(&format!("label = {}", toml_str(label)));
+        }
+        line(&format!("x_m = {}", f(st.x_m)));
+        line(&format!("y_m = {}", f(st.y_m)));
+        if st.height_m != s.station_defaults.0 {
+            line(&format!("height_m = {}", f(st.height_m)));
+        }
+        if st.antenna_gain != s.station_defaults.1 {
+            line(&format!("antenna_gain_dbi = {}", f(st.antenna_gain.0)));
+        }
+        if let Some(p) = st.power {
+            line(&format!("power_dbm = {}", f(p.0)));
+        }
+    }
+    out
+}
+
+fn serde_plain_modulation(m: &Mcs) -> String {
+    serde_json::to_value(m.modulation)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// A float as TOML: shortest round-trip form, always with a decimal point or exponent.
+fn f(x: f64) -> String {
+    let s = format!("{x:?}");
+    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn toml_str(s: &str) -> String {
+    // TOML basic strings share JSON's escapes for everything we write.
+    serde_json::to_string(s).unwrap_or_else(|_| "\"\"".to_string())
+}
