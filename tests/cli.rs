@@ -8,7 +8,7 @@ use common::*;
 use serde_json::Value;
 
 // ---------------------------------------------------------------------------------------------
-// Bad input (issue 2 item 7): exit code 2, a message naming the field, no panic, no output file.
+// Bad input: exit code 2, a message naming the field, no panic, no output file.
 // ---------------------------------------------------------------------------------------------
 
 /// Scenario files that must be refused, and what the message must name.
@@ -252,7 +252,7 @@ fn check_coverage_rows(rows: &[CoverageRow], facts: &RadioFacts) {
     assert_eq!(rows.len(), 986, "Table 1 gives 986 AUs");
     for (k, c) in rows.iter().enumerate() {
         assert_eq!(c.id, k as u64, "ids are 0..n in order");
-        // Centre from axial coordinates, flat-topped hexagons of radius 5 m (MODEL.md section 1).
+        // Centre from axial coordinates, flat-topped hexagons of radius 5 m (`docs/model.md`, section 1).
         let (x, y) = (
             7.5 * c.q as f64,
             5.0 * 3f64.sqrt() * (c.r as f64 + c.q as f64 / 2.0),
@@ -568,7 +568,7 @@ fn plan_and_check(dir: &Path, preset_args: &[&str], delta: &str) -> Value {
         err.contains(&format!("status: {}", v["status"].as_str().unwrap())),
         "{err}"
     );
-    // O = (0, 0) and D = (X, Y) by default (MODEL.md), snapped to their AUs.
+    // O = (0, 0) and D = (X, Y) by default (`docs/model.md`), snapped to their AUs.
     let o = nearest_au(&rows, 0.0, 0.0);
     let dd = nearest_au(&rows, 250.0, 250.0);
     let sh = &v["shortest"];
@@ -620,42 +620,68 @@ fn plan_json_on_the_demo_preset_detours_to_meet_a_high_delta() {
     assert!(f(&v, "length_m") > f(&v["shortest"], "length_m") + 1.0);
 }
 
+/// A planning instance on a row of cells `0 - 1 - 2` (D = 2) with a lossless side cell 3 beside O:
+/// every route to D crosses cell 1, whose moves lose half of the messages.
+fn row_instance(delta: f64) -> String {
+    let node = |id: u64, x: f64, p: f64| {
+        format!(r#"{{"id":{id},"q":{id},"r":0,"x_m":{x},"y_m":0.0,"p_loss":{p}}}"#)
+    };
+    let mv = |a: u64, b: u64, p: f64| {
+        format!(
+            r#"{{"from":{a},"to":{b},"cost_s":1.0,"p_ij":{p}}},{{"from":{b},"to":{a},"cost_s":1.0,"p_ij":{p}}}"#
+        )
+    };
+    format!(
+        r#"{{"nodes":[{},{},{},{}],"moves":[{},{},{}],"o":0,"d":2,"delta":{delta}}}"#,
+        node(0, 0.0, 0.0),
+        node(1, 1.0, 1.0),
+        node(2, 2.0, 0.0),
+        node(3, -1.0, 0.0),
+        mv(0, 1, 0.5),
+        mv(1, 2, 0.5),
+        mv(0, 3, 0.0),
+    )
+}
+
 #[test]
-fn plan_infeasible_answer_has_no_path() {
+fn plan_infeasible_answers_have_no_path_and_say_why() {
     let dir = tempdir();
-    // delta = 1 on a map with holes around O: the demo with 5 stations and seed 1 has
-    // no lossless elementary path from O to D (its best meets 0.9 with a detour, see above);
-    // at delta = 1 every AU of the path must be lossless.
-    let rows = coverage_rows(
-        dir.path(),
-        &["--preset", "demo", "--bs", "5", "--seed", "1"],
+    // The only elementary path 0-1-2 delivers 0.5. A walk that shuttles 0-3-0 k times before leaving
+    // delivers (2k + 1) / (2k + 2), which reaches any delta < 1: walks meet delta, no path does.
+    for (delta, needle) in [("0.6", "at most once"), ("0.9", "at most once")] {
+        std::fs::write(
+            dir.path().join("row.json"),
+            row_instance(delta.parse().unwrap()),
+        )
+        .unwrap();
+        ok_in(
+            dir.path(),
+            &["plan", "--instance", "row.json", "--out", "p.json"],
+        );
+        let v = read_json(&dir.path().join("p.json"));
+        assert_eq!(v["status"], "infeasible", "delta {delta}: {v}");
+        assert_eq!(v["path"].as_array().map(Vec::len), Some(0));
+        assert!(v["hops"].is_null() && v["length_m"].is_null());
+        let reason = v["reason"].as_str().unwrap_or_default();
+        assert!(reason.contains(needle), "delta {delta}: {reason}");
+        // The shortest path is still reported, with its delivery ratio.
+        assert_eq!(v["shortest"]["hops"], 2);
+        assert!((f(&v["shortest"], "delivery_ratio") - 0.5).abs() < 1e-12);
+    }
+    // Without the lossless side cell no walk can do better than 0.5.
+    let text = row_instance(0.6).replace(
+        r#",{"from":0,"to":3,"cost_s":1.0,"p_ij":0.0},{"from":3,"to":0,"cost_s":1.0,"p_ij":0.0}"#,
+        "",
     );
-    let o = nearest_au(&rows, 0.0, 0.0);
-    let d = nearest_au(&rows, 250.0, 250.0);
+    std::fs::write(dir.path().join("row.json"), text).unwrap();
     ok_in(
         dir.path(),
-        &[
-            "plan", "--preset", "demo", "--bs", "5", "--seed", "1", "--delta", "1", "--out",
-            "p.json",
-        ],
+        &["plan", "--instance", "row.json", "--out", "p.json"],
     );
     let v = read_json(&dir.path().join("p.json"));
-    if o.p_loss > 0.0 || d.p_loss > 0.0 {
-        // A lossy O or D: no path can be lossless.
-        assert_eq!(v["status"], "infeasible", "{v}");
-    }
-    match v["status"].as_str().unwrap() {
-        "infeasible" => {
-            assert_eq!(v["path"].as_array().map(Vec::len), Some(0));
-            assert!(v["hops"].is_null() && v["length_m"].is_null());
-            assert!(v["reason"].as_str().is_some_and(|r| !r.is_empty()));
-        }
-        "optimal" => {
-            check_path(&v, &rows, o, d, 10.0);
-            assert!(f(&v, "delivery_ratio") >= 1.0 - 1e-12);
-        }
-        other => panic!("unexpected status {other}"),
-    }
+    assert_eq!(v["status"], "infeasible", "{v}");
+    let reason = v["reason"].as_str().unwrap_or_default();
+    assert!(!reason.is_empty(), "{v}");
 }
 
 // ---------------------------------------------------------------------------------------------

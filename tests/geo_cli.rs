@@ -1,4 +1,4 @@
-//! Integration tests of real inputs and outputs (issue 6) through the real binary: base stations
+//! Integration tests of real inputs and outputs through the real binary: base stations
 //! from an OpenCelliD file, missions out as QGroundControl `.plan`, Mission Planner `.waypoints`,
 //! KML and GeoJSON.
 

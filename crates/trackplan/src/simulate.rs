@@ -2,7 +2,7 @@
 //! seconds, lose each with the loss `P_i` of the AU it is sent from.
 //!
 //! The UAV flies centre to centre at constant speed and spends the first half of every move in the AU
-//! it leaves and the second half in the AU it enters (MODEL.md section 1). Each flight starts its
+//! it leaves and the second half in the AU it enters (`docs/model.md`, section 1). Each flight starts its
 //! message clock at a uniformly random phase in `[0, T)`, so the expected share of messages sent from
 //! an AU is its share of the flight time and the pooled ratio of delivered to sent messages estimates
 //! exactly the analytic delivery ratio `mean(1 - P_ij)` of eq. 16.
