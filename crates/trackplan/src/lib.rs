@@ -41,7 +41,9 @@
 
 #![deny(missing_docs)]
 
+pub mod airspace;
 pub mod coverage;
+pub mod energy;
 pub mod formats;
 pub mod maps;
 pub mod pipeline;
