@@ -44,4 +44,22 @@ pub enum RadioError {
         /// What is required.
         reason: &'static str,
     },
+    /// A model input lies outside the range the model's source document gives for it.
+    #[error(
+        "{model}: `{field}` = {value} {unit} is outside the model's validity range [{min}, {max}] {unit}"
+    )]
+    OutOfRange {
+        /// The model, e.g. `"UMa-AV (TR 36.777 Table B-2)"`.
+        model: &'static str,
+        /// Name of the input.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// Lower end of the validity range.
+        min: f64,
+        /// Upper end of the validity range.
+        max: f64,
+        /// Unit of the value and the range (e.g. `"m"`, `"GHz"`).
+        unit: &'static str,
+    },
 }

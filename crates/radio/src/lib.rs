@@ -13,7 +13,10 @@
 pub mod error;
 pub mod link;
 pub mod propagation;
+pub mod tr36777;
+pub mod tr38901;
 pub mod units;
+pub mod validity;
 
 pub use error::RadioError;
 pub use link::{
@@ -26,4 +29,7 @@ pub use propagation::{
     crossover_distance_m, free_space_path_loss_db, fresnel_switch_distance_m, friis_gain,
     hexagon_area_m2, hexagon_vertices, two_ray_gain, Propagation, PropagationRule,
 };
+pub use tr36777::{AerialChannel, AerialScenario, HeightBand, LargeScale};
+pub use tr38901::PathLoss;
 pub use units::{wavelength_m, Db, Dbm, SPEED_OF_LIGHT_M_PER_S};
+pub use validity::{Clamped, RangePolicy};
