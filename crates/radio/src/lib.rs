@@ -13,6 +13,7 @@
 pub mod error;
 pub mod link;
 pub mod propagation;
+pub mod shadowing;
 pub mod tr36777;
 pub mod tr38901;
 pub mod units;
@@ -28,6 +29,10 @@ pub use link::{
 pub use propagation::{
     crossover_distance_m, free_space_path_loss_db, fresnel_switch_distance_m, friis_gain,
     hexagon_area_m2, hexagon_vertices, two_ray_gain, Propagation, PropagationRule,
+};
+pub use shadowing::{
+    expect_normal_piecewise, expected_loss, expected_loss_both, expected_loss_piecewise,
+    GaussHermite, ShadowedSinr, SinrMixture, DEFAULT_GAUSS_HERMITE_ORDER,
 };
 pub use tr36777::{AerialChannel, AerialScenario, HeightBand, LargeScale};
 pub use tr38901::PathLoss;
