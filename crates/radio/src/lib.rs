@@ -10,6 +10,7 @@
 //! Everything is a pure function: no I/O, no printing, no global state. Configuration errors
 //! are [`RadioError`]s naming the field.
 
+pub mod antenna;
 pub mod error;
 pub mod link;
 pub mod propagation;
@@ -19,6 +20,7 @@ pub mod tr38901;
 pub mod units;
 pub mod validity;
 
+pub use antenna::{Sector, TRI_SECTOR_AZIMUTHS_DEG};
 pub use error::RadioError;
 pub use link::{
     ber_gray, binomial_cdf, bpsk_ser, coded_bits, default_amc_table, es_n0, evaluate_link,

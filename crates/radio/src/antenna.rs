@@ -1,0 +1,409 @@
+//! Sector antennas: the TR 38.901 element pattern, mechanical downtilt, an optional vertical
+//! array with electrical tilt, and the tri-sector layout.
+//!
+//! # Angles
+//! Global coordinates as in TR 38.901 §7.1: azimuth `φ` counter-clockwise from the +x axis
+//! (x east, y north: 0° east, 90° north), zenith `θ` from +z (90° is the horizon, more than 90°
+//! below it), degrees. A sector points at azimuth `α` ([`Sector::azimuth_deg`]) and is tilted
+//! down mechanically by `β` ([`Sector::mech_tilt_deg`], positive down). Station files that give
+//! compass bearings (clockwise from north) convert with [`compass_bearing_to_azimuth_deg`].
+//!
+//! # Pattern
+//! Element (TR 38.901 Table 7.3-1), in the sector's local angles `θ'`, `φ'`:
+//! `A_V = -min(12 ((θ' - 90)/θ_3dB)², SLA_V)`, `A_H = -min(12 (φ'/φ_3dB)², A_max)`,
+//! `A = -min(-(A_V + A_H), A_max)`, with `θ_3dB = φ_3dB = 65°`, `SLA_V = A_max = 30 dB`, and the
+//! element gain `G = 8 dBi + A`. The local angles follow from the global ones by the rotation of
+//! TR 38.901 eq. 7.1-7 and 7.1-8 with bearing `α`, downtilt `β` and slant 0:
+//! `θ' = arccos(cos β cos θ + sin β cos(φ - α) sin θ)`,
+//! `φ' = arg(cos β sin θ cos(φ - α) - sin β cos θ + j sin(φ - α) sin θ)`.
+//!
+//! Vertical array (optional): `N` elements along the panel's vertical axis, spaced `d_V`
+//! wavelengths (default 0.5 λ), weights `w_m = exp(-j 2π m d_V cos θ_tilt) / √N` that steer the
+//! beam to the local zenith `θ_tilt = 90° + electrical tilt` (the TR 36.897 / TR 38.901
+//! vertical-steering form). The array factor is `|Σ_m w_m exp(j 2π m d_V cos θ')|²`: unit total
+//! weight power, so its peak is `N` (+10 log10 N dB, e.g. 9.03 dB for 8 elements: a 17 dBi
+//! column) and the gain is `8 dBi + A(θ', φ') + 10 log10(AF)`. Mutual coupling is ignored. The
+//! array factor is floored at -30 dB (the element's `A_max`): exact nulls would give -∞ dB, and
+//! real panels fill them.
+
+use crate::error::RadioError;
+use crate::units::Db;
+use serde::{Deserialize, Serialize};
+
+/// Maximum directional gain of the TR 38.901 element, dBi (Table 7.3-1).
+pub const ELEMENT_MAX_GAIN_DBI: f64 = 8.0;
+/// Half-power beamwidth of the element, both planes, degrees (Table 7.3-1).
+pub const ELEMENT_HPBW_DEG: f64 = 65.0;
+/// Side-lobe level limit `SLA_V` and front-back ratio `A_max` of the element, dB (Table 7.3-1).
+pub const ELEMENT_MAX_ATTENUATION_DB: f64 = 30.0;
+/// Default vertical element spacing, wavelengths.
+pub const DEFAULT_ELEMENT_SPACING_WAVELENGTHS: f64 = 0.5;
+
+/// Sector boresight azimuths of a tri-sector site when a station file gives none, degrees
+/// (counter-clockwise from +x): 30°, 150°, 270°, the orientation of the 3GPP hexagonal
+/// system-level layouts (3-sector sites of TR 36.814 / TR 38.901 §7.8 calibrations; ns-3
+/// 5G-LENA's hexagonal grid helper uses the same `30 + 120 k`).
+pub const TRI_SECTOR_AZIMUTHS_DEG: [f64; 3] = [30.0, 150.0, 270.0];
+
+/// Vertical cut of the element pattern, dB (≤ 0).
+///
+/// # Formula
+/// `A_V(θ) = -min(12 ((θ - 90°)/65°)², 30 dB)`, `θ` the local zenith angle in degrees.
+pub fn element_vertical_db(zenith_deg: f64) -> Db {
+    let x = (zenith_deg - 90.0) / ELEMENT_HPBW_DEG;
+    Db(-(12.0 * x * x).min(ELEMENT_MAX_ATTENUATION_DB))
+}
+
+/// Horizontal cut of the element pattern, dB (≤ 0).
+///
+/// # Formula
+/// `A_H(φ) = -min(12 (φ/65°)², 30 dB)`, `φ` the local azimuth in degrees, wrapped to
+/// (-180°, 180°].
+pub fn element_horizontal_db(azimuth_deg: f64) -> Db {
+    let x = wrap_deg(azimuth_deg) / ELEMENT_HPBW_DEG;
+    Db(-(12.0 * x * x).min(ELEMENT_MAX_ATTENUATION_DB))
+}
+
+/// Element gain in the local angles, dBi.
+///
+/// # Formula
+/// `G = 8 dBi - min(-(A_V(θ') + A_H(φ')), 30 dB)` (TR 38.901 Table 7.3-1): 8 dBi on boresight,
+/// 5 dBi at 32.5° off boresight in either plane, -22 dBi at the floor.
+pub fn element_gain_dbi(zenith_deg: f64, azimuth_deg: f64) -> Db {
+    let a = element_vertical_db(zenith_deg).0 + element_horizontal_db(azimuth_deg).0;
+    Db(ELEMENT_MAX_GAIN_DBI - (-a).min(ELEMENT_MAX_ATTENUATION_DB))
+}
+
+/// Wraps an angle to (-180°, 180°].
+fn wrap_deg(a: f64) -> f64 {
+    let r = a.rem_euclid(360.0);
+    if r > 180.0 {
+        r - 360.0
+    } else {
+        r
+    }
+}
+
+/// Local (sector) angles `(θ', φ')` of a global direction `(θ, φ)`, degrees, for a sector at
+/// bearing `α` with mechanical downtilt `β` (TR 38.901 eq. 7.1-7 and 7.1-8, slant 0; module
+/// docs).
+pub fn global_to_local_deg(
+    zenith_deg: f64,
+    azimuth_deg: f64,
+    bearing_deg: f64,
+    downtilt_deg: f64,
+) -> (f64, f64) {
+    let (t, p) = (
+        zenith_deg.to_radians(),
+        (azimuth_deg - bearing_deg).to_radians(),
+    );
+    let b = downtilt_deg.to_radians();
+    let (st, ct) = t.sin_cos();
+    let (sb, cb) = b.sin_cos();
+    let (sp, cp) = p.sin_cos();
+    let c = (cb * ct + sb * cp * st).clamp(-1.0, 1.0);
+    let zen = c.acos().to_degrees();
+    let az = (sp * st).atan2(cb * st * cp - sb * ct).to_degrees();
+    (zen, az)
+}
+
+/// Array factor of a uniform vertical array, dB (module docs).
+///
+/// # Formula
+/// `AF = |Σ_{m=0}^{N-1} exp(j m ψ)|² / N`, `ψ = 2π d_V (cos θ' - cos θ_tilt)`, `θ_tilt = 90° +
+/// tilt`; `10 log10 AF`, floored at -30 dB. Peak `10 log10 N` at `θ' = θ_tilt`.
+pub fn vertical_array_factor_db(
+    elements: u32,
+    spacing_wavelengths: f64,
+    zenith_deg: f64,
+    electrical_tilt_deg: f64,
+) -> Db {
+    if elements <= 1 {
+        return Db(0.0);
+    }
+    let psi = 2.0
+        * std::f64::consts::PI
+        * spacing_wavelengths
+        * (zenith_deg.to_radians().cos() - (90.0 + electrical_tilt_deg).to_radians().cos());
+    let (mut re, mut im) = (0.0, 0.0);
+    for m in 0..elements {
+        let (s, c) = (f64::from(m) * psi).sin_cos();
+        re += c;
+        im += s;
+    }
+    let af = (re * re + im * im) / f64::from(elements);
+    Db((10.0 * af.log10()).max(-ELEMENT_MAX_ATTENUATION_DB))
+}
+
+/// Converts a compass bearing (clockwise from north, degrees) to the azimuth used here
+/// (counter-clockwise from east), in [0°, 360°).
+///
+/// # Formula
+/// `φ = (90° - bearing) mod 360°`.
+pub fn compass_bearing_to_azimuth_deg(bearing_deg: f64) -> f64 {
+    (90.0 - bearing_deg).rem_euclid(360.0)
+}
+
+/// One sector antenna of a station.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sector {
+    /// Boresight azimuth, degrees counter-clockwise from +x, in [0, 360).
+    pub azimuth_deg: f64,
+    /// Mechanical downtilt, degrees (positive down), in [-90, 90].
+    pub mech_tilt_deg: f64,
+    /// Electrical downtilt of the vertical array, degrees (positive down), in [-90, 90]; must
+    /// be 0 with a single element.
+    pub elec_tilt_deg: f64,
+    /// Elements of the vertical array, 1..=64 (1: the bare element).
+    pub elements: u32,
+    /// Vertical element spacing, wavelengths, in (0, 2].
+    pub spacing_wavelengths: f64,
+}
+
+impl Sector {
+    /// A validated sector.
+    ///
+    /// # Errors
+    /// [`RadioError::InvalidParameter`] naming the field and its range: azimuth outside
+    /// [0, 360), tilts outside [-90, 90], elements outside 1..=64, spacing outside (0, 2], or an
+    /// electrical tilt with a single element (it would have no effect).
+    pub fn new(
+        azimuth_deg: f64,
+        mech_tilt_deg: f64,
+        elec_tilt_deg: f64,
+        elements: u32,
+        spacing_wavelengths: f64,
+    ) -> Result<Sector, RadioError> {
+        let s = Sector {
+            azimuth_deg,
+            mech_tilt_deg,
+            elec_tilt_deg,
+            elements,
+            spacing_wavelengths,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks the ranges of [`Sector::new`].
+    ///
+    /// # Errors
+    /// As [`Sector::new`].
+    pub fn validate(&self) -> Result<(), RadioError> {
+        let bad = |field: &'static str, value: f64, reason: &'static str| {
+            Err(RadioError::InvalidParameter {
+                field,
+                value,
+                reason,
+            })
+        };
+        if !(self.azimuth_deg >= 0.0 && self.azimuth_deg < 360.0) {
+            return bad(
+                "azimuth_deg",
+                self.azimuth_deg,
+                "must be in [0, 360) degrees",
+            );
+        }
+        if !(-90.0..=90.0).contains(&self.mech_tilt_deg) {
+            return bad(
+                "mech_tilt_deg",
+                self.mech_tilt_deg,
+                "must be in [-90, 90] degrees",
+            );
+        }
+        if !(-90.0..=90.0).contains(&self.elec_tilt_deg) {
+            return bad(
+                "elec_tilt_deg",
+                self.elec_tilt_deg,
+                "must be in [-90, 90] degrees",
+            );
+        }
+        if !(1..=64).contains(&self.elements) {
+            return bad("elements", f64::from(self.elements), "must be in 1..=64");
+        }
+        if !(self.spacing_wavelengths > 0.0 && self.spacing_wavelengths <= 2.0) {
+            return bad(
+                "spacing_wavelengths",
+                self.spacing_wavelengths,
+                "must be in (0, 2] wavelengths",
+            );
+        }
+        if self.elements == 1 && self.elec_tilt_deg != 0.0 {
+            return bad(
+                "elec_tilt_deg",
+                self.elec_tilt_deg,
+                "needs a vertical array (elements >= 2); a single element has no electrical tilt",
+            );
+        }
+        Ok(())
+    }
+
+    /// Three sectors at [`TRI_SECTOR_AZIMUTHS_DEG`] with the same tilts and array.
+    ///
+    /// # Errors
+    /// As [`Sector::new`].
+    pub fn tri_sector(
+        mech_tilt_deg: f64,
+        elec_tilt_deg: f64,
+        elements: u32,
+        spacing_wavelengths: f64,
+    ) -> Result<[Sector; 3], RadioError> {
+        let mk = |az| {
+            Sector::new(
+                az,
+                mech_tilt_deg,
+                elec_tilt_deg,
+                elements,
+                spacing_wavelengths,
+            )
+        };
+        Ok([
+            mk(TRI_SECTOR_AZIMUTHS_DEG[0])?,
+            mk(TRI_SECTOR_AZIMUTHS_DEG[1])?,
+            mk(TRI_SECTOR_AZIMUTHS_DEG[2])?,
+        ])
+    }
+
+    /// Peak gain of the sector, dBi: `8 + 10 log10 N`.
+    pub fn peak_gain_dbi(&self) -> Db {
+        Db(ELEMENT_MAX_GAIN_DBI + 10.0 * f64::from(self.elements).log10())
+    }
+
+    /// Gain towards the global direction `(θ, φ)`, dBi (module docs).
+    pub fn gain_dbi_at(&self, zenith_deg: f64, azimuth_deg: f64) -> Db {
+        let (zl, al) = global_to_local_deg(
+            zenith_deg,
+            azimuth_deg,
+            self.azimuth_deg,
+            self.mech_tilt_deg,
+        );
+        element_gain_dbi(zl, al)
+            + vertical_array_factor_db(
+                self.elements,
+                self.spacing_wavelengths,
+                zl,
+                self.elec_tilt_deg,
+            )
+    }
+
+    /// Gain towards a point at offset `[dx, dy, dz]` (metres, target minus antenna), dBi. The
+    /// direction of a zero offset is undefined; it is taken as the horizon on boresight.
+    pub fn gain_dbi_towards(&self, offset_m: [f64; 3]) -> Db {
+        let [dx, dy, dz] = offset_m;
+        let r = (dx * dx + dy * dy + dz * dz).sqrt();
+        if r == 0.0 {
+            return self.gain_dbi_at(90.0, self.azimuth_deg);
+        }
+        let zen = (dz / r).clamp(-1.0, 1.0).acos().to_degrees();
+        let az = dy.atan2(dx).to_degrees();
+        self.gain_dbi_at(zen, az)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol
+    }
+
+    #[test]
+    fn published_element_values() {
+        // Table 7.3-1: 8 dBi on boresight, -3 dB at half the 65° beamwidth, 30 dB floor.
+        assert_eq!(element_gain_dbi(90.0, 0.0), Db(8.0));
+        assert!(close(element_gain_dbi(90.0, 32.5).0, 5.0, 1e-12));
+        assert!(close(element_gain_dbi(90.0, -32.5).0, 5.0, 1e-12));
+        assert!(close(element_gain_dbi(90.0 + 32.5, 0.0).0, 5.0, 1e-12));
+        assert!(close(element_gain_dbi(90.0, 180.0).0, -22.0, 1e-12));
+        assert!(close(element_gain_dbi(0.0, 0.0).0, 8.0 - 23.005_917, 1e-5));
+        // 12 (90/65)^2 = 23.01 dB at 90° off boresight.
+        assert!(close(
+            element_gain_dbi(90.0, 90.0).0,
+            8.0 - 23.005_917,
+            1e-5
+        ));
+        // Combined cuts are capped at 30 dB together.
+        assert!(close(element_gain_dbi(150.0, 90.0).0, -22.0, 1e-12));
+        assert!(close(element_horizontal_db(360.0 + 32.5).0, -3.0, 1e-12));
+    }
+
+    #[test]
+    fn mechanical_tilt_points_the_beam_down() {
+        // 10° downtilt at bearing 30°: boresight at zenith 100°, azimuth 30°.
+        let (z, a) = global_to_local_deg(100.0, 30.0, 30.0, 10.0);
+        assert!(close(z, 90.0, 1e-9) && close(a, 0.0, 1e-9), "{z} {a}");
+        // The horizon on boresight is then 10° above the local horizon.
+        let (z, _) = global_to_local_deg(90.0, 30.0, 30.0, 10.0);
+        assert!(close(z, 80.0, 1e-9));
+        // Without tilt: a pure azimuth rotation.
+        let (z, a) = global_to_local_deg(70.0, 200.0, 150.0, 0.0);
+        assert!(close(z, 70.0, 1e-9) && close(a, 50.0, 1e-9));
+        let s = Sector::new(30.0, 10.0, 0.0, 1, 0.5).unwrap();
+        // A drone at 100 m above a 25 m station, 300 m away on boresight: elevation 14°,
+        // 24° above the tilted boresight: 12 (24/65)^2 = 1.64 dB down.
+        let el = (75.0f64 / 300.0).atan().to_degrees();
+        let off = [
+            300.0 * 30f64.to_radians().cos(),
+            300.0 * 30f64.to_radians().sin(),
+            75.0,
+        ];
+        let want = 8.0 - 12.0 * ((el + 10.0) / 65.0).powi(2);
+        assert!(close(s.gain_dbi_towards(off).0, want, 1e-9));
+    }
+
+    #[test]
+    fn array_factor_peak_and_tilt() {
+        assert!(close(
+            vertical_array_factor_db(8, 0.5, 90.0, 0.0).0,
+            10.0 * 8f64.log10(),
+            1e-12
+        ));
+        // Steered 6° down: the peak moves to zenith 96°.
+        assert!(close(
+            vertical_array_factor_db(8, 0.5, 96.0, 6.0).0,
+            9.030_9,
+            1e-4
+        ));
+        assert!(vertical_array_factor_db(8, 0.5, 90.0, 6.0).0 < 9.0);
+        // First null of an 8-element 0.5 λ array at cos θ = 1/4 (θ = 75.5°): floored.
+        assert_eq!(
+            vertical_array_factor_db(8, 0.5, 0.25f64.acos().to_degrees(), 0.0),
+            Db(-30.0)
+        );
+        assert_eq!(vertical_array_factor_db(1, 0.5, 30.0, 0.0), Db(0.0));
+        let s = Sector::new(0.0, 0.0, 6.0, 8, 0.5).unwrap();
+        assert!(close(s.peak_gain_dbi().0, 17.030_9, 1e-4));
+        // On the electrical boresight: element 12 (6/65)^2 below 8 dBi, plus the array peak.
+        let want = 8.0 - 12.0 * (6.0f64 / 65.0).powi(2) + 10.0 * 8f64.log10();
+        assert!(close(s.gain_dbi_at(96.0, 0.0).0, want, 1e-9));
+    }
+
+    #[test]
+    fn sector_validation_and_tri_sector() {
+        let t = Sector::tri_sector(10.0, 0.0, 1, 0.5).unwrap();
+        assert_eq!(t.map(|s| s.azimuth_deg), [30.0, 150.0, 270.0]);
+        for (args, field) in [
+            ((360.0, 0.0, 0.0, 1, 0.5), "azimuth_deg"),
+            ((-1.0, 0.0, 0.0, 1, 0.5), "azimuth_deg"),
+            ((0.0, 91.0, 0.0, 1, 0.5), "mech_tilt_deg"),
+            ((0.0, 0.0, -95.0, 8, 0.5), "elec_tilt_deg"),
+            ((0.0, 0.0, 4.0, 1, 0.5), "elec_tilt_deg"),
+            ((0.0, 0.0, 0.0, 0, 0.5), "elements"),
+            ((0.0, 0.0, 0.0, 8, 0.0), "spacing_wavelengths"),
+            ((f64::NAN, 0.0, 0.0, 1, 0.5), "azimuth_deg"),
+        ] {
+            let (a, m, e, n, d) = args;
+            let err = Sector::new(a, m, e, n, d).unwrap_err().to_string();
+            assert!(err.contains(field), "{err}");
+        }
+        let e = Sector::new(400.0, 0.0, 0.0, 1, 0.5)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[0, 360)"), "{e}");
+        assert!(close(compass_bearing_to_azimuth_deg(0.0), 90.0, 1e-12));
+        assert!(close(compass_bearing_to_azimuth_deg(90.0), 0.0, 1e-12));
+        assert!(close(compass_bearing_to_azimuth_deg(180.0), 270.0, 1e-12));
+    }
+}
