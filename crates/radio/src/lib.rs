@@ -11,6 +11,7 @@
 //! are [`RadioError`]s naming the field.
 
 pub mod antenna;
+pub mod budget;
 pub mod error;
 pub mod link;
 pub mod propagation;
@@ -21,6 +22,10 @@ pub mod units;
 pub mod validity;
 
 pub use antenna::{Sector, TRI_SECTOR_AZIMUTHS_DEG};
+pub use budget::{
+    combine_loss, downlink_sinr, noise_plus_interference_dbm, received_power_dbm,
+    thermal_noise_dbm, uplink_sinr, LinkDirection, Load,
+};
 pub use error::RadioError;
 pub use link::{
     ber_gray, binomial_cdf, bpsk_ser, coded_bits, default_amc_table, es_n0, evaluate_link,
