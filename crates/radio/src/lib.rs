@@ -14,6 +14,7 @@ pub mod antenna;
 pub mod budget;
 pub mod error;
 pub mod link;
+pub mod lte;
 pub mod propagation;
 pub mod shadowing;
 pub mod tr36777;
@@ -32,6 +33,10 @@ pub use link::{
     expected_delivered_frames, frame_success, move_loss, mqam_ser, n_max, nist_ber,
     nist_frame_success, nist_pe, paper_frame_success, select_mcs, validate_amc_table,
     validate_amc_table_for_decoder, Decoder, LinkOutcome, LinkParams, Mcs, Modulation,
+};
+pub use lte::{
+    cqi_amc_table, evaluate_lte_link, lte_breakpoints_db, validate_amc_table_for_lte, CqiEntry,
+    LteOutcome, CQI_TABLE,
 };
 pub use propagation::{
     crossover_distance_m, free_space_path_loss_db, fresnel_switch_distance_m, friis_gain,

@@ -1,0 +1,317 @@
+//! LTE link adaptation: the 4-bit CQI table of 3GPP TS 36.213 (Table 7.2.3-1) as an AMC table,
+//! with SINR thresholds and a block-error model for its codes.
+//!
+//! # Sources
+//! - Modulation, code rate × 1024 and efficiency of CQI 1-15: TS 36.213 Table 7.2.3-1.
+//! - SINR threshold of each CQI: the SINR at which its transport block error rate is 10 % at
+//!   the first transmission in AWGN, from the Vienna LTE-A Downlink Link Level Simulator
+//!   (TU Wien; `LTE_load_parameters.m`, `CQI_mapping.table`, "BLER 0.1 at first transmission";
+//!   simulator described in C. Mehlführer, M. Wrulich, J. C. Ikuno, D. Bosanska, M. Rupp,
+//!   "Simulating the Long Term Evolution Physical Layer", EUSIPCO 2009): -6.934, -5.147, -3.18,
+//!   -1.254, 0.761, 2.70, 4.697, 6.528, 8.576, 10.37, 12.3, 14.18, 15.89, 17.82, 19.83 dB.
+//!   LTE's link adaptation picks the highest CQI whose BLER is at most 10 %, so these are the
+//!   AMC thresholds.
+//! - Block-error curve: `BLER(γ) = Q((γ - b) / c)` (γ in dB, `Q` the Gaussian tail), the
+//!   erfc form of AWGN BLER curves used by link abstractions (e.g. Mezzavilla et al., "A
+//!   lightweight and accurate link abstraction model for the simulation of LTE networks in
+//!   ns-3", MSWiM 2012, which fits `½ erfc((x - b)/(√2 c))`). Its two parameters per CQI come
+//!   from two points of the same Vienna simulator: `BLER = 0.1` at the threshold above, and
+//!   the simulator's "max throughput AWGN" switching SINRs (same file, -7, -5.661, -3.595,
+//!   -1.572, 0.537, 2.545, 4.593, 6.408, 8.479, 10.34, 12.22, 14.13, 15.85, 17.79, 19.86 dB),
+//!   where CQI k and CQI k-1 carry the same throughput, `(1 - BLER_k) η_k = η_{k-1}` (with
+//!   `BLER_{k-1} ≈ 0` there): `c_k = (s_k - γ_k) / (Q⁻¹(1 - η_{k-1}/η_k) - Q⁻¹(0.1))`,
+//!   `b_k = γ_k - Q⁻¹(0.1) c_k`. CQI 1 has no lower neighbour and takes CQI 2's width. The
+//!   widths (0.21-0.57 dB) are those of long turbo-coded blocks in AWGN: the curves are steep,
+//!   and the 0.01 dB rounding of the published SINRs makes them uncertain by about ±0.1 dB.
+//!
+//! A message is taken to fit one transport block, so its loss is the BLER (no HARQ).
+
+use crate::error::RadioError;
+use crate::link::{select_mcs, Mcs, Modulation};
+use crate::units::Db;
+use statrs::function::erf::erfc;
+
+/// `Q⁻¹(0.1)`: the standard normal quantile with 10 % above it.
+const Z_10_PERCENT: f64 = 1.281_551_565_544_600_4;
+
+/// One row of the CQI table with its block-error curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CqiEntry {
+    /// CQI index, 1-15.
+    pub cqi: u8,
+    /// Modulation.
+    pub modulation: Modulation,
+    /// Code rate × 1024 (TS 36.213 Table 7.2.3-1).
+    pub code_rate_x1024: u16,
+    /// Efficiency, information bits per resource element (TS 36.213 Table 7.2.3-1).
+    pub efficiency: f64,
+    /// SINR at 10 % BLER, AWGN, first transmission, dB (Vienna LTE simulator).
+    pub sinr_10pct_db: f64,
+    /// Vienna "max throughput AWGN" switching SINR from CQI k-1 to k, dB.
+    pub max_throughput_switch_db: f64,
+    /// Width `c` of the BLER curve, dB (module docs).
+    pub width_db: f64,
+}
+
+impl CqiEntry {
+    /// Code rate `k/n`.
+    pub fn code_rate(&self) -> f64 {
+        f64::from(self.code_rate_x1024) / 1024.0
+    }
+
+    /// Centre `b` of the BLER curve (50 % BLER), dB: `b = γ_10% - Q⁻¹(0.1) c`.
+    pub fn center_db(&self) -> f64 {
+        self.sinr_10pct_db - Z_10_PERCENT * self.width_db
+    }
+
+    /// Block error rate at `sinr`.
+    ///
+    /// # Formula
+    /// `BLER = ½ erfc((γ - b) / (√2 c))`, `γ` the SINR in dB; 0.1 at [`Self::sinr_10pct_db`].
+    pub fn bler(&self, sinr: Db) -> f64 {
+        0.5 * erfc((sinr.0 - self.center_db()) / (std::f64::consts::SQRT_2 * self.width_db))
+    }
+}
+
+macro_rules! cqi {
+    ($i:expr, $m:ident, $r:expr, $e:expr, $s:expr, $t:expr, $w:expr) => {
+        CqiEntry {
+            cqi: $i,
+            modulation: Modulation::$m,
+            code_rate_x1024: $r,
+            efficiency: $e,
+            sinr_10pct_db: $s,
+            max_throughput_switch_db: $t,
+            width_db: $w,
+        }
+    };
+}
+
+/// TS 36.213 Table 7.2.3-1 (CQI 1-15) with the Vienna SINRs and the derived curve widths
+/// (module docs; the widths are recomputed from the other columns in the tests).
+pub const CQI_TABLE: [CqiEntry; 15] = [
+    cqi!(1, Qpsk, 78, 0.1523, -6.934, -7.0, 0.573),
+    cqi!(2, Qpsk, 120, 0.2344, -5.147, -5.661, 0.573),
+    cqi!(3, Qpsk, 193, 0.3770, -3.18, -3.595, 0.427),
+    cqi!(4, Qpsk, 308, 0.6016, -1.254, -1.572, 0.332),
+    cqi!(5, Qpsk, 449, 0.8770, 0.761, 0.537, 0.281),
+    cqi!(6, Qpsk, 602, 1.1758, 2.70, 2.545, 0.250),
+    cqi!(7, Qam16, 378, 1.4766, 4.697, 4.593, 0.229),
+    cqi!(8, Qam16, 490, 1.9141, 6.528, 6.408, 0.223),
+    cqi!(9, Qam16, 616, 2.4063, 8.576, 8.479, 0.213),
+    cqi!(10, Qam64, 466, 2.7305, 10.37, 10.34, 0.299),
+    cqi!(11, Qam64, 567, 3.3223, 12.3, 12.22, 0.223),
+    cqi!(12, Qam64, 666, 3.9023, 14.18, 14.13, 0.209),
+    cqi!(13, Qam64, 772, 4.5234, 15.89, 15.85, 0.212),
+    cqi!(14, Qam64, 873, 5.1152, 17.82, 17.79, 0.354),
+    cqi!(15, Qam64, 948, 5.5547, 19.83, 19.86, 0.232),
+];
+
+/// Number of resource blocks of an LTE channel (TS 36.101 Table 5.6-1): 1.4, 3, 5, 10, 15,
+/// 20 MHz → 6, 15, 25, 50, 75, 100.
+///
+/// # Errors
+/// [`RadioError::InvalidParameter`] naming `bandwidth_hz` for any other bandwidth.
+pub fn lte_resource_blocks(bandwidth_hz: f64) -> Result<u32, RadioError> {
+    const BW: [(f64, u32); 6] = [
+        (1.4e6, 6),
+        (3e6, 15),
+        (5e6, 25),
+        (10e6, 50),
+        (15e6, 75),
+        (20e6, 100),
+    ];
+    BW.iter()
+        .find(|(b, _)| (bandwidth_hz - b).abs() < 1.0)
+        .map(|&(_, n)| n)
+        .ok_or(RadioError::InvalidParameter {
+            field: "bandwidth_hz",
+            value: bandwidth_hz,
+            reason: "LTE channels are 1.4, 3, 5, 10, 15 or 20 MHz",
+        })
+}
+
+/// The CQI table as an AMC table for [`select_mcs`] and [`crate::validate_amc_table`]:
+/// entries `"CQI1"`..`"CQI15"`, thresholds at 10 % BLER.
+///
+/// # Formula
+/// `rate_mbps = η · N_RB · 12 · 14 · 1000 / 1e6`: the efficiency times the resource elements per
+/// second (12 subcarriers × 14 OFDM symbols per ms per resource block, normal cyclic prefix),
+/// before reference-signal and control overhead. 10 MHz: 1.28 to 46.66 Mb/s.
+///
+/// # Errors
+/// As [`lte_resource_blocks`].
+pub fn cqi_amc_table(bandwidth_hz: f64) -> Result<Vec<Mcs>, RadioError> {
+    let n_rb = f64::from(lte_resource_blocks(bandwidth_hz)?);
+    Ok(CQI_TABLE
+        .iter()
+        .map(|e| Mcs {
+            name: format!("CQI{}", e.cqi),
+            modulation: e.modulation,
+            code_rate: e.code_rate(),
+            rate_mbps: e.efficiency * n_rb * 12.0 * 14.0 * 1000.0 / 1e6,
+            min_sinr_db: e.sinr_10pct_db,
+        })
+        .collect())
+}
+
+/// The CQI code of an AMC entry: the row of [`CQI_TABLE`] with its modulation and code rate
+/// (`code_rate × 1024` within 1e-6 of the table's integer).
+pub fn cqi_of(mcs: &Mcs) -> Option<&'static CqiEntry> {
+    CQI_TABLE.iter().find(|e| {
+        e.modulation == mcs.modulation
+            && (mcs.code_rate * 1024.0 - f64::from(e.code_rate_x1024)).abs() < 1e-6
+    })
+}
+
+/// [`crate::validate_amc_table`], plus: every entry must be a CQI code, so that the BLER model
+/// knows it.
+///
+/// # Errors
+/// As [`crate::validate_amc_table`]; [`RadioError::InvalidMcsField`] on `code_rate` for an
+/// entry that matches no row of TS 36.213 Table 7.2.3-1.
+pub fn validate_amc_table_for_lte(table: &[Mcs]) -> Result<(), RadioError> {
+    crate::link::validate_amc_table(table)?;
+    for (index, m) in table.iter().enumerate() {
+        if cqi_of(m).is_none() {
+            return Err(RadioError::InvalidMcsField {
+                index,
+                name: m.name.clone(),
+                field: "code_rate",
+                value: m.code_rate,
+                reason: "the LTE model knows only the CQI codes of TS 36.213 Table 7.2.3-1",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The outcome of the LTE link model at one SINR.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LteOutcome {
+    /// Index of the selected entry in the table, `None` below every threshold.
+    pub mcs: Option<usize>,
+    /// Its CQI, `None` without selection (or for an entry that is no CQI code).
+    pub cqi: Option<u8>,
+    /// Block error rate (1 without selection).
+    pub bler: f64,
+    /// Loss probability of a message: the BLER.
+    pub p_loss: f64,
+}
+
+/// LTE link adaptation and block errors at `sinr`: the entry with the highest threshold met
+/// ([`select_mcs`]), then its BLER ([`CqiEntry::bler`]). Below every threshold, or for an entry
+/// that is no CQI code (refused by [`validate_amc_table_for_lte`]), the loss is 1.
+pub fn evaluate_lte_link(sinr: Db, table: &[Mcs]) -> LteOutcome {
+    let none = LteOutcome {
+        mcs: None,
+        cqi: None,
+        bler: 1.0,
+        p_loss: 1.0,
+    };
+    let Some(i) = select_mcs(table, sinr) else {
+        return none;
+    };
+    let Some(e) = cqi_of(&table[i]) else {
+        return LteOutcome {
+            mcs: Some(i),
+            ..none
+        };
+    };
+    let bler = e.bler(sinr);
+    LteOutcome {
+        mcs: Some(i),
+        cqi: Some(e.cqi),
+        bler,
+        p_loss: bler,
+    }
+}
+
+/// SINRs where [`evaluate_lte_link`]'s loss is not smooth, for
+/// [`crate::shadowing::expected_loss_piecewise`]: every threshold of `table`, and for each its
+/// curve's steep fall just above (threshold + 1, 2 and 4 curve widths).
+pub fn lte_breakpoints_db(table: &[Mcs]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(table.len() * 4);
+    for m in table {
+        out.push(m.min_sinr_db);
+        if let Some(e) = cqi_of(m) {
+            for k in [1.0, 2.0, 4.0] {
+                out.push(m.min_sinr_db + k * e.width_db);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use statrs::distribution::{ContinuousCDF, Normal};
+
+    #[test]
+    fn table_matches_ts_36_213() {
+        // Efficiency = bits per symbol × code rate, to the table's 4 decimals.
+        for e in &CQI_TABLE {
+            let eff = f64::from(e.modulation.bits_per_symbol()) * e.code_rate();
+            assert!((eff - e.efficiency).abs() < 6e-5, "CQI {}: {eff}", e.cqi);
+        }
+        assert_eq!(CQI_TABLE[0].code_rate_x1024, 78);
+        assert_eq!(CQI_TABLE[14].code_rate_x1024, 948);
+        assert_eq!(CQI_TABLE[6].modulation, Modulation::Qam16);
+        assert_eq!(CQI_TABLE[9].modulation, Modulation::Qam64);
+    }
+
+    #[test]
+    fn widths_follow_from_the_two_vienna_tables() {
+        let n = Normal::standard();
+        for k in 1..15 {
+            let (lo, e) = (&CQI_TABLE[k - 1], &CQI_TABLE[k]);
+            let target = 1.0 - lo.efficiency / e.efficiency;
+            let z = n.inverse_cdf(1.0 - target);
+            let c = (e.max_throughput_switch_db - e.sinr_10pct_db) / (z - Z_10_PERCENT);
+            assert!((c - e.width_db).abs() < 6e-4, "CQI {}: {c}", e.cqi);
+            // The curve goes through both points.
+            assert!((e.bler(Db(e.sinr_10pct_db)) - 0.1).abs() < 1e-10);
+            assert!((e.bler(Db(e.max_throughput_switch_db)) - target).abs() < 5e-3);
+        }
+        assert_eq!(CQI_TABLE[0].width_db, CQI_TABLE[1].width_db);
+        assert!((n.inverse_cdf(0.9) - Z_10_PERCENT).abs() < 1e-9);
+    }
+
+    #[test]
+    fn amc_preset_and_link() {
+        let t = cqi_amc_table(10e6).unwrap();
+        assert_eq!(t.len(), 15);
+        validate_amc_table_for_lte(&t).unwrap();
+        crate::link::validate_amc_table(&t).unwrap();
+        assert_eq!(t[0].name, "CQI1");
+        assert!((t[14].rate_mbps - 5.5547 * 8.4).abs() < 1e-9);
+        assert!(cqi_amc_table(7e6)
+            .unwrap_err()
+            .to_string()
+            .contains("bandwidth_hz"));
+        let o = evaluate_lte_link(Db(-8.0), &t);
+        assert_eq!((o.mcs, o.p_loss), (None, 1.0));
+        let o = evaluate_lte_link(Db(10.37), &t);
+        assert_eq!(o.cqi, Some(10));
+        assert!((o.bler - 0.1).abs() < 1e-10);
+        let o = evaluate_lte_link(Db(11.0), &t);
+        assert_eq!(o.cqi, Some(10));
+        assert!(o.bler < 1e-3, "{}", o.bler);
+        let o = evaluate_lte_link(Db(30.0), &t);
+        assert_eq!(o.cqi, Some(15));
+        assert!(o.p_loss < 1e-12);
+        // Selection never exceeds 10 % BLER.
+        for k in 0..300 {
+            let s = -7.0 + 0.1 * k as f64;
+            let o = evaluate_lte_link(Db(s), &t);
+            assert!(o.p_loss <= 0.1 + 1e-10 || o.mcs.is_none(), "{s}: {o:?}");
+        }
+        let mut bad = t.clone();
+        bad[3].code_rate = 0.5;
+        let e = validate_amc_table_for_lte(&bad).unwrap_err().to_string();
+        assert!(e.contains("entry 3") && e.contains("code_rate"), "{e}");
+        assert_eq!(lte_resource_blocks(1.4e6).unwrap(), 6);
+        assert_eq!(lte_breakpoints_db(&t).len(), 60);
+    }
+}
