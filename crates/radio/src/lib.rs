@@ -40,7 +40,8 @@ pub use lte::{
 };
 pub use propagation::{
     crossover_distance_m, free_space_path_loss_db, fresnel_switch_distance_m, friis_gain,
-    hexagon_area_m2, hexagon_vertices, two_ray_gain, Propagation, PropagationRule,
+    hexagon_area_m2, hexagon_vertices, two_ray_gain, two_ray_switch_distance_m, Propagation,
+    PropagationRule,
 };
 pub use shadowing::{
     expect_normal_piecewise, expected_loss, expected_loss_both, expected_loss_piecewise,

@@ -91,6 +91,29 @@ pub fn fresnel_switch_distance_m(ht_m: f64, hr_m: f64, wavelength_m: f64) -> f64
     4.0 * h * h / wavelength_m
 }
 
+/// Ground distance where `rule` switches from Friis to two-ray, metres, for a UAV at height
+/// `z_uav_m` and a station at `z_bs_m`; `None` for the rules that never switch
+/// ([`PropagationRule::FreeSpace`], [`PropagationRule::TwoRay`]).
+///
+/// # Formula
+/// Crossover: [`crossover_distance_m`] `= 4π z_uav z_bs / λ`; Fresnel:
+/// [`fresnel_switch_distance_m`] `= 4 min(z_uav, z_bs)² / λ`. Each branch of every rule decreases
+/// with the ground distance, so over a range of distances the gain's extremes lie at the ends
+/// and on either side of this switch (what a coverage bound needs). For 10 m and 8 m at
+/// 2.4 GHz: 8048.04 m (crossover), 2049.42 m (Fresnel).
+pub fn two_ray_switch_distance_m(
+    rule: PropagationRule,
+    z_uav_m: f64,
+    z_bs_m: f64,
+    wavelength_m: f64,
+) -> Option<f64> {
+    match rule {
+        PropagationRule::Crossover => Some(crossover_distance_m(z_uav_m, z_bs_m, wavelength_m)),
+        PropagationRule::Fresnel => Some(fresnel_switch_distance_m(z_uav_m, z_bs_m, wavelength_m)),
+        PropagationRule::FreeSpace | PropagationRule::TwoRay => None,
+    }
+}
+
 /// Which propagation model applies at a given ground distance `d*`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -391,6 +414,11 @@ impl Propagation {
             });
         }
         Ok(())
+    }
+
+    /// [`two_ray_switch_distance_m`] for this model's rule and wavelength.
+    pub fn two_ray_switch_m(&self, z_uav_m: f64, z_bs_m: f64) -> Option<f64> {
+        two_ray_switch_distance_m(self.rule, z_uav_m, z_bs_m, self.wavelength_m)
     }
 
     /// Ground distance where this rule switches from Friis to two-ray, metres, for a UAV at
@@ -813,6 +841,27 @@ mod tests {
         assert!((gl * 2.0 / near - 1.0).abs() < 1e-12);
         // Cap at 1: right on top of the station with no height difference.
         assert_eq!(p.gain([0.0, 0.0, 8.0], [0.0, 0.0, 8.0]), 1.0);
+    }
+
+    #[test]
+    fn two_ray_switch_distances() {
+        let lambda = wavelength_m(2.4e9);
+        let c = two_ray_switch_distance_m(PropagationRule::Crossover, 10.0, 8.0, lambda).unwrap();
+        assert!((c - 8048.04).abs() < 0.01, "{c}");
+        let f = two_ray_switch_distance_m(PropagationRule::Fresnel, 10.0, 8.0, lambda).unwrap();
+        assert!((f - 2049.42).abs() < 0.01, "{f}");
+        assert_eq!(
+            two_ray_switch_distance_m(PropagationRule::FreeSpace, 10.0, 8.0, lambda),
+            None
+        );
+        assert_eq!(
+            two_ray_switch_distance_m(PropagationRule::TwoRay, 10.0, 8.0, lambda),
+            None
+        );
+        let p = Propagation::default();
+        assert_eq!(p.two_ray_switch_m(10.0, 8.0), Some(c));
+        // Agrees with the hexagon profile's switch for the switching rules.
+        assert_eq!(p.switch_distance_m(10.0, 8.0), c);
     }
 
     #[test]
