@@ -7,8 +7,20 @@
 //! - [`link`]: AMC (802.11n MCS0-7), Es/N0, BER (eq. 10-11), frame success (eq. 12 or the ns-3
 //!   NIST model), `N_max` (eq. 15) and move loss (eq. 16).
 //!
+//! Cellular models (3GPP), beside the paper's:
+//! - [`tr36777`]: the aerial channels RMa-AV, UMa-AV, UMi-AV of TR 36.777 Annex B (LoS
+//!   probability, LoS / NLoS path loss, shadow-fading σ), [`AerialChannel`]; over
+//! - [`tr38901`]: the terrestrial TR 38.901 formulas the annex uses for low UAVs.
+//! - [`validity`]: validity ranges, refused or clamped ([`RangePolicy`]).
+//! - [`shadowing`]: the expected frame loss over the LoS state and log-normal shadowing.
+//! - [`antenna`]: the TR 38.901 sector element, downtilt, vertical array, [`Sector`].
+//! - [`budget`]: kTB noise, downlink / uplink SINR, [`LinkDirection`].
+//! - [`lte`]: the TS 36.213 CQI table as an AMC preset with a BLER model.
+//!
 //! Everything is a pure function: no I/O, no printing, no global state. Configuration errors
 //! are [`RadioError`]s naming the field.
+
+#![deny(missing_docs)]
 
 pub mod antenna;
 pub mod budget;
@@ -45,7 +57,7 @@ pub use propagation::{
 };
 pub use shadowing::{
     expect_normal_piecewise, expected_loss, expected_loss_both, expected_loss_piecewise,
-    GaussHermite, ShadowedSinr, SinrMixture, DEFAULT_GAUSS_HERMITE_ORDER,
+    ExpectedLossTable, GaussHermite, ShadowedSinr, SinrMixture, DEFAULT_GAUSS_HERMITE_ORDER,
 };
 pub use tr36777::{AerialChannel, AerialScenario, HeightBand, LargeScale};
 pub use tr38901::PathLoss;

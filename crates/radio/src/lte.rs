@@ -229,15 +229,13 @@ pub fn evaluate_lte_link(sinr: Db, table: &[Mcs]) -> LteOutcome {
 
 /// SINRs where [`evaluate_lte_link`]'s loss is not smooth, for
 /// [`crate::shadowing::expected_loss_piecewise`]: every threshold of `table`, and for each its
-/// curve's steep fall just above (threshold + 1, 2 and 4 curve widths).
+/// curve's steep fall just above (threshold + 2 curve widths, where its BLER is below 1e-3).
 pub fn lte_breakpoints_db(table: &[Mcs]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(table.len() * 4);
+    let mut out = Vec::with_capacity(table.len() * 2);
     for m in table {
         out.push(m.min_sinr_db);
         if let Some(e) = cqi_of(m) {
-            for k in [1.0, 2.0, 4.0] {
-                out.push(m.min_sinr_db + k * e.width_db);
-            }
+            out.push(m.min_sinr_db + 2.0 * e.width_db);
         }
     }
     out
@@ -312,6 +310,6 @@ mod tests {
         let e = validate_amc_table_for_lte(&bad).unwrap_err().to_string();
         assert!(e.contains("entry 3") && e.contains("code_rate"), "{e}");
         assert_eq!(lte_resource_blocks(1.4e6).unwrap(), 6);
-        assert_eq!(lte_breakpoints_db(&t).len(), 60);
+        assert_eq!(lte_breakpoints_db(&t).len(), 30);
     }
 }

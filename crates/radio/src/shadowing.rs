@@ -140,6 +140,13 @@ const GL6: [(f64, f64); 6] = [
     (0.932_469_514_203_152, 0.171_324_492_379_170_35),
 ];
 
+/// Gauss-Legendre 3-point nodes and weights on [-1, 1], for short pieces.
+const GL3: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 0.555_555_555_555_555_6),
+    (0.0, 0.888_888_888_888_889),
+    (0.774_596_669_241_483_4, 0.555_555_555_555_555_6),
+];
+
 /// Half-width of the domain of [`expect_normal_piecewise`], in standard deviations (the
 /// normal mass outside ±6σ is 2.0e-9, the bound of the truncation error for a loss in [0, 1]).
 pub const PIECEWISE_HALF_WIDTH_SIGMAS: f64 = 6.0;
@@ -150,8 +157,9 @@ pub const PIECEWISE_HALF_WIDTH_SIGMAS: f64 = 6.0;
 /// # Formula
 /// `∫ f(s) φ((s - μ)/σ)/σ ds` over `[μ - 6σ, μ + 6σ]`, split at every breakpoint inside, each
 /// piece cut into panels of at most σ/2 and integrated by 6-point Gauss-Legendre (12 points
-/// per σ; 144 evaluations plus 6 per breakpoint inside). `f(μ)` when `σ = 0`. Unlike
-/// [`GaussHermite::expect_normal`] it converges on step functions whose steps are given.
+/// per σ; 144 evaluations plus up to 6 per breakpoint inside), pieces shorter than σ/4 by
+/// 3-point Gauss-Legendre. `f(μ)` when `σ = 0`. Unlike [`GaussHermite::expect_normal`] it
+/// converges on step functions whose steps are given.
 pub fn expect_normal_piecewise<F: Fn(f64) -> f64>(
     mean: f64,
     sigma: f64,
@@ -178,9 +186,10 @@ pub fn expect_normal_piecewise<F: Fn(f64) -> f64>(
         }
         let panels = ((b - a) / max_panel).ceil().max(1.0) as usize;
         let h = (b - a) / panels as f64;
+        let rule: &[(f64, f64)] = if b - a <= 0.25 * sigma { &GL3 } else { &GL6 };
         for k in 0..panels {
             let mid = a + (k as f64 + 0.5) * h;
-            for (x, wt) in GL6.iter() {
+            for (x, wt) in rule.iter() {
                 let s = mid + 0.5 * h * x;
                 let z = (s - mean) / sigma;
                 sum += wt * 0.5 * h * f(s) * (-0.5 * z * z).exp();
@@ -205,6 +214,82 @@ pub fn expected_loss_piecewise<F: Fn(Db) -> f64>(
         e += (1.0 - mix.p_los) * term(n);
     }
     e
+}
+
+/// [`expect_normal_piecewise`] of a fixed loss chain and σ, tabulated over the mean SINR and
+/// linearly interpolated: for a map, where σ is fixed per altitude and state and only the mean
+/// SINR varies from cell to cell.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExpectedLossTable {
+    first_db: f64,
+    step_db: f64,
+    values: Vec<f64>,
+}
+
+impl ExpectedLossTable {
+    /// Tabulates `E[loss(μ + X)]`, `X ~ N(0, σ²)`, for `μ` from `min_db` to `max_db` in steps
+    /// of `step_db` (breakpoints as in [`expect_normal_piecewise`]).
+    ///
+    /// # Errors
+    /// [`RadioError::InvalidParameter`] naming `sigma_db` (finite, ≥ 0), `step_db` (finite,
+    /// > 0) or `max_db` (finite, > `min_db`, at most 100 000 steps).
+    pub fn new<F: Fn(Db) -> f64>(
+        sigma: Db,
+        min_db: f64,
+        max_db: f64,
+        step_db: f64,
+        breaks_db: &[f64],
+        loss: F,
+    ) -> Result<ExpectedLossTable, RadioError> {
+        let bad = |field, value, reason| {
+            Err(RadioError::InvalidParameter {
+                field,
+                value,
+                reason,
+            })
+        };
+        if !(sigma.0.is_finite() && sigma.0 >= 0.0) {
+            return bad("sigma_db", sigma.0, "must be finite and >= 0");
+        }
+        if !(step_db.is_finite() && step_db > 0.0) {
+            return bad("step_db", step_db, "must be finite and > 0");
+        }
+        let steps = ((max_db - min_db) / step_db).ceil();
+        if !(min_db.is_finite() && max_db.is_finite() && (1.0..=1e5).contains(&steps)) {
+            return bad(
+                "max_db",
+                max_db,
+                "must be finite, above min_db, within 100000 steps",
+            );
+        }
+        let values = (0..=steps as usize)
+            .map(|k| {
+                let mu = min_db + k as f64 * step_db;
+                expect_normal_piecewise(mu, sigma.0, breaks_db, |s| loss(Db(s)))
+            })
+            .collect();
+        Ok(ExpectedLossTable {
+            first_db: min_db,
+            step_db,
+            values,
+        })
+    }
+
+    /// The expected loss at mean SINR `mean`: linear interpolation, the end values outside the
+    /// tabulated range (choose it wide enough that they are the limits 1 and 0).
+    pub fn get(&self, mean: Db) -> f64 {
+        let x = (mean.0 - self.first_db) / self.step_db;
+        let last = self.values.len() - 1;
+        if x.is_nan() || x <= 0.0 {
+            return self.values[0];
+        }
+        if x >= last as f64 {
+            return self.values[last];
+        }
+        let i = x.floor() as usize;
+        let t = x - i as f64;
+        self.values[i] * (1.0 - t) + self.values[i + 1] * t
+    }
 }
 
 /// The SINR of one LoS state at its median path loss, with the state's shadow-fading σ.
@@ -384,6 +469,32 @@ mod tests {
         // failure mode); piecewise 2.0e-5.
         assert!(gh > 0.05 && gh < 0.11, "gauss-hermite worst {gh}");
         assert!(pw < 5e-5, "piecewise worst {pw}");
+    }
+
+    #[test]
+    fn tabulated_expected_loss_interpolates() {
+        let table = default_amc_table();
+        let params = LinkParams::default();
+        let loss = |s: Db| evaluate_link(s, &table, &params).p_loss;
+        let breaks: Vec<f64> = table.iter().map(|m| m.min_sinr_db).collect();
+        let t = ExpectedLossTable::new(Db(4.0), -20.0, 50.0, 0.05, &breaks, loss).unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 0..200 {
+            let mu = -5.0 + 0.173 * k as f64;
+            let direct = expect_normal_piecewise(mu, 4.0, &breaks, |s| loss(Db(s)));
+            worst = worst.max((t.get(Db(mu)) - direct).abs());
+        }
+        // Interpolation error at 0.05 dB steps and σ = 4 dB: measured 4.7e-6.
+        assert!(worst < 1e-4, "worst {worst}");
+        // The ±6σ truncation leaves out 2e-9 of the mass.
+        assert!(
+            (t.get(Db(-100.0)) - 1.0).abs() < 1e-8,
+            "{}",
+            t.get(Db(-100.0))
+        );
+        assert!(t.get(Db(100.0)) < 1e-9, "{}", t.get(Db(100.0)));
+        assert!(ExpectedLossTable::new(Db(4.0), 0.0, 0.0, 0.05, &breaks, loss).is_err());
+        assert!(ExpectedLossTable::new(Db(-1.0), 0.0, 1.0, 0.05, &breaks, loss).is_err());
     }
 
     #[test]

@@ -234,7 +234,7 @@ fn lte_expected_loss_matches_brute_force() {
             worst = worst.max((a - brute(mu, sigma)).abs());
         }
     }
-    // Measured: 8.1e-6; the bound is 1e-4 in absolute loss probability.
+    // Measured: 1.1e-5; the bound is 1e-4 in absolute loss probability.
     assert!(worst < 1e-4, "worst {worst}");
     // At high SINR the BLER vanishes, at low SINR nothing is decoded.
     assert!(loss(40.0) < 1e-12 && loss(-20.0) == 1.0);
