@@ -42,6 +42,8 @@ pub enum Command {
     Coverage(CoverageArgs),
     /// Plan the fastest path that meets delta, beside the shortest path.
     Plan(PlanArgs),
+    /// The whole link budget at one point: every station (sector), the serving one, SINR, MCS, loss.
+    Probe(ProbeArgs),
     /// Write the planning instance (JSON) and ILP models (CPLEX LP format).
     Export(ExportArgs),
     /// Run the experiments of Section 4 (Fig. 5 and 6): station counts x deltas x runs.
@@ -75,6 +77,9 @@ impl ScenarioInput {
         match (&self.scenario, self.preset) {
             (Some(path), _) => RawScenario::from_toml(&read_text(path)?)
                 .map_err(|e| bad(format!("{}: {e}", path.display()))),
+            (None, Some(preset)) if !preset.has_random_layout() && self.bs.is_some() => Err(bad(
+                format!("--bs: the {preset} preset has a fixed layout of stations"),
+            )),
             (None, Some(preset)) => Ok(RawScenario::preset(
                 preset,
                 self.bs.unwrap_or(DEFAULT_STATION_COUNT),
@@ -150,6 +155,24 @@ pub struct CoverageArgs {
     /// What the map shows.
     #[arg(long, value_enum, default_value = "sinr")]
     pub map_value: MapValue,
+    /// Fly at this altitude instead of the scenario's, m.
+    #[arg(long, value_name = "Z")]
+    pub altitude: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct ProbeArgs {
+    #[command(flatten)]
+    pub input: ScenarioInput,
+    /// The point: X,Y in metres on the area's plane, or X,Y,Z with the altitude.
+    #[arg(long, value_name = "X,Y[,Z]", allow_hyphen_values = true)]
+    pub at: String,
+    /// Fly at this altitude instead of the scenario's, m (or give it as the third value of --at).
+    #[arg(long, value_name = "Z")]
+    pub altitude: Option<f64>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Default time budget of `plan`: a minute.
@@ -264,6 +287,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Scenario(a) => scenario_cmd(&a),
         Command::Coverage(a) => coverage(&a),
         Command::Plan(a) => plan(&a),
+        Command::Probe(a) => probe(&a),
         Command::Export(a) => export(&a),
         Command::Sweep(a) => sweep::sweep(&a),
         Command::Merge(a) => sweep::merge(&a),
@@ -316,7 +340,11 @@ fn coverage(a: &CoverageArgs) -> Result<()> {
         )));
     }
     let map_format = a.map.as_deref().map(maps::format_of).transpose()?;
-    let prepared = Prepared::new(a.input.load()?);
+    let mut scenario = a.input.load()?;
+    if let Some(z) = a.altitude {
+        scenario = scenario.with_altitude(z).map_err(bad)?;
+    }
+    let prepared = Prepared::new(scenario);
     let text = if ext == "json" {
         formats::coverage_json(prepared.coverage())
     } else {
@@ -498,6 +526,41 @@ fn print_plan_summary(plan: &Plan, simulated: bool, simulation: Option<&Simulati
         "  solved in {:.1} ms ({} labels, {} iterations)",
         stats.solve_ms, stats.labels, stats.iterations
     );
+}
+
+fn probe(a: &ProbeArgs) -> Result<()> {
+    let values: Vec<f64> =
+        a.at.split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| bad(format!("--at {}: give X,Y or X,Y,Z in metres", a.at)))?;
+    let (x, y, z) = match values.as_slice() {
+        [x, y] => (*x, *y, a.altitude),
+        [x, y, z] if a.altitude.is_none() => (*x, *y, Some(*z)),
+        [_, _, _] => return Err(bad("--at X,Y,Z and --altitude: give the altitude once")),
+        _ => return Err(bad(format!("--at {}: give X,Y or X,Y,Z in metres", a.at))),
+    };
+    let mut scenario = a.input.load()?;
+    let area = scenario.area();
+    if !(0.0..=area.width_m).contains(&x) || !(0.0..=area.height_m).contains(&y) {
+        return Err(bad(format!(
+            "--at {}: ({x}, {y}) lies outside the area [0, {}] x [0, {}] m",
+            a.at, area.width_m, area.height_m
+        )));
+    }
+    if let Some(z) = z {
+        scenario = scenario.with_altitude(z).map_err(bad)?;
+    }
+    let p = trackplan::probe::probe(&scenario, trackplan::hex::PointM::new(x, y), None);
+    let text = if a.json {
+        let mut t = serde_json::to_string_pretty(&p)?;
+        t.push('\n');
+        t
+    } else {
+        trackplan::formats::probe_text(&p)
+    };
+    std::io::stdout().write_all(text.as_bytes())?;
+    Ok(())
 }
 
 fn export(a: &ExportArgs) -> Result<()> {

@@ -46,12 +46,19 @@ pub struct AuCoverage {
     pub frame_success: f64,
     /// `P_i = 1 - P_succ`.
     pub p_loss: f64,
+    /// Cellular models: the serving sector of the serving station.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub serving_sector: Option<usize>,
+    /// Cellular models: the LoS probability of the serving link.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_los: Option<f64>,
 }
 
 /// The loss map of a scenario over its grid, in AU id order.
 #[derive(Clone, Debug)]
 pub struct CoverageMap {
     cells: Vec<AuCoverage>,
+    cellular: bool,
 }
 
 /// Summary numbers of a loss map.
@@ -70,6 +77,11 @@ pub struct CoverageSummary {
 }
 
 impl CoverageMap {
+    /// Whether the map comes from a cellular model (its cells have a serving sector).
+    pub fn is_cellular(&self) -> bool {
+        self.cellular
+    }
+
     /// Every AU, in id order.
     pub fn cells(&self) -> &[AuCoverage] {
         &self.cells
@@ -164,10 +176,22 @@ impl StationIndex {
     }
 }
 
-/// Computes the loss map. Runs on rayon's pool; the result does not depend on the thread count.
+/// Computes the loss map at the scenario's altitude. Runs on rayon's pool; the result does not
+/// depend on the thread count.
 pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
+    compute_at(scenario, grid, scenario.uav.altitude_m)
+}
+
+/// Computes the loss map with the drone at `altitude_m` (a validated altitude of the scenario).
+pub fn compute_at(scenario: &Scenario, grid: &HexGrid, altitude_m: f64) -> CoverageMap {
+    if let Some(cellular) = &scenario.radio.cellular {
+        return CoverageMap {
+            cells: crate::cellular::compute(scenario, cellular, grid, altitude_m),
+            cellular: true,
+        };
+    }
     let model = scenario.radio.propagation_model();
-    let z = scenario.uav.altitude_m;
+    let z = altitude_m;
     let emitters: Vec<Emitter> = scenario
         .stations
         .iter()
@@ -187,27 +211,73 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
             let id = AuId::new(k);
             let centre = grid.centre(id);
             let (serving_bs, pr_mw) = best_server(&model, &emitters, &index, scratch, centre, a, z);
-            let rx = Dbm::from_mw(pr_mw);
-            let sinr: Db = rx - scenario.radio.noise_plus_interference;
-            let link = evaluate_link(sinr, &scenario.radio.amc, &scenario.radio.link);
-            let axial = grid.axial(id);
-            AuCoverage {
-                id,
-                q: axial.q,
-                r: axial.r,
-                x_m: centre.x_m,
-                y_m: centre.y_m,
-                serving_bs,
-                rx_power_dbm: rx.0,
-                sinr_db: sinr.0,
-                mcs: link.mcs,
-                ber: link.ber,
-                frame_success: link.frame_success,
-                p_loss: link.p_loss,
-            }
+            paper_cell(scenario, grid, id, serving_bs, pr_mw)
         })
         .collect();
-    CoverageMap { cells }
+    CoverageMap {
+        cells,
+        cellular: false,
+    }
+}
+
+/// The map's value of one AU, with the paper's link from the serving station's mean power.
+fn paper_cell(
+    scenario: &Scenario,
+    grid: &HexGrid,
+    id: AuId,
+    serving_bs: usize,
+    pr_mw: f64,
+) -> AuCoverage {
+    let centre = grid.centre(id);
+    let rx = Dbm::from_mw(pr_mw);
+    let sinr: Db = rx - scenario.radio.noise_plus_interference;
+    let link = evaluate_link(sinr, &scenario.radio.amc, &scenario.radio.link);
+    let axial = grid.axial(id);
+    AuCoverage {
+        id,
+        q: axial.q,
+        r: axial.r,
+        x_m: centre.x_m,
+        y_m: centre.y_m,
+        serving_bs,
+        rx_power_dbm: rx.0,
+        sinr_db: sinr.0,
+        mcs: link.mcs,
+        ber: link.ber,
+        frame_success: link.frame_success,
+        p_loss: link.p_loss,
+        serving_sector: None,
+        p_los: None,
+    }
+}
+
+/// The map's value of the single AU `id` with the drone at `altitude_m`, computed alone: the same
+/// value as [`compute_at`] gives it (the best server by an exhaustive search over the stations).
+pub fn cell_at(scenario: &Scenario, grid: &HexGrid, id: AuId, altitude_m: f64) -> AuCoverage {
+    if let Some(cellular) = &scenario.radio.cellular {
+        return crate::cellular::cell(scenario, cellular, grid, id, altitude_m);
+    }
+    let model = scenario.radio.propagation_model();
+    let centre = grid.centre(id);
+    let a = grid.au_radius_m();
+    let mut best = (0usize, f64::NEG_INFINITY);
+    for (k, s) in scenario.stations.iter().enumerate() {
+        let budget =
+            (s.power.unwrap_or(scenario.uav.tx_power) + scenario.uav.antenna_gain + s.antenna_gain)
+                .to_mw();
+        let pr = budget
+            * model.hex_mean_gain(
+                centre.x_m,
+                centre.y_m,
+                a,
+                altitude_m,
+                [s.x_m, s.y_m, s.height_m],
+            );
+        if pr > best.1 {
+            best = (k, pr);
+        }
+    }
+    paper_cell(scenario, grid, id, best.0, best.1)
 }
 
 /// The station with the highest mean received power over the hexagon at `centre`, and that power in

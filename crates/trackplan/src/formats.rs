@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use crate::coverage::CoverageMap;
 use crate::pipeline::{PathPoint, PathReport, Plan};
+use crate::probe::Probe;
 use crate::simulate::SimulationReport;
 
 /// The header of the coverage CSV.
@@ -16,10 +17,38 @@ pub const COVERAGE_CSV_HEADER: &str =
 /// The coverage CSV: one row per AU, in id order, with the columns of [`COVERAGE_CSV_HEADER`].
 /// Positions and dB values have 4 decimals; probabilities are in shortest exponent form; `mcs` is
 /// empty where there is no link.
+///
+/// A cellular map adds two columns: `serving_sector` (the sector of the serving station) and
+/// `p_los` (the LoS probability of the serving link); for it, `ber` holds the block-error rate at
+/// the mean SINR and `p_loss` the expected loss over LoS state and shadowing.
 pub fn coverage_csv(coverage: &CoverageMap) -> String {
     let mut out = String::from(COVERAGE_CSV_HEADER);
+    let cellular = coverage.is_cellular();
+    if cellular {
+        out.push_str(",serving_sector,p_los");
+    }
     out.push('\n');
     for c in coverage.cells() {
+        if cellular {
+            out.push_str(&format!(
+                "{},{},{},{:.4},{:.4},{},{:.4},{:.4},{},{:e},{:e},{:e},{},{}\n",
+                c.id,
+                c.q,
+                c.r,
+                c.x_m,
+                c.y_m,
+                c.serving_bs,
+                c.rx_power_dbm,
+                c.sinr_db,
+                c.mcs.map(|m| m.to_string()).unwrap_or_default(),
+                c.ber,
+                c.frame_success,
+                c.p_loss,
+                c.serving_sector.map(|m| m.to_string()).unwrap_or_default(),
+                c.p_los.map(|p| format!("{p:.4}")).unwrap_or_default(),
+            ));
+            continue;
+        }
         out.push_str(&format!(
             "{},{},{},{:.4},{:.4},{},{:.4},{:.4},{},{:e},{:e},{:e}\n",
             c.id,
@@ -130,4 +159,52 @@ fn pretty<T: Serialize + ?Sized>(value: &T) -> String {
     let mut text = serde_json::to_string_pretty(value).expect("outputs serialise to JSON");
     text.push('\n');
     text
+}
+
+/// The link budget of `trackplan probe` as a table for the terminal.
+pub fn probe_text(p: &Probe) -> String {
+    let b = &p.budget;
+    let mut out = format!(
+        "point ({:.1}, {:.1}) m at {:.1} m, model {}\n",
+        p.x_m, p.y_m, p.altitude_m, p.model
+    );
+    out.push_str(&format!(
+        "{:>7} {:>6} {:>8} {:>10} {:>6} {:>9} {:>9} {:>8} {:>9}\n",
+        "station", "sector", "az_deg", "dist_m", "p_los", "pl_los", "pl_nlos", "gain_db", "rx_dbm"
+    ));
+    for (i, s) in b.sectors.iter().enumerate() {
+        out.push_str(&format!(
+            "{:>7} {:>6} {:>8.1} {:>10.1} {:>6.3} {:>9.2} {:>9} {:>8.2} {:>9.2}{}\n",
+            s.station,
+            s.sector,
+            s.azimuth_deg,
+            s.distance_m,
+            s.p_los,
+            s.pathloss_los_db,
+            s.pathloss_nlos_db
+                .map_or("-".to_string(), |v| format!("{v:.2}")),
+            s.antenna_gain_db,
+            s.rx_power_dbm,
+            if b.serving == Some(i) {
+                "  <- serving"
+            } else {
+                ""
+            }
+        ));
+    }
+    out.push_str(&format!("noise: {:.2} dBm\n", b.noise_dbm));
+    if let Some(i) = b.interference_dbm {
+        out.push_str(&format!("interference: {i:.2} dBm\n"));
+    }
+    out.push_str(&format!(
+        "sinr: {:.2} dB, mcs: {}, expected loss: {:.4}\n",
+        b.sinr_db,
+        b.mcs.map_or("none".to_string(), |m| m.to_string()),
+        b.p_loss
+    ));
+    out.push_str(&format!(
+        "AU {} (centre {:.1}, {:.1}): serving station {}, SINR {:.2} dB, loss P_i {:.4}\n",
+        p.au.id, p.au.x_m, p.au.y_m, p.au.serving_bs, p.au.sinr_db, p.au.p_loss
+    ));
+    out
 }

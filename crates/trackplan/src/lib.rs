@@ -42,11 +42,13 @@
 #![deny(missing_docs)]
 
 pub mod airspace;
+pub mod cellular;
 pub mod coverage;
 pub mod energy;
 pub mod formats;
 pub mod maps;
 pub mod pipeline;
+pub mod probe;
 pub mod scenario;
 pub mod simulate;
 pub mod stations;

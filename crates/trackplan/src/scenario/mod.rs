@@ -12,6 +12,7 @@
 //! Defaults where the paper is silent (`docs/model.md`): station height 8 m, speed 10 m/s, one
 //! position message a second, the 802.11n MCS0-7 table, the `crossover` propagation rule.
 
+mod cellular;
 mod preset;
 mod raw;
 mod validate;
@@ -20,6 +21,7 @@ mod write;
 use trackplan_hex::PointM;
 use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, PropagationRule};
 
+pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
 pub use preset::{Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
@@ -100,14 +102,24 @@ pub struct Radio {
     pub system_loss: Db,
     /// Bandwidth, symbol rate, frame size and decoder of the link.
     pub link: LinkParams,
-    /// The AMC table, lowest threshold first.
+    /// The AMC table, lowest threshold first (the paper's models).
     pub amc: Vec<Mcs>,
     /// Whether the AMC table is the built-in one (for printing).
     pub amc_is_default: bool,
+    /// The cellular model, when `propagation` names a 3GPP aerial scenario.
+    pub cellular: Option<Cellular>,
 }
 
 impl Radio {
-    /// The propagation model these parameters give.
+    /// The propagation model the scenario names.
+    pub fn model(&self) -> PropagationModel {
+        match &self.cellular {
+            Some(c) => PropagationModel::Aerial(c.channel.scenario),
+            None => PropagationModel::Paper(self.propagation),
+        }
+    }
+
+    /// The paper's propagation model these parameters give (unused by a cellular scenario).
     pub fn propagation_model(&self) -> Propagation {
         Propagation {
             rule: self.propagation,
@@ -132,6 +144,9 @@ pub struct Station {
     pub power: Option<Dbm>,
     /// A name from the station file, if any.
     pub label: Option<String>,
+    /// The station's sectors (cellular models); empty with the paper's models, whose stations
+    /// have one omnidirectional antenna.
+    pub sectors: Vec<trackplan_radio::Sector>,
 }
 
 /// Where the stations came from (for printing and records).
@@ -204,6 +219,17 @@ impl Scenario {
     pub fn with_delta(mut self, delta: f64) -> Result<Scenario, ScenarioError> {
         check_delta("mission.delta", delta)?;
         self.mission.delta = delta;
+        Ok(self)
+    }
+
+    /// The same scenario with the drone at `altitude_m` (checked as `uav.altitude_m` is, and
+    /// against the cellular model's validity range).
+    pub fn with_altitude(mut self, altitude_m: f64) -> Result<Scenario, ScenarioError> {
+        self.uav.altitude_m = validate::check_altitude("--altitude", altitude_m)?;
+        if let Some(c) = &self.radio.cellular {
+            let h_bs = c.channel.scenario.nominal_station_height_m();
+            cellular::check_height(c, "--altitude", h_bs, altitude_m)?;
+        }
         Ok(self)
     }
 

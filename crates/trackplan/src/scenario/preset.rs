@@ -5,9 +5,12 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use trackplan_radio::{AerialScenario, LinkDirection};
+
+use super::cellular::PropagationModel;
 use super::raw::{
     default_bs_gain, default_bs_height, RawArea, RawMission, RawRadio, RawRandomLayout,
-    RawScenario, RawStations, RawUav,
+    RawScenario, RawStation, RawStations, RawUav,
 };
 
 /// The built-in scenarios.
@@ -20,18 +23,28 @@ pub enum Preset {
     /// antennas at both ends instead of 10 dBi. It gives coverage holes at 5 stations and almost none
     /// at 35.
     Demo,
+    /// A cellular city: 19 tri-sector sites on the 3GPP urban-macro hexagonal layout (500 m between
+    /// sites) at 25 m over 2 km x 2 km, 2 GHz, 10 MHz, the UMa-AV aerial channel, messages that need
+    /// both the uplink and the downlink.
+    City,
 }
 
 impl Preset {
     /// Every preset, in the order the help lists them.
-    pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Demo];
+    pub const ALL: [Preset; 3] = [Preset::Paper, Preset::Demo, Preset::City];
 
     /// The preset's name as written in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Preset::Paper => "paper",
             Preset::Demo => "demo",
+            Preset::City => "city",
         }
+    }
+
+    /// Whether the preset's stations are a random layout (`--bs`, `--seed`); `city` has a fixed one.
+    pub fn has_random_layout(self) -> bool {
+        self != Preset::City
     }
 
     /// One line saying what the preset is (for `--help`).
@@ -39,6 +52,7 @@ impl Preset {
         match self {
             Preset::Paper => "Table 1 of the paper as printed",
             Preset::Demo => "Table 1 with EIRP capped at 20 dBm (0 dBi antennas): coverage holes",
+            Preset::City => "19 tri-sector LTE sites, 500 m apart, UMa-AV, uplink and downlink",
         }
     }
 }
@@ -51,7 +65,7 @@ impl fmt::Display for Preset {
 
 /// An unknown preset name.
 #[derive(Debug, thiserror::Error)]
-#[error("unknown preset `{0}`: use one of paper, demo")]
+#[error("unknown preset `{0}`: use one of paper, demo, city")]
 pub struct UnknownPreset(pub String);
 
 impl FromStr for Preset {
@@ -87,14 +101,76 @@ impl RawScenario {
                     seed: Some(seed),
                 }),
                 list: Vec::new(),
+                sectors: Default::default(),
             },
             mission: RawMission::default(),
             geo: None,
         };
-        if preset == Preset::Demo {
-            raw.uav.antenna_gain_dbi = 0.0;
-            raw.stations.antenna_gain_dbi = 0.0;
+        match preset {
+            Preset::Paper => {}
+            Preset::Demo => {
+                raw.uav.antenna_gain_dbi = 0.0;
+                raw.stations.antenna_gain_dbi = 0.0;
+            }
+            Preset::City => city(&mut raw),
         }
         raw
     }
+}
+
+/// Distance between neighbouring sites of the `city` preset, m (3GPP urban macro).
+pub const CITY_SITE_DISTANCE_M: f64 = 500.0;
+
+/// The `city` preset: 19 sites (a centre and two hexagonal rings) over 2 km x 2 km. Powers and
+/// noise as in the 3GPP aerial-vehicle evaluations: 46 dBm per sector, a 23 dBm drone with a 0 dBi
+/// antenna, a 9 dB noise figure in the drone, and at the station kTB (-104 dBm at 10 MHz) plus a 5
+/// dB noise figure and 3 dB of interference rise: -96 dBm. Half of the other sectors' power
+/// interferes (load 0.5). The drone flies at 50 m.
+fn city(raw: &mut RawScenario) {
+    let side_m = 2000.0;
+    let centre = (side_m / 2.0, side_m / 2.0);
+    raw.area = RawArea {
+        width_m: side_m,
+        height_m: side_m,
+        au_radius_m: 10.0,
+    };
+    raw.uav.altitude_m = 50.0;
+    raw.uav.tx_power_dbm = 23.0;
+    raw.uav.antenna_gain_dbi = 0.0;
+    raw.radio.frequency_hz = 2.0e9;
+    raw.radio.bandwidth_hz = 10.0e6;
+    raw.radio.propagation = PropagationModel::Aerial(AerialScenario::UmaAv);
+    raw.radio.link = LinkDirection::Both;
+    raw.radio.noise_plus_interference_dbm = -96.0;
+    raw.stations.height_m = 25.0;
+    raw.stations.antenna_gain_dbi = 0.0;
+    raw.stations.random = None;
+    raw.stations.list = city_sites(centre, CITY_SITE_DISTANCE_M)
+        .into_iter()
+        .enumerate()
+        .map(|(k, (x, y))| RawStation {
+            x_m: Some(x),
+            y_m: Some(y),
+            label: Some(format!("site {k}")),
+            ..RawStation::default()
+        })
+        .collect();
+}
+
+/// The 19 sites of a two-ring hexagonal layout around `centre`, `d` apart: the centre, six at `d`,
+/// six at `2d` and six at `sqrt(3) d` between them.
+pub fn city_sites(centre: (f64, f64), d: f64) -> Vec<(f64, f64)> {
+    let at = |r: f64, deg: f64| {
+        let a = deg.to_radians();
+        // Rounded to the millimetre, so that the written file reads back exactly.
+        let round = |v: f64| (v * 1000.0).round() / 1000.0;
+        (round(centre.0 + r * a.cos()), round(centre.1 + r * a.sin()))
+    };
+    let mut sites = vec![centre];
+    sites.extend((0..6).map(|k| at(d, 60.0 * k as f64)));
+    for k in 0..6 {
+        sites.push(at(2.0 * d, 60.0 * k as f64));
+        sites.push(at(3f64.sqrt() * d, 60.0 * k as f64 + 30.0));
+    }
+    sites
 }

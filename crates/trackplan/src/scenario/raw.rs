@@ -4,7 +4,9 @@
 //! (in `validate.rs`) turns them into a [`Scenario`](super::Scenario).
 
 use serde::{Deserialize, Serialize};
-use trackplan_radio::{Decoder, LinkParams, Mcs, PropagationRule};
+use trackplan_radio::{Decoder, LinkDirection, LinkParams, Mcs, RangePolicy};
+
+use super::cellular::{PropagationModel, RawSectors};
 
 use super::preset::DEFAULT_SEED;
 use super::ScenarioError;
@@ -106,7 +108,7 @@ pub struct RawRadio {
     /// Noise plus interference at the station, dBm (default -60).
     pub noise_plus_interference_dbm: f64,
     /// Propagation rule: `crossover` (default), `fresnel`, `free-space`, `two-ray`.
-    pub propagation: PropagationRule,
+    pub propagation: PropagationModel,
     /// System loss of the free-space and two-ray models, dB (default 0).
     pub system_loss_db: f64,
     /// Channel bandwidth `B`, Hz (default 20e6).
@@ -117,6 +119,22 @@ pub struct RawRadio {
     pub decoder: Decoder,
     /// The AMC table; absent: the 802.11n 20 MHz MCS0-7 table.
     pub amc: Option<Vec<Mcs>>,
+    /// Cellular models: which links a message needs, `uplink` (default), `downlink` or `both`.
+    #[serde(skip_serializing_if = "is_default")]
+    pub link: LinkDirection,
+    /// Cellular models: transmit power of every sector, dBm (default 46).
+    #[serde(skip_serializing_if = "is_default_sector_power")]
+    pub sector_power_dbm: f64,
+    /// Cellular models: noise figure of the UAV's receiver, dB (default 9).
+    #[serde(skip_serializing_if = "is_default_uav_noise_figure")]
+    pub uav_noise_figure_db: f64,
+    /// Cellular models: share of time the other sectors transmit, in [0, 1] (default 0.5).
+    #[serde(skip_serializing_if = "is_default_load")]
+    pub load: f64,
+    /// Cellular models: heights or a frequency outside a model's validity range are refused
+    /// (`strict`, default) or evaluated at the range's end with a warning (`clamp`).
+    #[serde(skip_serializing_if = "is_default")]
+    pub range_policy: RangePolicy,
 }
 impl Default for RawRadio {
     fn default() -> Self {
@@ -124,12 +142,17 @@ impl Default for RawRadio {
         RawRadio {
             frequency_hz: 2.4e9,
             noise_plus_interference_dbm: -60.0,
-            propagation: PropagationRule::default(),
+            propagation: PropagationModel::default(),
             system_loss_db: 0.0,
             bandwidth_hz: link.bandwidth_hz,
             symbol_rate_hz: link.symbol_rate_hz,
             decoder: link.decoder,
             amc: None,
+            link: LinkDirection::default(),
+            sector_power_dbm: DEFAULT_SECTOR_POWER_DBM,
+            uav_noise_figure_db: DEFAULT_UAV_NOISE_FIGURE_DB,
+            load: DEFAULT_LOAD,
+            range_policy: RangePolicy::default(),
         }
     }
 }
@@ -150,6 +173,9 @@ pub struct RawStations {
     /// Explicit stations.
     #[serde(default)]
     pub list: Vec<RawStation>,
+    /// Cellular models: the sectors of every station that gives no azimuths of its own.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub sectors: RawSectors,
 }
 pub(super) fn default_bs_height() -> f64 {
     8.0
@@ -188,6 +214,9 @@ pub struct RawStation {
     pub power_dbm: Option<f64>,
     /// A name, kept in outputs.
     pub label: Option<String>,
+    /// Cellular models: this station's sector azimuths, degrees counter-clockwise from east.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub azimuths_deg: Option<Vec<f64>>,
 }
 
 /// `[mission]`: O, D and the delivery threshold.
@@ -235,4 +264,24 @@ impl RawScenario {
     pub fn from_toml(text: &str) -> Result<RawScenario, ScenarioError> {
         toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))
     }
+}
+
+/// Default sector transmit power of the cellular models, dBm (46 dBm: a 3GPP macro cell at 10 MHz).
+pub const DEFAULT_SECTOR_POWER_DBM: f64 = 46.0;
+/// Default noise figure of the UAV's receiver, dB (9 dB: the 3GPP UE).
+pub const DEFAULT_UAV_NOISE_FIGURE_DB: f64 = 9.0;
+/// Default downlink load of the other sectors.
+pub const DEFAULT_LOAD: f64 = 0.5;
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
+}
+fn is_default_sector_power(v: &f64) -> bool {
+    *v == DEFAULT_SECTOR_POWER_DBM
+}
+fn is_default_uav_noise_figure(v: &f64) -> bool {
+    *v == DEFAULT_UAV_NOISE_FIGURE_DB
+}
+fn is_default_load(v: &f64) -> bool {
+    *v == DEFAULT_LOAD
 }

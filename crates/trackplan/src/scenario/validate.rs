@@ -10,6 +10,9 @@ use trackplan_geo::{GeoError, LocalTangentPlane};
 use trackplan_hex::PointM;
 use trackplan_radio::{validate_amc_table_for_decoder, Db, Dbm, LinkParams};
 
+use super::cellular::{
+    check_height, validate_cellular, validate_sectors, PropagationModel, RawCellular,
+};
 use super::raw::{RawArea, RawGeo, RawMission, RawRadio, RawStation, RawStations, RawUav};
 use super::{
     field_error, Area, GeoOrigin, Mission, Radio, RawScenario, Scenario, ScenarioError, Station,
@@ -34,7 +37,10 @@ impl RawScenario {
     pub fn validate(self) -> Result<Scenario, ScenarioError> {
         let area = validate_area(&self.area)?;
         let uav = validate_uav(&self.uav)?;
-        let radio = validate_radio(&self.radio, &uav)?;
+        let mut radio = validate_radio(&self.radio, &uav)?;
+        if let Some(c) = &mut radio.cellular {
+            c.sector_defaults = self.stations.sectors.clone();
+        }
         let geo = self.geo.as_ref().map(validate_geo).transpose()?;
         let plane = geo
             .map(|g| {
@@ -51,7 +57,22 @@ impl RawScenario {
             plane: plane.as_ref(),
         };
         let (station_defaults, stations, station_source) =
-            validate_stations(&self.stations, self.seed, &frame)?;
+            validate_stations(&self.stations, self.seed, &frame, radio.cellular.is_some())?;
+        if let Some(c) = &radio.cellular {
+            check_height(
+                c,
+                "uav.altitude_m",
+                c.channel.scenario.nominal_station_height_m(),
+                uav.altitude_m,
+            )?;
+            for (k, st) in stations.iter().enumerate() {
+                let field = match station_source {
+                    StationSource::List => format!("stations.list[{k}].height_m"),
+                    StationSource::Random { .. } => "stations.height_m".to_string(),
+                };
+                check_height(c, &field, st.height_m, uav.altitude_m)?;
+            }
+        }
         let mission = validate_mission(&self.mission, &frame)?;
         Ok(Scenario {
             name: self.name,
@@ -98,7 +119,7 @@ fn validate_area(raw: &RawArea) -> Result<Area, ScenarioError> {
 
 fn validate_uav(raw: &RawUav) -> Result<Uav, ScenarioError> {
     Ok(Uav {
-        altitude_m: positive_within("uav.altitude_m", raw.altitude_m, MAX_HEIGHT_M)?,
+        altitude_m: check_altitude("uav.altitude_m", raw.altitude_m)?,
         tx_power: power("uav.tx_power_dbm", raw.tx_power_dbm)?,
         antenna_gain: gain("uav.antenna_gain_dbi", raw.antenna_gain_dbi)?,
         speed_m_per_s: positive_within("uav.speed_m_per_s", raw.speed_m_per_s, 1.0e4)?,
@@ -123,24 +144,50 @@ fn validate_radio(r: &RawRadio, uav: &Uav) -> Result<Radio, ScenarioError> {
     validate_amc_table_for_decoder(&amc, r.decoder)
         .map_err(|e| field_error("radio.amc", e.to_string()))?;
     let system_loss_db = within("radio.system_loss_db", r.system_loss_db, 0.0, 200.0)?;
+    let frequency_hz = positive_within("radio.frequency_hz", r.frequency_hz, 1.0e12)?;
+    let bandwidth_hz = positive_within("radio.bandwidth_hz", r.bandwidth_hz, 1.0e12)?;
+    let (propagation, cellular) = match r.propagation {
+        PropagationModel::Paper(rule) => (rule, None),
+        PropagationModel::Aerial(scenario) => {
+            let raw = RawCellular {
+                scenario,
+                frequency_hz,
+                bandwidth_hz,
+                link: r.link,
+                sector_power_dbm: finite("radio.sector_power_dbm", r.sector_power_dbm)?,
+                uav_noise_figure_db: finite("radio.uav_noise_figure_db", r.uav_noise_figure_db)?,
+                load: finite("radio.load", r.load)?,
+                range_policy: r.range_policy,
+                amc_given: !amc_is_default,
+            };
+            (Default::default(), Some(validate_cellular(&raw)?))
+        }
+    };
+    if cellular.is_none() && r.link != Default::default() {
+        return Err(field_error(
+            "radio.link",
+            "downlink and both need a cellular propagation model (uma-av, umi-av or rma-av)",
+        ));
+    }
     Ok(Radio {
-        frequency_hz: positive_within("radio.frequency_hz", r.frequency_hz, 1.0e12)?,
+        frequency_hz,
         noise_plus_interference: Dbm(within(
             "radio.noise_plus_interference_dbm",
             r.noise_plus_interference_dbm,
             -250.0,
             50.0,
         )?),
-        propagation: r.propagation,
+        propagation,
         system_loss: Db(system_loss_db),
         link: LinkParams {
-            bandwidth_hz: positive_within("radio.bandwidth_hz", r.bandwidth_hz, 1.0e12)?,
+            bandwidth_hz,
             symbol_rate_hz: positive_within("radio.symbol_rate_hz", r.symbol_rate_hz, 1.0e12)?,
             frame_bits: uav.message_bytes * 8,
             decoder: r.decoder,
         },
         amc,
         amc_is_default,
+        cellular,
     })
 }
 
@@ -210,9 +257,23 @@ fn validate_stations(
     raw: &RawStations,
     scenario_seed: u64,
     frame: &Frame,
+    cellular: bool,
 ) -> Result<Stations, ScenarioError> {
     let default_height = positive_within("stations.height_m", raw.height_m, MAX_HEIGHT_M)?;
     let default_gain = gain("stations.antenna_gain_dbi", raw.antenna_gain_dbi)?;
+    let sectors = |field: &str, azimuths: Option<&[f64]>| {
+        if cellular {
+            validate_sectors(field, &raw.sectors, azimuths)
+        } else if azimuths.is_some() {
+            Err(field_error(
+                format!("{field}.azimuths_deg"),
+                "sectors need a cellular propagation model (uma-av, umi-av or rma-av)",
+            ))
+        } else {
+            Ok(Vec::new())
+        }
+    };
+    let default_sectors = sectors("stations", None)?;
     let at_default = |p: PointM| Station {
         x_m: p.x_m,
         y_m: p.y_m,
@@ -220,6 +281,7 @@ fn validate_stations(
         antenna_gain: default_gain,
         power: None,
         label: None,
+        sectors: default_sectors.clone(),
     };
     let (stations, source) = match (&raw.random, raw.list.is_empty()) {
         (Some(_), false) => {
@@ -256,9 +318,14 @@ fn validate_stations(
                 .iter()
                 .enumerate()
                 .map(|(k, s)| {
-                    validate_station(&format!("stations.list[{k}]"), s, frame, at_default)
+                    let field = format!("stations.list[{k}]");
+                    let mut station = validate_station(&field, s, frame, &at_default)?;
+                    if s.azimuths_deg.is_some() {
+                        station.sectors = sectors(&field, s.azimuths_deg.as_deref())?;
+                    }
+                    Ok(station)
                 })
-                .collect::<Result<_, _>>()?;
+                .collect::<Result<_, ScenarioError>>()?;
             (stations, StationSource::List)
         }
     };
@@ -269,7 +336,7 @@ fn validate_station(
     field: &str,
     s: &RawStation,
     frame: &Frame,
-    at_default: impl Fn(PointM) -> Station,
+    at_default: &impl Fn(PointM) -> Station,
 ) -> Result<Station, ScenarioError> {
     let position = match (s.x_m, s.y_m, s.lat_deg, s.lon_deg) {
         (Some(x), Some(y), None, None) => PointM::new(
@@ -408,6 +475,11 @@ fn power(field: &str, dbm: f64) -> Result<Dbm, ScenarioError> {
 
 fn gain(field: &str, dbi: f64) -> Result<Db, ScenarioError> {
     Ok(Db(within(field, dbi, GAIN_RANGE_DBI.0, GAIN_RANGE_DBI.1)?))
+}
+
+/// A flight altitude above ground: > 0 and at most the largest height.
+pub(crate) fn check_altitude(field: &str, altitude_m: f64) -> Result<f64, ScenarioError> {
+    positive_within(field, altitude_m, MAX_HEIGHT_M)
 }
 
 /// delta must lie in (0, 1].

@@ -1,6 +1,6 @@
 //! Writing a scenario back as a complete, commented TOML file.
 
-use trackplan_radio::{Decoder, Mcs, PropagationRule};
+use trackplan_radio::{Decoder, LinkDirection, Mcs, RangePolicy};
 
 use super::{Scenario, StationSource};
 
@@ -48,15 +48,39 @@ pub fn to_toml(s: &Scenario) -> String {
     ));
     line("# crossover (Friis up to 4 pi Ht Hr / lambda, two-ray beyond; continuous), fresnel (the paper's");
     line("# first-Fresnel-zone rule; jumps at its switch), free-space or two-ray (forced).");
+    if s.radio.cellular.is_some() {
+        line("# uma-av, umi-av, rma-av: the 3GPP aerial channels of TR 36.777 Annex B (cellular).");
+    }
     line(&format!(
         "propagation = {}",
-        toml_str(match s.radio.propagation {
-            PropagationRule::Crossover => "crossover",
-            PropagationRule::Fresnel => "fresnel",
-            PropagationRule::FreeSpace => "free-space",
-            PropagationRule::TwoRay => "two-ray",
-        })
+        toml_str(s.radio.model().name())
     ));
+    if let Some(c) = &s.radio.cellular {
+        line("# Which links a position message needs: uplink (the station hears the drone against");
+        line("# noise_plus_interference_dbm), downlink (the drone hears its sector against kTB + NF plus");
+        line("# load x the other sectors) or both.");
+        line(&format!(
+            "link = {}",
+            toml_str(match c.direction {
+                LinkDirection::Uplink => "uplink",
+                LinkDirection::Downlink => "downlink",
+                LinkDirection::Both => "both",
+            })
+        ));
+        line(&format!("sector_power_dbm = {}", f(c.sector_power.0)));
+        line(&format!(
+            "uav_noise_figure_db = {}",
+            f(c.uav_noise_figure.0)
+        ));
+        line(&format!("load = {}", f(c.load.get())));
+        line(&format!(
+            "range_policy = {}",
+            toml_str(match c.range_policy {
+                RangePolicy::Strict => "strict",
+                RangePolicy::Clamp => "clamp",
+            })
+        ));
+    }
     line("# System loss L of the two-ray and free-space models, dB (>= 0).");
     line(&format!("system_loss_db = {}", f(s.radio.system_loss.0)));
     line("# Es/N0 = SINR * B / R: B the channel bandwidth, R the symbol rate (52 data subcarriers x 250 k");
@@ -75,23 +99,12 @@ pub fn to_toml(s: &Scenario) -> String {
             Decoder::Nist => "nist",
         })
     ));
-    line("# AMC table: the highest MCS whose SINR threshold is met is used; below the lowest, no link.");
-    if s.radio.amc_is_default {
-        line("# (this is the built-in 802.11n 20 MHz single-stream table; remove it to use the default)");
+    if s.radio.cellular.is_some() {
+        line("# Link adaptation: the LTE CQI table (TS 36.213 Table 7.2.3-1) with its block-error curves.");
+        line("");
+    } else {
+        write_amc(&mut line, s);
     }
-    line("amc = [");
-    for m in &s.radio.amc {
-        line(&format!(
-            "  {{ name = {}, modulation = {}, code_rate = {}, rate_mbps = {}, min_sinr_db = {} }},",
-            toml_str(&m.name),
-            toml_str(&serde_plain_modulation(m)),
-            f(m.code_rate),
-            f(m.rate_mbps),
-            f(m.min_sinr_db)
-        ));
-    }
-    line("]");
-    line("");
     if let Some(g) = s.geo {
         line(
             "# Geographic origin: the area's south-west corner (0, 0); WGS84 degrees, metres AMSL.",
@@ -127,6 +140,20 @@ pub fn to_toml(s: &Scenario) -> String {
         "antenna_gain_dbi = {}",
         f(s.station_defaults.1 .0)
     ));
+    if let Some(c) = &s.radio.cellular {
+        let d = &c.sector_defaults;
+        line("# Sectors of every station without azimuths_deg of its own (TR 38.901 antennas):");
+        line("# azimuths counter-clockwise from east, tilts positive down, a vertical array of elements.");
+        line("[stations.sectors]");
+        line(&format!("azimuths_deg = {}", f_list(&d.azimuths_deg)));
+        line(&format!("mech_tilt_deg = {}", f(d.mech_tilt_deg)));
+        line(&format!("elec_tilt_deg = {}", f(d.elec_tilt_deg)));
+        line(&format!("elements = {}", d.elements));
+        line(&format!(
+            "spacing_wavelengths = {}",
+            f(d.spacing_wavelengths)
+        ));
+    }
     match &s.station_source {
         StationSource::Random { count, seed } => line(&format!(
             "# {count} stations drawn uniformly over the area with seed {seed}; to draw them anew, replace\n\
@@ -151,8 +178,41 @@ pub fn to_toml(s: &Scenario) -> String {
         if let Some(p) = st.power {
             line(&format!("power_dbm = {}", f(p.0)));
         }
+        if let Some(c) = &s.radio.cellular {
+            let azimuths: Vec<f64> = st.sectors.iter().map(|x| x.azimuth_deg).collect();
+            if azimuths != c.sector_defaults.azimuths_deg {
+                line(&format!("azimuths_deg = {}", f_list(&azimuths)));
+            }
+        }
     }
     out
+}
+
+/// The 802.11n-style AMC table of the paper's models.
+fn write_amc(line: &mut impl FnMut(&str), s: &Scenario) {
+    line("# AMC table: the highest MCS whose SINR threshold is met is used; below the lowest, no link.");
+    if s.radio.amc_is_default {
+        line("# (this is the built-in 802.11n 20 MHz single-stream table; remove it to use the default)");
+    }
+    line("amc = [");
+    for m in &s.radio.amc {
+        line(&format!(
+            "  {{ name = {}, modulation = {}, code_rate = {}, rate_mbps = {}, min_sinr_db = {} }},",
+            toml_str(&m.name),
+            toml_str(&serde_plain_modulation(m)),
+            f(m.code_rate),
+            f(m.rate_mbps),
+            f(m.min_sinr_db)
+        ));
+    }
+    line("]");
+    line("");
+}
+
+/// A list of floats as TOML.
+fn f_list(xs: &[f64]) -> String {
+    let items: Vec<String> = xs.iter().map(|&x| f(x)).collect();
+    format!("[{}]", items.join(", "))
 }
 
 fn serde_plain_modulation(m: &Mcs) -> String {

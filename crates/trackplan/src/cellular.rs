@@ -1,0 +1,328 @@
+//! The loss map and the link budget of a cellular scenario: 3GPP aerial channels (TR 36.777 Annex
+//! B), sectored stations (TR 38.901 antennas), uplink, downlink with interference, or both, and the
+//! LTE CQI table with its block-error curves.
+//!
+//! For an AU centred at `p` and a drone at altitude `z`, and each station `s` within the model's
+//! range:
+//!
+//! - the large-scale channel (LoS probability, LoS and NLoS median path losses and shadow-fading
+//!   sigmas) over the ground distance `|p - s|`;
+//! - for each sector, its antenna gain towards the drone and the mean received power
+//!   `P_t + G_sector + G_uav + 10 log10 E[g]`, with `E[g]` the mean linear gain over the LoS state
+//!   and the log-normal shadowing.
+//!
+//! The AU is served by the sector of highest mean received power (the paper's best-server rule).
+//! Its SINR in each LoS state is taken at that state's median path loss: uplink against the
+//! scenario's noise-plus-interference level, downlink against `kTB + NF` plus `load x` the mean
+//! power of every other sector. The AU's loss `P_i` is the **expected** block-error rate over the
+//! LoS state and the shadowing of the serving link (`docs/model.md`, cellular models); with `both`,
+//! a message needs both directions, which share the LoS state and the shadowing. The channel is
+//! evaluated at the AU's centre (the shadowing's 4-8 dB spread dwarfs the variation of the median
+//! over a hexagon); stations farther than the model's largest distance are left out; distances
+//! below the model's smallest are evaluated at it.
+
+use rayon::prelude::*;
+use serde::Serialize;
+use trackplan_hex::{AuId, HexGrid, PointM};
+use trackplan_radio::{
+    evaluate_lte_link, expected_loss_both, expected_loss_piecewise, lte_breakpoints_db,
+    AerialChannel, Db, Dbm, LargeScale, LinkDirection, RangePolicy, ShadowedSinr, SinrMixture,
+};
+
+use crate::coverage::AuCoverage;
+use crate::scenario::{Cellular, Scenario};
+
+/// One sector's share of the link budget at a point.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SectorBudget {
+    /// Index of the station in the scenario.
+    pub station: usize,
+    /// Index of the sector in the station.
+    pub sector: usize,
+    /// Boresight azimuth, degrees counter-clockwise from east.
+    pub azimuth_deg: f64,
+    /// 3-D distance from the antenna to the drone, m.
+    pub distance_m: f64,
+    /// LoS probability.
+    pub p_los: f64,
+    /// Median LoS path loss, dB.
+    pub pathloss_los_db: f64,
+    /// Median NLoS path loss, dB (`None` where LoS is certain).
+    pub pathloss_nlos_db: Option<f64>,
+    /// Antenna gain of the sector towards the drone, dBi.
+    pub antenna_gain_db: f64,
+    /// Mean received power (over LoS state and shadowing) in the direction that decides the
+    /// association (downlink, or uplink for an uplink-only scenario), dBm.
+    pub rx_power_dbm: f64,
+}
+
+/// The whole link budget of a cellular scenario at one point.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LinkBudget {
+    /// Every sector in range, station by station.
+    pub sectors: Vec<SectorBudget>,
+    /// Index into `sectors` of the serving sector, `None` when no station is in range.
+    pub serving: Option<usize>,
+    /// Noise at the receiver of the link that is shown (uplink: the scenario's level), dBm.
+    pub noise_dbm: f64,
+    /// Downlink interference: `load x` the mean power of every other sector, dBm (`None` uplink).
+    pub interference_dbm: Option<f64>,
+    /// SINR at the mean received power of the serving sector, dB.
+    pub sinr_db: f64,
+    /// CQI index (into the table) at that SINR, `None` below CQI 1.
+    pub mcs: Option<usize>,
+    /// Expected loss of a position message over LoS state and shadowing.
+    pub p_loss: f64,
+}
+
+/// A station reduced to what the channel needs.
+struct Site {
+    position: PointM,
+    height_m: f64,
+    /// Per sector: the sector and its downlink and uplink transmit powers.
+    sectors: Vec<trackplan_radio::Sector>,
+    uplink_power: Dbm,
+}
+
+struct Context<'a> {
+    cellular: &'a Cellular,
+    channel: AerialChannel,
+    sites: Vec<Site>,
+    uav_gain: Db,
+    uplink_noise: Dbm,
+    breaks: Vec<f64>,
+    altitude_m: f64,
+}
+
+impl<'a> Context<'a> {
+    fn new(scenario: &'a Scenario, cellular: &'a Cellular, altitude_m: f64) -> Context<'a> {
+        let uav = scenario.uav();
+        Context {
+            cellular,
+            channel: AerialChannel {
+                policy: RangePolicy::Clamp,
+                ..cellular.channel
+            },
+            sites: scenario
+                .stations()
+                .iter()
+                .map(|s| Site {
+                    position: PointM::new(s.x_m, s.y_m),
+                    height_m: s.height_m,
+                    sectors: s.sectors.clone(),
+                    uplink_power: s.power.unwrap_or(uav.tx_power),
+                })
+                .collect(),
+            uav_gain: uav.antenna_gain,
+            uplink_noise: scenario.radio().noise_plus_interference,
+            breaks: lte_breakpoints_db(&cellular.cqi_table),
+            altitude_m,
+        }
+    }
+
+    fn loss(&self, sinr: Db) -> f64 {
+        evaluate_lte_link(sinr, &self.cellular.cqi_table).p_loss
+    }
+
+    /// The large-scale channel to every site in range, with each sector's gain and mean power.
+    fn budget(&self, p: PointM) -> (Vec<SectorBudget>, Vec<LargeScale>) {
+        let mut out = Vec::new();
+        let mut channels = Vec::new();
+        let max_d = self.channel.scenario.aerial_max_distance_m();
+        let downlink = self.cellular.direction != LinkDirection::Uplink;
+        for (k, site) in self.sites.iter().enumerate() {
+            let d2d = site.position.distance_m(p);
+            if d2d > max_d {
+                continue;
+            }
+            let Ok(ls) = self
+                .channel
+                .large_scale(d2d, site.height_m, self.altitude_m)
+            else {
+                continue;
+            };
+            let mean_gain_db = 10.0 * ls.mean_gain_linear().log10();
+            let offset = [
+                p.x_m - site.position.x_m,
+                p.y_m - site.position.y_m,
+                self.altitude_m - site.height_m,
+            ];
+            for (j, sector) in site.sectors.iter().enumerate() {
+                let gain = sector.gain_dbi_towards(offset);
+                let tx = if downlink {
+                    self.cellular.sector_power
+                } else {
+                    site.uplink_power
+                };
+                let rx = tx + gain + self.uav_gain + Db(mean_gain_db);
+                out.push(SectorBudget {
+                    station: k,
+                    sector: j,
+                    azimuth_deg: sector.azimuth_deg,
+                    distance_m: ls.d3d_m,
+                    p_los: ls.p_los,
+                    pathloss_los_db: ls.los.loss_db.0,
+                    pathloss_nlos_db: ls.nlos.map(|n| n.loss_db.0),
+                    antenna_gain_db: gain.0,
+                    rx_power_dbm: rx.0,
+                });
+                channels.push(ls);
+            }
+        }
+        (out, channels)
+    }
+
+    /// The link budget at `p`, with the expected loss.
+    fn link_budget(&self, p: PointM) -> LinkBudget {
+        let (sectors, channels) = self.budget(p);
+        // Best server: highest mean power; ties to the lower index.
+        let serving = sectors
+            .iter()
+            .enumerate()
+            .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
+                Some((_, b)) if b >= s.rx_power_dbm => best,
+                _ => Some((i, s.rx_power_dbm)),
+            })
+            .map(|(i, _)| i);
+        let Some(i) = serving else {
+            return LinkBudget {
+                sectors,
+                serving: None,
+                noise_dbm: self.noise().0,
+                interference_dbm: None,
+                sinr_db: f64::NEG_INFINITY,
+                mcs: None,
+                p_loss: 1.0,
+            };
+        };
+        let s = &sectors[i];
+        let ls = &channels[i];
+        let site = &self.sites[s.station];
+        let gain = Db(s.antenna_gain_db);
+        // SINRs at the median path loss of each state, per direction.
+        let up_n = self.uplink_noise;
+        let up_tx = site.uplink_power + gain + self.uav_gain;
+        let interference_mw: f64 = sectors
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, o)| Dbm(o.rx_power_dbm).to_mw())
+            .sum::<f64>()
+            * self.cellular.load.get();
+        let down_n = Dbm::from_mw(self.cellular.downlink_noise.to_mw() + interference_mw);
+        let down_tx = self.cellular.sector_power + gain + self.uav_gain;
+        let mixture = |tx: Dbm, n: Dbm| SinrMixture {
+            p_los: ls.p_los,
+            los: ShadowedSinr {
+                sinr_db: (tx - ls.los.loss_db) - n,
+                sigma_db: ls.los.sigma_db,
+            },
+            nlos: ls.nlos.map(|pl| ShadowedSinr {
+                sinr_db: (tx - pl.loss_db) - n,
+                sigma_db: pl.sigma_db,
+            }),
+        };
+        let up = mixture(up_tx, up_n);
+        let down = mixture(down_tx, down_n);
+        let loss = |x: Db| self.loss(x);
+        let p_loss = match self.cellular.direction {
+            LinkDirection::Uplink => expected_loss_piecewise(&up, &self.breaks, loss),
+            LinkDirection::Downlink => expected_loss_piecewise(&down, &self.breaks, loss),
+            LinkDirection::Both => {
+                expected_loss_both(&up, &down, &self.breaks, &self.breaks, loss, loss)
+            }
+        };
+        let (noise, interference, mean_rx) = match self.cellular.direction {
+            LinkDirection::Uplink => (up_n, None, Dbm(s.rx_power_dbm)),
+            _ => (
+                self.cellular.downlink_noise,
+                Some(Dbm::from_mw(interference_mw).0),
+                Dbm(s.rx_power_dbm),
+            ),
+        };
+        let n_total = match self.cellular.direction {
+            LinkDirection::Uplink => up_n,
+            _ => down_n,
+        };
+        let sinr = mean_rx - n_total;
+        let outcome = evaluate_lte_link(sinr, &self.cellular.cqi_table);
+        LinkBudget {
+            sectors,
+            serving: Some(i),
+            noise_dbm: noise.0,
+            interference_dbm: interference,
+            sinr_db: sinr.0,
+            mcs: outcome.mcs,
+            p_loss: p_loss.clamp(0.0, 1.0),
+        }
+    }
+
+    fn noise(&self) -> Dbm {
+        match self.cellular.direction {
+            LinkDirection::Uplink => self.uplink_noise,
+            _ => self.cellular.downlink_noise,
+        }
+    }
+}
+
+/// The link budget of a cellular scenario at `point`, the drone at `altitude_m`.
+pub fn link_budget(
+    scenario: &Scenario,
+    cellular: &Cellular,
+    point: PointM,
+    altitude_m: f64,
+) -> LinkBudget {
+    Context::new(scenario, cellular, altitude_m).link_budget(point)
+}
+
+/// The loss map of a cellular scenario over `grid`, the drone at `altitude_m`. Parallel over AUs;
+/// the result does not depend on the thread count.
+pub fn compute(
+    scenario: &Scenario,
+    cellular: &Cellular,
+    grid: &HexGrid,
+    altitude_m: f64,
+) -> Vec<AuCoverage> {
+    let ctx = Context::new(scenario, cellular, altitude_m);
+    (0..grid.len())
+        .into_par_iter()
+        .map(|k| ctx.cell(grid, AuId::new(k)))
+        .collect()
+}
+
+/// The map's value of one AU of a cellular scenario.
+pub fn cell(
+    scenario: &Scenario,
+    cellular: &Cellular,
+    grid: &HexGrid,
+    id: AuId,
+    altitude_m: f64,
+) -> AuCoverage {
+    Context::new(scenario, cellular, altitude_m).cell(grid, id)
+}
+
+impl Context<'_> {
+    fn cell(&self, grid: &HexGrid, id: AuId) -> AuCoverage {
+        let centre = grid.centre(id);
+        let axial = grid.axial(id);
+        let b = self.link_budget(centre);
+        let serving = b.serving.map(|i| &b.sectors[i]);
+        let bler = evaluate_lte_link(Db(b.sinr_db), &self.cellular.cqi_table).bler;
+        AuCoverage {
+            id,
+            q: axial.q,
+            r: axial.r,
+            x_m: centre.x_m,
+            y_m: centre.y_m,
+            serving_bs: serving.map_or(0, |s| s.station),
+            rx_power_dbm: serving.map_or(f64::NEG_INFINITY, |s| s.rx_power_dbm),
+            sinr_db: b.sinr_db,
+            mcs: b.mcs,
+            ber: bler,
+            frame_success: 1.0 - b.p_loss,
+            p_loss: b.p_loss,
+            serving_sector: serving.map(|s| s.sector),
+            p_los: serving.map(|s| s.p_los),
+        }
+    }
+}

@@ -1,0 +1,160 @@
+//! The whole link budget at one point: why is this AU good or bad?
+//!
+//! For every station (every sector of a cellular scenario): the 3-D distance, the LoS probability,
+//! the LoS and NLoS path losses, the antenna gain and the received power; then the serving one, the
+//! noise and interference, the SINR, the MCS and the loss. The paper's models are evaluated at the
+//! point itself (not averaged over the hexagon); the AU that contains the point is reported beside
+//! it with the values of the loss map, which are hexagon means.
+
+use serde::Serialize;
+use trackplan_hex::{HexGrid, PointM};
+use trackplan_radio::{evaluate_link, Db, Dbm};
+
+use crate::cellular::{self, LinkBudget, SectorBudget};
+use crate::coverage::{self, AuCoverage};
+use crate::scenario::Scenario;
+
+/// The link budget at a point, and the AU that contains it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Probe {
+    /// The point, metres east.
+    pub x_m: f64,
+    /// The point, metres north.
+    pub y_m: f64,
+    /// The drone's altitude, m.
+    pub altitude_m: f64,
+    /// The propagation model's name.
+    pub model: &'static str,
+    /// The link budget at the point.
+    #[serde(flatten)]
+    pub budget: LinkBudget,
+    /// The AU that contains the point, as the loss map has it.
+    pub au: AuCoverage,
+}
+
+/// The link budget at `point` with the drone at `altitude_m` (the scenario's altitude when
+/// `None`). The point must lie in the area (the caller checks it).
+pub fn probe(scenario: &Scenario, point: PointM, altitude_m: Option<f64>) -> Probe {
+    let z = altitude_m.unwrap_or(scenario.uav().altitude_m);
+    let budget = match &scenario.radio().cellular {
+        Some(c) => cellular::link_budget(scenario, c, point, z),
+        None => paper_budget(scenario, point, z),
+    };
+    let area = scenario.area();
+    let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+    let au_id = grid
+        .au_containing(point)
+        .unwrap_or(trackplan_hex::AuId::new(0));
+    Probe {
+        x_m: point.x_m,
+        y_m: point.y_m,
+        altitude_m: z,
+        model: scenario.radio().model().name(),
+        budget,
+        au: coverage::cell_at(scenario, &grid, au_id, z),
+    }
+}
+
+/// The paper's link at a point: one omnidirectional antenna per station, LoS always.
+fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
+    let radio = scenario.radio();
+    let uav = scenario.uav();
+    let model = radio.propagation_model();
+    let sectors: Vec<SectorBudget> = scenario
+        .stations()
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let gain = model.gain([point.x_m, point.y_m, z], [s.x_m, s.y_m, s.height_m]);
+            let loss_db = -10.0 * gain.log10();
+            let p = s.power.unwrap_or(uav.tx_power);
+            let rx: Dbm = p + uav.antenna_gain + s.antenna_gain + Db(-loss_db);
+            let d = ((s.x_m - point.x_m).powi(2)
+                + (s.y_m - point.y_m).powi(2)
+                + (s.height_m - z).powi(2))
+            .sqrt();
+            SectorBudget {
+                station: k,
+                sector: 0,
+                azimuth_deg: 0.0,
+                distance_m: d,
+                p_los: 1.0,
+                pathloss_los_db: loss_db,
+                pathloss_nlos_db: None,
+                antenna_gain_db: s.antenna_gain.0,
+                rx_power_dbm: rx.0,
+            }
+        })
+        .collect();
+    let serving = sectors
+        .iter()
+        .enumerate()
+        .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
+            Some((_, b)) if b >= s.rx_power_dbm => best,
+            _ => Some((i, s.rx_power_dbm)),
+        })
+        .map(|(i, _)| i);
+    let n = radio.noise_plus_interference;
+    let sinr = serving.map_or(Db(f64::NEG_INFINITY), |i| Dbm(sectors[i].rx_power_dbm) - n);
+    let link = evaluate_link(sinr, &radio.amc, &radio.link);
+    LinkBudget {
+        sectors,
+        serving,
+        noise_dbm: n.0,
+        interference_dbm: None,
+        sinr_db: sinr.0,
+        mcs: link.mcs,
+        p_loss: link.p_loss,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Preset;
+
+    #[test]
+    fn the_paper_probe_names_the_nearest_station_and_agrees_with_free_space() {
+        let sc = Scenario::preset(Preset::Paper, 5, 7).unwrap();
+        let st = &sc.stations()[2];
+        let p = probe(&sc, PointM::new(st.x_m + 30.0, st.y_m), None);
+        let s = &p.budget.sectors[2];
+        let d = (30.0f64.powi(2) + 2.0f64.powi(2)).sqrt();
+        assert!((s.distance_m - d).abs() < 1e-9);
+        // Free space at 2.4 GHz: 20 log10(4 pi d / lambda).
+        let lambda = 299_792_458.0 / 2.4e9;
+        let fspl = 20.0 * (4.0 * std::f64::consts::PI * d / lambda).log10();
+        assert!(
+            (s.pathloss_los_db - fspl).abs() < 1e-9,
+            "{}",
+            s.pathloss_los_db
+        );
+        assert_eq!(p.budget.serving, Some(2));
+        assert!((p.budget.sinr_db - (s.rx_power_dbm + 60.0)).abs() < 1e-9);
+        assert_eq!(p.au.p_loss, 0.0);
+    }
+
+    #[test]
+    fn the_city_probe_lists_every_sector_and_its_map_value() {
+        let sc = Scenario::preset(Preset::City, 0, 7).unwrap();
+        let p = probe(&sc, PointM::new(1100.0, 1050.0), Some(100.0));
+        assert_eq!(p.model, "uma-av");
+        assert_eq!(p.budget.sectors.len(), 57);
+        let i = p.budget.serving.unwrap();
+        let best = p
+            .budget
+            .sectors
+            .iter()
+            .map(|s| s.rx_power_dbm)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(p.budget.sectors[i].rx_power_dbm, best);
+        assert!(p.budget.interference_dbm.is_some());
+        assert!((0.0..=1.0).contains(&p.budget.p_loss));
+        // UMa-AV at 100 m is in the aerial band: LoS probability and NLoS loss both present.
+        assert!(p
+            .budget
+            .sectors
+            .iter()
+            .all(|s| s.pathloss_nlos_db.is_some()));
+    }
+}
