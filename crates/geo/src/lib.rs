@@ -11,10 +11,15 @@
 //! The library works on strings and returns strings: it reads and writes no files and prints
 //! nothing. Scope and formats: trackplan issue 6.
 
+pub mod legs;
 pub mod ltp;
 pub mod mission;
 pub mod stations;
 
+pub use legs::{
+    acceptance_radius_m, flat_top_hexagon_m, merge_legs, segment_inside, FlightPoint, LegError,
+    LegReport, MergedPath, PathAu, PathFigures,
+};
 pub use ltp::{parse_lat_lon, parse_size, GeoError, LocalTangentPlane};
 pub use mission::{
     check_mission, simplify_legs, to_geojson, to_kml, to_mission_planner_waypoints, to_qgc_plan,
