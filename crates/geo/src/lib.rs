@@ -11,11 +11,22 @@
 //! The library works on strings and returns strings: it reads and writes no files and prints
 //! nothing. Scope and formats: trackplan issue 6.
 
+pub mod flight;
+pub mod gis;
 pub mod legs;
 pub mod ltp;
 pub mod mission;
 pub mod stations;
 
+pub use flight::{
+    area_fence_m, check_flight, flight_items, to_qgc_plan_flight, to_waypoints_flight,
+    write_flight_mission, Firmware, FlightMission, MissionEnd, MissionItem, MissionOptions,
+    NoFlyZone, Vehicle,
+};
+pub use gis::{
+    coverage_geojson, path_geojson, path_kml, split_at_antimeridian, stations_geojson, GisCell,
+    GisError, GisStation,
+};
 pub use legs::{
     acceptance_radius_m, flat_top_hexagon_m, merge_legs, segment_inside, FlightPoint, LegError,
     LegReport, MergedPath, PathAu, PathFigures,

@@ -1,5 +1,9 @@
 //! Mission files out: QGroundControl `.plan`, Mission Planner `.waypoints`, KML and GeoJSON.
 //!
+//! These are the first writers: waypoints only, at one altitude, no take-off, landing, speed or
+//! fence. [`crate::flight`] has the writers that fly the plan (take-off, per-waypoint altitude
+//! and speed, landing, geofence); the helpers here ([`MissionFormat`], [`simplify_legs`]) serve both.
+//!
 //! A planned path is a list of AU centres in the local plane, `O` first. [`simplify_legs`] keeps
 //! only the ends and the points where the direction changes (a straight run of AUs is one leg);
 //! each writer converts those through [`LocalTangentPlane::to_geodetic`] and writes them at the
@@ -78,6 +82,50 @@ pub enum MissionError {
     /// The altitude is not finite or negative.
     #[error("altitude_m: {0} m must be finite and >= 0")]
     Altitude(f64),
+    /// A flight point's altitude is not finite or negative.
+    #[error("points[{index}].z_m: {z_m} m must be finite and >= 0")]
+    PointAltitude {
+        /// Index in `points`.
+        index: usize,
+        /// The altitude above ground.
+        z_m: f64,
+    },
+    /// A flight point's speed is not finite or not > 0 (every point after the first).
+    #[error("points[{index}].speed_m_per_s: {speed_m_per_s} must be finite and > 0")]
+    Speed {
+        /// Index in `points`.
+        index: usize,
+        /// The speed.
+        speed_m_per_s: f64,
+    },
+    /// Every point is on the ground: nothing to fly.
+    #[error("points: every point is on the ground (z_m = 0); a mission needs an airborne point")]
+    NoAirbornePoint,
+    /// A point on the ground between airborne ones (only the take-off and the landing are).
+    #[error("points[{index}].z_m: on the ground between airborne points; only the ends may be")]
+    GroundPointMidPath {
+        /// Index in `points`.
+        index: usize,
+    },
+    /// A fence or zone polygon, or a zone's altitude band, that cannot be written.
+    #[error("{field}: {reason}")]
+    Polygon {
+        /// The field, e.g. `no_fly[2].polygon_m`.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Text with a control character that XML 1.0 cannot hold (not even as a reference).
+    #[error("{field}: control character U+{code:04X} cannot be written in XML (KML, SVG)")]
+    Text {
+        /// The field.
+        field: String,
+        /// The character's code point.
+        code: u32,
+    },
+    /// The acceptance radius is not finite or negative.
+    #[error("acceptance_radius_m: {0} m must be finite and >= 0")]
+    AcceptanceRadius(f64),
 }
 
 /// The export formats.
