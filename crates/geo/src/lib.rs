@@ -2,14 +2,23 @@
 //!
 //! - [`LocalTangentPlane`]: WGS84 latitude/longitude <-> local east/north metres around the
 //!   scenario's south-west corner, through ECEF and ENU ([`ltp`] module docs give the formulas).
-//! - Base stations in ([`stations`]): OpenCelliD CSV, a plain `x_m,y_m` CSV, GeoJSON points; every
+//! - Base stations in ([`stations`]): OpenCelliD CSV, a plain `x_m,y_m` CSV, GeoJSON points, plain
+//!   or gzip-compressed, with or without a byte-order mark ([`read_station_file`]); every
 //!   malformed row is either rejected with its line and column or skipped and counted.
-//! - Missions out ([`mission`]): QGroundControl `.plan`, Mission Planner `.waypoints`, KML, GeoJSON,
-//!   with straight runs of AUs merged into legs.
+//! - Missions out: [`flight`] writes missions that fly the plan (take-off at `O`, per-waypoint
+//!   altitude and speed changes, landing at `D` or return to launch, geofence and no-fly zones,
+//!   firmware and vehicle) as QGroundControl `.plan` and `.waypoints`; [`mission`] keeps the
+//!   first, waypoints-only writers.
+//! - Fewer legs ([`legs`]): consecutive path points merged into straight legs that stay inside the
+//!   path's AUs (exact clipping), with the flown legs' length, time and delivery ratio.
+//! - GIS layers ([`gis`]): coverage hexagons and stations as GeoJSON in WGS84, the path with `O`
+//!   and `D` in GeoJSON and KML, in 3-D, cut at the antimeridian.
 //! - Command-line values: [`parse_lat_lon`] (`"LAT,LON"`), [`parse_size`] (`"2000x2000"`).
 //!
 //! The library works on strings and returns strings: it reads and writes no files and prints
-//! nothing. Scope and formats: trackplan issue 6.
+//! nothing.
+
+#![deny(missing_docs)]
 
 pub mod flight;
 pub mod gis;
@@ -35,6 +44,10 @@ pub use ltp::{parse_lat_lon, parse_size, GeoError, LocalTangentPlane};
 pub use mission::{
     check_mission, simplify_legs, to_geojson, to_kml, to_mission_planner_waypoints, to_qgc_plan,
     try_write_mission, write_mission, MissionError, MissionFormat, MissionInput,
+};
+pub use stations::{
+    check_merge_radius_m, decode_station_bytes, read_station_file, strip_bom, StationFileOptions,
+    StationFormat, GZIP_MAGIC,
 };
 pub use stations::{
     parse_geojson, parse_opencellid, parse_opencellid_reader, parse_plain_csv,

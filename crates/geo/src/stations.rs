@@ -21,7 +21,7 @@ use thiserror::Error;
 
 use crate::ltp::{check_lat_deg, check_lon_deg, LocalTangentPlane};
 
-/// Default radius within which OpenCelliD cells are merged into one site (issue 6: 50 m).
+/// Default radius within which OpenCelliD cells are merged into one site (50 m).
 pub const DEFAULT_MERGE_RADIUS_M: f64 = 50.0;
 
 /// The OpenCelliD columns in export order.
@@ -197,6 +197,24 @@ pub enum BsFileError {
         line: usize,
         /// The underlying error.
         reason: String,
+    },
+    /// The file is gzip-compressed and could not be decompressed.
+    #[error("the file is gzip-compressed and its stream is broken ({reason}); gunzip it first to check it")]
+    Compressed {
+        /// The decompressor's message.
+        reason: String,
+    },
+    /// The file (after decompression) is not UTF-8 text.
+    #[error("byte {offset}: not UTF-8 text (is it a spreadsheet, or in another encoding? save it as UTF-8 CSV or GeoJSON)")]
+    NotUtf8 {
+        /// Offset of the first invalid byte.
+        offset: usize,
+    },
+    /// Longitude/latitude stations without a geographic origin.
+    #[error("{format} stations are in latitude/longitude: a geographic origin is needed")]
+    NeedsOrigin {
+        /// The format read.
+        format: &'static str,
     },
     /// An option value that cannot be used.
     #[error("option `{field}`: {reason}")]
@@ -433,12 +451,7 @@ pub fn parse_opencellid_reader<R: Read>(
     opts: &OpenCellIdOptions,
 ) -> Result<ParsedStations, BsFileError> {
     check_area("area_m", opts.area_m)?;
-    if !(opts.merge_radius_m.is_finite() && opts.merge_radius_m >= 0.0) {
-        return Err(BsFileError::InvalidOption {
-            field: "merge_radius_m".to_string(),
-            reason: format!("{} m must be finite and >= 0", opts.merge_radius_m),
-        });
-    }
+    check_merge_radius_m(opts.merge_radius_m)?;
     let mut wanted = BTreeSet::new();
     for r in &opts.radios {
         let up = r.trim().to_ascii_uppercase();
@@ -670,6 +683,7 @@ pub fn parse_geojson(
     if let Some(a) = opts.area_m {
         check_area("area_m", a)?;
     }
+    let text = strip_bom(text);
     let doc: Value = serde_json::from_str(text).map_err(|e| BsFileError::Json {
         line: e.line(),
         column: e.column(),
@@ -801,6 +815,167 @@ fn read_feature(f: &Value, plane: &LocalTangentPlane) -> Result<StationRecord, R
     })
 }
 
+/// The UTF-8 byte-order mark, which some spreadsheet programs write at the start of a CSV.
+const UTF8_BOM: char = '\u{FEFF}';
+
+/// `text` without a leading UTF-8 byte-order mark.
+pub fn strip_bom(text: &str) -> &str {
+    text.strip_prefix(UTF8_BOM).unwrap_or(text)
+}
+
+/// Checks a merge radius: finite and >= 0 metres (0 disables merging). Every reader applies this
+/// same check ([`read_station_file`]), whether or not its format merges.
+///
+/// # Errors
+/// [`BsFileError::InvalidOption`] naming `merge_radius_m`.
+pub fn check_merge_radius_m(merge_radius_m: f64) -> Result<f64, BsFileError> {
+    if merge_radius_m.is_finite() && merge_radius_m >= 0.0 {
+        Ok(merge_radius_m)
+    } else {
+        Err(BsFileError::InvalidOption {
+            field: "merge_radius_m".to_string(),
+            reason: format!("{merge_radius_m} m must be finite and >= 0"),
+        })
+    }
+}
+
+/// The gzip magic bytes (RFC 1952 section 2.3.1: ID1 = 0x1f, ID2 = 0x8b).
+pub const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
+
+/// The text of a station file's bytes: gunzipped when they start with [`GZIP_MAGIC`] (OpenCelliD
+/// ships `.csv.gz`), then checked as UTF-8, without a leading byte-order mark.
+///
+/// # Errors
+/// [`BsFileError::Compressed`] for a broken gzip stream, [`BsFileError::NotUtf8`] with the offset
+/// of the first invalid byte.
+pub fn decode_station_bytes(bytes: &[u8]) -> Result<String, BsFileError> {
+    let raw: std::borrow::Cow<[u8]> = if bytes.starts_with(&GZIP_MAGIC) {
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(bytes)
+            .read_to_end(&mut out)
+            .map_err(|e| BsFileError::Compressed {
+                reason: e.to_string(),
+            })?;
+        out.into()
+    } else {
+        bytes.into()
+    };
+    let text = std::str::from_utf8(&raw).map_err(|e| BsFileError::NotUtf8 {
+        offset: e.valid_up_to(),
+    })?;
+    Ok(strip_bom(text).to_string())
+}
+
+/// The station file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StationFormat {
+    /// OpenCelliD cell export ([`parse_opencellid`]).
+    OpenCellId,
+    /// Plain `x_m,y_m` CSV ([`parse_plain_csv`]).
+    PlainCsv,
+    /// GeoJSON points ([`parse_geojson`]).
+    GeoJson,
+}
+
+impl StationFormat {
+    /// The format of a file by its extension (without the dot, case-insensitive, a trailing `.gz`
+    /// ignored) and its text: `geojson` / `json` are GeoJSON; otherwise OpenCelliD when the first
+    /// line starts with the header `radio,` or with a radio type (`GSM`, `UMTS`, `CDMA`, `LTE`,
+    /// `NR`) as its first field, else plain CSV.
+    pub fn detect(extension: &str, text: &str) -> StationFormat {
+        let ext = extension.to_ascii_lowercase();
+        let ext = ext.strip_suffix(".gz").unwrap_or(&ext);
+        if matches!(ext, "geojson" | "json") {
+            return StationFormat::GeoJson;
+        }
+        let first = strip_bom(text)
+            .lines()
+            .next()
+            .unwrap_or("")
+            .to_ascii_uppercase();
+        let field = first.split(',').next().unwrap_or("").trim();
+        if first.starts_with("RADIO,") || OPENCELLID_RADIOS.contains(&field) {
+            StationFormat::OpenCellId
+        } else {
+            StationFormat::PlainCsv
+        }
+    }
+
+    /// The format's name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            StationFormat::OpenCellId => "OpenCelliD",
+            StationFormat::PlainCsv => "plain CSV",
+            StationFormat::GeoJson => "GeoJSON",
+        }
+    }
+}
+
+/// Options of [`read_station_file`], for every format.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationFileOptions {
+    /// OpenCelliD radio types to keep (empty: all); other formats have no radio column.
+    pub radios: Vec<String>,
+    /// The area `(width_m, height_m)`; OpenCelliD and GeoJSON stations outside it are left out.
+    pub area_m: (f64, f64),
+    /// OpenCelliD cells within this distance are merged into sites; checked for every format.
+    pub merge_radius_m: f64,
+    /// What to do with a malformed row.
+    pub on_bad_row: BadRowPolicy,
+}
+
+/// Reads a station file from its bytes, whatever its format: [`decode_station_bytes`] (gzip,
+/// UTF-8, byte-order mark), the format given or [`StationFormat::detect`]ed from `extension`,
+/// [`check_merge_radius_m`] and the area for every format, then the format's parser. Returns the
+/// format read and the stations.
+///
+/// # Errors
+/// As [`decode_station_bytes`], [`check_merge_radius_m`] and the parsers;
+/// [`BsFileError::NeedsOrigin`] for OpenCelliD or GeoJSON without `plane`.
+pub fn read_station_file(
+    bytes: &[u8],
+    extension: &str,
+    format: Option<StationFormat>,
+    plane: Option<&LocalTangentPlane>,
+    opts: &StationFileOptions,
+) -> Result<(StationFormat, ParsedStations), BsFileError> {
+    check_merge_radius_m(opts.merge_radius_m)?;
+    check_area("area_m", opts.area_m)?;
+    let text = decode_station_bytes(bytes)?;
+    let format = format.unwrap_or_else(|| StationFormat::detect(extension, &text));
+    let need_plane = || {
+        plane.ok_or(BsFileError::NeedsOrigin {
+            format: format.name(),
+        })
+    };
+    let parsed = match format {
+        StationFormat::OpenCellId => {
+            let o = OpenCellIdOptions {
+                radios: opts.radios.clone(),
+                area_m: opts.area_m,
+                merge_radius_m: opts.merge_radius_m,
+                on_bad_row: opts.on_bad_row,
+            };
+            parse_opencellid(&text, need_plane()?, &o)?
+        }
+        StationFormat::PlainCsv => parse_plain_csv(
+            &text,
+            &PlainCsvOptions {
+                on_bad_row: opts.on_bad_row,
+            },
+        )?,
+        StationFormat::GeoJson => parse_geojson(
+            &text,
+            need_plane()?,
+            &GeoJsonOptions {
+                area_m: Some(opts.area_m),
+                on_bad_row: opts.on_bad_row,
+            },
+        )?,
+    };
+    Ok((format, parsed))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -861,5 +1036,119 @@ mod tests {
         o.merge_radius_m = f64::NAN;
         let e = parse_opencellid("", &p, &o).unwrap_err();
         assert!(e.to_string().contains("merge_radius_m"), "{e}");
+    }
+
+    fn gzip(bytes: &[u8]) -> Vec<u8> {
+        use std::io::Write;
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        enc.write_all(bytes).unwrap();
+        enc.finish().unwrap()
+    }
+
+    fn file_opts(merge_radius_m: f64) -> StationFileOptions {
+        StationFileOptions {
+            radios: Vec::new(),
+            area_m: (1000.0, 1000.0),
+            merge_radius_m,
+            on_bad_row: BadRowPolicy::Reject,
+        }
+    }
+
+    #[test]
+    fn gzip_and_byte_order_marks_are_read() {
+        let p = plane();
+        let (lat, lon) = p.to_geodetic(300.0, 400.0);
+        let csv = format!("\u{FEFF}radio,mcc,net,area,cell,unit,lon,lat,range,samples,changeable,created,updated,averageSignal\nLTE,001,01,7,42,,{lon},{lat},500,3,1,0,0,0\n");
+        let (f, got) = read_station_file(
+            &gzip(csv.as_bytes()),
+            "csv.gz",
+            None,
+            Some(&p),
+            &file_opts(50.0),
+        )
+        .unwrap();
+        assert_eq!(f, StationFormat::OpenCellId);
+        assert_eq!(got.stations.len(), 1);
+        // BOM through the direct parser too (the csv reader strips it).
+        let got = parse_opencellid(&csv, &p, &OpenCellIdOptions::new((1000.0, 1000.0))).unwrap();
+        assert_eq!(got.stations.len(), 1);
+        let gj = format!("\u{FEFF}{{\"type\":\"FeatureCollection\",\"features\":[{{\"type\":\"Feature\",\"geometry\":{{\"type\":\"Point\",\"coordinates\":[{lon},{lat}]}},\"properties\":{{}}}}]}}");
+        assert_eq!(
+            parse_geojson(&gj, &p, &GeoJsonOptions::default())
+                .unwrap()
+                .stations
+                .len(),
+            1
+        );
+        let (f, _) =
+            read_station_file(gj.as_bytes(), "geojson", None, Some(&p), &file_opts(0.0)).unwrap();
+        assert_eq!(f, StationFormat::GeoJson);
+        let plain = "\u{FEFF}x_m,y_m\n1,2\n";
+        assert_eq!(
+            parse_plain_csv(plain, &PlainCsvOptions::default())
+                .unwrap()
+                .stations
+                .len(),
+            1
+        );
+    }
+
+    #[test]
+    fn broken_gzip_and_binary_files_say_what_they_are() {
+        let mut bad = gzip(b"x_m,y_m\n1,2\n");
+        bad.truncate(12);
+        let e = decode_station_bytes(&bad).unwrap_err();
+        assert!(
+            e.to_string().contains("gzip") && e.to_string().contains("gunzip"),
+            "{e}"
+        );
+        let e = decode_station_bytes(b"x_m\xff,y").unwrap_err();
+        assert_eq!(e, BsFileError::NotUtf8 { offset: 3 });
+    }
+
+    #[test]
+    fn merge_radius_is_checked_by_every_reader() {
+        let p = plane();
+        for (text, ext) in [
+            ("x_m,y_m\n1,2\n", "csv"),
+            (
+                "{\"type\":\"FeatureCollection\",\"features\":[]}",
+                "geojson",
+            ),
+            ("radio,lon,lat\n", "csv"),
+        ] {
+            for bad in [-1.0, f64::NAN, f64::INFINITY] {
+                let e = read_station_file(text.as_bytes(), ext, None, Some(&p), &file_opts(bad))
+                    .unwrap_err();
+                assert!(
+                    matches!(&e, BsFileError::InvalidOption { field, .. } if field == "merge_radius_m"),
+                    "{ext}: {e}"
+                );
+            }
+            assert!(
+                read_station_file(text.as_bytes(), ext, None, Some(&p), &file_opts(0.0)).is_ok()
+            );
+        }
+        let e =
+            read_station_file(b"radio,lon,lat\n", "csv", None, None, &file_opts(1.0)).unwrap_err();
+        assert!(e.to_string().contains("origin"), "{e}");
+    }
+
+    #[test]
+    fn formats_are_detected() {
+        assert_eq!(StationFormat::detect("GeoJSON", ""), StationFormat::GeoJson);
+        assert_eq!(StationFormat::detect("json.gz", ""), StationFormat::GeoJson);
+        assert_eq!(
+            StationFormat::detect("csv", "radio,mcc"),
+            StationFormat::OpenCellId
+        );
+        assert_eq!(
+            StationFormat::detect("csv", "\u{FEFF}LTE,1,2"),
+            StationFormat::OpenCellId
+        );
+        assert_eq!(
+            StationFormat::detect("csv", "x_m,y_m"),
+            StationFormat::PlainCsv
+        );
     }
 }
