@@ -5,6 +5,9 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+};
 
 use crate::{Format, RenderError, MAX_SIDE_PX};
 
@@ -12,7 +15,7 @@ use crate::{Format, RenderError, MAX_SIDE_PX};
 pub(crate) const FONT: &str = "DejaVu Sans";
 
 /// DejaVu Sans, embedded (Bitstream Vera licence, see `assets/DejaVu-LICENSE.txt`).
-static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+pub(crate) static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Registers the embedded font once, under [`FONT`] and under plotters' default `sans-serif`
 /// (so that no text, not even a default one, can fall back to a system font).
@@ -105,12 +108,189 @@ pub(crate) fn render<P: Painter>(
                     (width_px, height_px),
                 )
                 .map_err(drawing_err)?;
-                let root = backend.into_drawing_area();
+                let root = EvenText::new(backend)?.into_drawing_area();
                 painter.paint(&root)?;
                 root.present().map_err(drawing_err)?;
             }
             encode_png(&rgb, width_px, height_px)
         }
+    }
+}
+
+/// A raster backend whose text is laid out glyph by glyph at fractional pen positions.
+///
+/// plotters 0.3.7 draws each glyph's bitmap at the truncated pen position and drops the glyph's
+/// left side bearing (`px_bounds().min.x`), so letters stand unevenly (a narrow glyph after a
+/// wide one sits too far left). Here every glyph is positioned at `pen + kern` with its own
+/// bounds, as the font's metrics say (advance widths and kerning from the `hmtx` and `kern`
+/// tables through `ab_glyph`). The text box and anchors are plotters' own (its `layout_box`), and
+/// capitals are centred vertically in that box. Everything else goes to the wrapped backend.
+pub(crate) struct EvenText<B> {
+    inner: B,
+    font: ab_glyph::FontRef<'static>,
+}
+
+impl<B> EvenText<B> {
+    pub(crate) fn new(inner: B) -> Result<Self, RenderError> {
+        let font = ab_glyph::FontRef::try_from_slice(DEJAVU_SANS)
+            .map_err(|_| RenderError::Font("DejaVuSans.ttf is not a valid font".into()))?;
+        Ok(EvenText { inner, font })
+    }
+}
+
+/// Pen positions of `text`'s glyphs at `size_px` (ab_glyph's scale: ascent - descent = size),
+/// `(glyph, x)`, and the advance of the whole string.
+pub(crate) fn glyph_positions(
+    font: &ab_glyph::FontRef<'static>,
+    text: &str,
+    size_px: f32,
+) -> (Vec<(ab_glyph::GlyphId, f32)>, f32) {
+    use ab_glyph::{Font, ScaleFont};
+    let scaled = font.as_scaled(size_px);
+    let mut out = Vec::with_capacity(text.len());
+    let mut x = 0.0f32;
+    let mut prev: Option<ab_glyph::GlyphId> = None;
+    for c in text.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = prev {
+            x += scaled.kern(p, id);
+        }
+        out.push((id, x));
+        x += scaled.h_advance(id);
+        prev = Some(id);
+    }
+    (out, x)
+}
+
+impl<B: DrawingBackend> DrawingBackend for EvenText<B> {
+    type ErrorType = B::ErrorType;
+
+    fn get_size(&self) -> (u32, u32) {
+        self.inner.get_size()
+    }
+    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.ensure_prepared()
+    }
+    fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.present()
+    }
+    fn draw_pixel(
+        &mut self,
+        point: BackendCoord,
+        color: BackendColor,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_pixel(point, color)
+    }
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        from: BackendCoord,
+        to: BackendCoord,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_line(from, to, style)
+    }
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        upper_left: BackendCoord,
+        bottom_right: BackendCoord,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_rect(upper_left, bottom_right, style, fill)
+    }
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        path: I,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_path(path, style)
+    }
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        center: BackendCoord,
+        radius: u32,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.draw_circle(center, radius, style, fill)
+    }
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        vert: I,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.fill_polygon(vert, style)
+    }
+    fn blit_bitmap(
+        &mut self,
+        pos: BackendCoord,
+        (iw, ih): (u32, u32),
+        src: &[u8],
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        self.inner.blit_bitmap(pos, (iw, ih), src)
+    }
+
+    fn draw_text<TStyle: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &TStyle,
+        pos: BackendCoord,
+    ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+        use ab_glyph::{point, Font, ScaleFont};
+        use plotters_backend::text_anchor::{HPos, VPos};
+        let color = style.color();
+        if color.alpha == 0.0 {
+            return Ok(());
+        }
+        let ((min_x, min_y), (max_x, max_y)) = style
+            .layout_box(text)
+            .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?;
+        let (width, height) = (max_x - min_x, max_y - min_y);
+        let dx = match style.anchor().h_pos {
+            HPos::Left => 0,
+            HPos::Right => -width,
+            HPos::Center => -width / 2,
+        };
+        let dy = match style.anchor().v_pos {
+            VPos::Top => 0,
+            VPos::Center => -height / 2,
+            VPos::Bottom => -height,
+        };
+        let size = style.size() as f32;
+        let scaled = self.font.as_scaled(size);
+        // Cap height from the outline of 'H', so that capitals sit centred in the box.
+        let cap = scaled
+            .outline_glyph(scaled.scaled_glyph('H'))
+            .map_or(0.7 * size, |g| -g.px_bounds().min.y);
+        let baseline = (height as f32 + cap) / 2.0;
+        let trans = style.transform();
+        let (w, h) = self.get_size();
+        let (glyphs, _) = glyph_positions(&self.font, text, size);
+        for (id, x) in glyphs {
+            let glyph = id.with_scale_and_position(size, point(x, baseline));
+            let Some(outline) = self.font.outline_glyph(glyph) else {
+                continue;
+            };
+            let b = outline.px_bounds();
+            let (bx, by) = (b.min.x as i32, b.min.y as i32);
+            let mut pixels = Vec::new();
+            outline.draw(|gx, gy, cov| pixels.push((bx + gx as i32, by + gy as i32, cov)));
+            for (px, py, cov) in pixels {
+                if cov <= 0.0 {
+                    continue;
+                }
+                let (tx, ty) = trans.transform(px + dx, py + dy);
+                let (x, y) = (pos.0 + tx, pos.1 + ty);
+                if x >= 0 && y >= 0 && x < w as i32 && y < h as i32 {
+                    let c = BackendColor {
+                        alpha: color.alpha * f64::from(cov.min(1.0)),
+                        rgb: color.rgb,
+                    };
+                    self.inner.draw_pixel((x, y), c)?;
+                }
+            }
+        }
+        Ok(())
     }
 }
 
