@@ -31,6 +31,7 @@ fn layer(kind: PathKind, name: &str, p: &PathReport) -> PathLayer {
             p.length_m, p.delivery_ratio
         ),
         points_m: p.path.iter().map(|pt| (pt.x_m, pt.y_m)).collect(),
+        altitudes_m: Vec::new(),
     }
 }
 
@@ -96,6 +97,7 @@ pub fn coverage_map(p: &Prepared, value: MapValue, report: Option<&PlanReport>) 
         origin_m: Some(p.grid.centre(p.o)),
         destination_m: Some(p.grid.centre(p.d)),
         paths: path_layers(report),
+        ..Default::default()
     }
 }
 
@@ -138,5 +140,6 @@ pub fn instance_map(instance: &Instance, report: Option<&PlanReport>) -> HexMap 
         origin_m: node(instance.o),
         destination_m: node(instance.d),
         paths: path_layers(report),
+        ..Default::default()
     }
 }

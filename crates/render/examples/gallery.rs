@@ -8,8 +8,8 @@
 use std::time::Instant;
 
 use trackplan_render::{
-    render_chart, render_map, Format, HexCell, HexMap, LineChart, MapLayout, PathKind, PathLayer,
-    Series,
+    render_chart, render_map, ColourScale, Format, HexCell, HexMap, LineChart, MapLayout, PathKind,
+    PathLayer, Series, ZoneLayer,
 };
 
 /// Flat-topped hexagon centres over [0, w] x [0, h]: x = 1.5 a q, y = √3 a (r + q/2).
@@ -74,6 +74,7 @@ fn sample_map(w: f64, a: f64, stations: &[(f64, f64)]) -> HexMap {
                 kind: PathKind::Shortest,
                 label: format!("shortest: {:.0} m, delivery 0.61", w * 1.06),
                 points_m: vec![o, (0.5 * w, 0.47 * w), dd],
+                altitudes_m: Vec::new(),
             },
             PathLayer {
                 kind: PathKind::Planned,
@@ -85,8 +86,23 @@ fn sample_map(w: f64, a: f64, stations: &[(f64, f64)]) -> HexMap {
                     (0.7 * w, 0.8 * w),
                     dd,
                 ],
+                altitudes_m: vec![30.0, 60.0, 120.0, 90.0, 30.0],
             },
         ],
+        stations_source: Some("synthetic layout".into()),
+        scale: ColourScale::Percentile {
+            lower: 2.0,
+            upper: 98.0,
+        },
+        zones: vec![ZoneLayer {
+            label: "no-fly zone (0-90 m)".into(),
+            polygon_m: vec![
+                (0.55 * w, 0.3 * w),
+                (0.75 * w, 0.3 * w),
+                (0.75 * w, 0.5 * w),
+                (0.55 * w, 0.5 * w),
+            ],
+        }],
     }
 }
 

@@ -36,9 +36,10 @@ use std::path::Path;
 pub use chart::{render_chart, LineChart, Series, SERIES_PALETTE};
 pub use colour::{viridis, Rgb};
 pub use map::{
-    colour_bar_range, map_geometry, map_transform, render_map, HexCell, HexMap, MapGeometry,
-    MapLayout, PathKind, PathLayer, PixelRect, DESTINATION_RGB, NO_LINK_RGB, ORIGIN_RGB,
-    PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB,
+    altitude_colour, altitude_range, colour_bar_range, map_geometry, map_transform, nice_ticks,
+    percentile, render_map, ColourScale, HexCell, HexMap, MapGeometry, MapLayout, PathKind,
+    PathLayer, PixelRect, ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, DESTINATION_RGB, NO_FLY_RGB,
+    NO_LINK_RGB, ORIGIN_RGB, PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB,
 };
 
 /// The largest picture side accepted, in pixels (guards against huge allocations).

@@ -2,7 +2,9 @@
 //!
 //! The picture, from top to bottom: the title; the map, in metres, at equal scale on both axes (one
 //! metre is the same number of pixels across and up), with the colour bar at its right; the legend.
-//! Drawing order on the map: AU hexagons, shortest paths, planned paths, base stations, O and D.
+//! Drawing order on the map: AU hexagons, no-fly zones, planned paths (a wide magenta line, with
+//! an altitude-coloured core when the path has altitudes), shortest paths on top (a thin white line
+//! with black dashes, so that both stay visible where they coincide), base stations, O and D.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
@@ -34,15 +36,22 @@ const X_LABEL_H_PX: i32 = 48;
 const Y_LABEL_W_PX: i32 = 72;
 const BAR_GAP_PX: i32 = 20;
 const BAR_W_PX: i32 = 22;
-const BAR_LABEL_W_PX: i32 = 60;
+const BAR_LABEL_W_PX: i32 = 76;
 const LEGEND_ROW_H_PX: i32 = 22;
 const LEGEND_SWATCH_W_PX: i32 = 30;
 const TITLE_FONT_PX: u32 = 18;
 const LABEL_FONT_PX: u32 = 14;
 const TICK_FONT_PX: u32 = 12;
 const LEGEND_FONT_PX: u32 = 13;
-const PLANNED_WIDTH_PX: u32 = 4;
-const SHORTEST_WIDTH_PX: u32 = 5;
+const PLANNED_WIDTH_PX: u32 = 8;
+const ALTITUDE_CORE_WIDTH_PX: u32 = 4;
+const SHORTEST_WIDTH_PX: u32 = 3;
+/// Length of a colour-bar tick, pixels.
+pub const BAR_TICK_PX: i32 = 6;
+/// Gap between a colour-bar tick and its label, pixels.
+pub const BAR_TICK_GAP_PX: i32 = 4;
+/// Outline and hatch colour of no-fly zones: crimson.
+pub const NO_FLY_RGB: Rgb = (220, 20, 60);
 const STATION_HALF_PX: i32 = 7;
 const OD_RADIUS_PX: i32 = 9;
 
@@ -58,16 +67,17 @@ pub struct HexCell {
 }
 
 /// Which path a [`PathLayer`] is; decides its colour and style.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum PathKind {
     /// The shortest (minimum-hop) path: a white line with black dashes.
     Shortest,
+    #[default]
     /// The planned (trackable) path: a thick magenta line.
     Planned,
 }
 
 /// A path drawn over the map.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct PathLayer {
     /// Kind: colour and style.
     pub kind: PathKind,
@@ -76,13 +86,51 @@ pub struct PathLayer {
     /// The vertices in metres (AU centres, in flight order). Empty: listed in the legend, not drawn;
     /// one point: drawn as a dot.
     pub points_m: Vec<(f64, f64)>,
+    /// Altitude of each point in metres, or empty. A planned path with altitudes gets a core
+    /// coloured by altitude on [`altitude_colour`]'s scale, each segment by its mean altitude, and
+    /// the legend an altitude scale.
+    pub altitudes_m: Vec<f64>,
+}
+
+/// How the colour scale is fitted when [`HexMap::value_range`] is `None`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum ColourScale {
+    /// From the least to the greatest value.
+    #[default]
+    MinMax,
+    /// From the `lower` to the `upper` percentile of the values (in [0, 100], linear
+    /// interpolation between order statistics, the "type 7" rule of Hyndman and Fan 1996); values
+    /// beyond take the end colours, and the legend says the scale is clipped. 2 and 98 keep a few
+    /// outliers (near a station, in a hole) from painting most of the area one shade.
+    Percentile {
+        /// Lower percentile.
+        lower: f64,
+        /// Upper percentile.
+        upper: f64,
+    },
+}
+
+/// A no-fly zone drawn on the map: a crimson outline over a light crimson veil.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ZoneLayer {
+    /// Legend text, e.g. `"no-fly: hospital (0-90 m)"`.
+    pub label: String,
+    /// Vertices in metres (at least 3; the ring need not be closed).
+    pub polygon_m: Vec<(f64, f64)>,
 }
 
 /// Everything a map shows.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct HexMap {
     /// Title above the map.
     pub title: String,
+    /// Where the stations came from (e.g. `"towers.csv (OpenCelliD)"` or `"random, seed 7"`),
+    /// written after the title as `"stations: ..."`; `None`: nothing written.
+    pub stations_source: Option<String>,
+    /// How the colour scale is fitted without `value_range`.
+    pub scale: ColourScale,
+    /// No-fly zones.
+    pub zones: Vec<ZoneLayer>,
     /// Area width X in metres (the x axis shows at least [0, X]).
     pub width_m: f64,
     /// Area height Y in metres (the y axis shows at least [0, Y]).
@@ -152,6 +200,9 @@ pub struct MapGeometry {
     pub plot_px: PixelRect,
     /// The colour bar (top = the range's high end); `None` when no cell has a value.
     pub colour_bar_px: Option<PixelRect>,
+    /// The colour bar's ticks: value and pixel row (the tick is that row, [`BAR_TICK_PX`] long
+    /// from the bar's right edge, its label [`BAR_TICK_GAP_PX`] further right).
+    pub colour_bar_ticks_px: Vec<(f64, i32)>,
     /// The legend band below the map.
     pub legend_px: PixelRect,
     /// The x range shown, metres: [0, X] widened to hold every hexagon and marker.
@@ -164,9 +215,22 @@ pub struct MapGeometry {
 /// values; `None` when neither exists (no cell has a value). A degenerate range (low = high = v) is
 /// widened to (v − 0.5, v + 0.5), so that every cell takes the middle colour.
 pub fn colour_bar_range(map: &HexMap) -> Option<(f64, f64)> {
-    let (lo, hi) = match map.value_range {
-        Some(r) => r,
-        None => {
+    let (lo, hi) = match (map.value_range, map.scale) {
+        (Some(r), _) => r,
+        (None, ColourScale::Percentile { lower, upper }) => {
+            let mut v: Vec<f64> = map
+                .cells
+                .iter()
+                .filter_map(|c| c.value)
+                .filter(|v| v.is_finite())
+                .collect();
+            if v.is_empty() {
+                return None;
+            }
+            v.sort_by(f64::total_cmp);
+            (percentile(&v, lower), percentile(&v, upper))
+        }
+        (None, ColourScale::MinMax) => {
             let mut it = map
                 .cells
                 .iter()
@@ -181,6 +245,86 @@ pub fn colour_bar_range(map: &HexMap) -> Option<(f64, f64)> {
     } else {
         Some((lo, hi))
     }
+}
+
+/// The `p`-th percentile (p in [0, 100]) of sorted values: `h = (n - 1) p / 100`,
+/// `v[floor h] + (h - floor h) (v[floor h + 1] - v[floor h])` (Hyndman and Fan 1996, type 7, the
+/// default of R and NumPy).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let n = sorted.len();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let h = (n - 1) as f64 * (p / 100.0).clamp(0.0, 1.0);
+    let k = h.floor() as usize;
+    if k + 1 >= n {
+        return sorted[n - 1];
+    }
+    sorted[k] + (h - k as f64) * (sorted[k + 1] - sorted[k])
+}
+
+/// Whether the colour scale clips some cell values (a percentile scale or a given range narrower
+/// than the data).
+fn scale_clips(map: &HexMap, range: Option<(f64, f64)>) -> bool {
+    let Some((lo, hi)) = range else { return false };
+    map.cells
+        .iter()
+        .filter_map(|c| c.value)
+        .any(|v| v < lo || v > hi)
+}
+
+/// The altitude colour of `t` in [0, 1] (clamped): matplotlib's `plasma` at five anchors
+/// (t = 0, 0.25, 0.5, 0.75, 1: (13, 8, 135), (126, 3, 168), (204, 71, 120), (248, 149, 64),
+/// (240, 249, 33)), linearly interpolated in sRGB. Distinct from the viridis cells underneath.
+pub fn altitude_colour(t: f64) -> Rgb {
+    const ANCHORS: [[f64; 3]; 5] = [
+        [13.0, 8.0, 135.0],
+        [126.0, 3.0, 168.0],
+        [204.0, 71.0, 120.0],
+        [248.0, 149.0, 64.0],
+        [240.0, 249.0, 33.0],
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let h = t * 4.0;
+    let k = (h.floor() as usize).min(3);
+    let f = h - k as f64;
+    let c = |i: usize| (ANCHORS[k][i] + f * (ANCHORS[k + 1][i] - ANCHORS[k][i])).round() as u8;
+    (c(0), c(1), c(2))
+}
+
+/// The altitude range over every path's altitudes, widened by 0.5 m each way when flat; `None`
+/// without altitudes.
+pub fn altitude_range(map: &HexMap) -> Option<(f64, f64)> {
+    let mut it = map.paths.iter().flat_map(|p| p.altitudes_m.iter().copied());
+    let first = it.next()?;
+    let (lo, hi) = it.fold((first, first), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    Some(if lo == hi {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        (lo, hi)
+    })
+}
+
+/// Nice tick values inside `[lo, hi]`: steps of 1, 2 or 5 times a power of ten, about `n` of them.
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) || n == 0 {
+        return Vec::new();
+    }
+    let raw = span / n as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let start = (lo / step).ceil() as i64;
+    let end = (hi / step).floor() as i64;
+    (start..=end).map(|k| k as f64 * step).collect()
 }
 
 /// The colour of a cell value on the colour bar `range`: `viridis((v − lo) / (hi − lo))`, clamped to
@@ -226,7 +370,72 @@ fn check_point(field: &str, (x, y): (f64, f64)) -> Result<(), RenderError> {
     }
 }
 
+/// Refuses control characters (other than none: labels are one line), which XML cannot hold.
+pub(crate) fn check_text(field: &str, text: &str) -> Result<(), RenderError> {
+    match text.chars().find(|c| c.is_control()) {
+        Some(c) => Err(invalid(
+            field,
+            format!(
+                "control character U+{:04X} cannot be drawn or written in SVG",
+                c as u32
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 fn validate(map: &HexMap) -> Result<(), RenderError> {
+    check_text("title", &map.title)?;
+    check_text("value_label", &map.value_label)?;
+    if let Some(s) = &map.stations_source {
+        check_text("stations_source", s)?;
+    }
+    for (i, p) in map.paths.iter().enumerate() {
+        check_text(&format!("paths[{i}].label"), &p.label)?;
+        if !p.altitudes_m.is_empty() && p.altitudes_m.len() != p.points_m.len() {
+            return Err(invalid(
+                format!("paths[{i}].altitudes_m"),
+                format!(
+                    "{} altitudes for {} points",
+                    p.altitudes_m.len(),
+                    p.points_m.len()
+                ),
+            ));
+        }
+        if let Some(z) = p.altitudes_m.iter().find(|z| !z.is_finite()) {
+            return Err(invalid(
+                format!("paths[{i}].altitudes_m"),
+                format!("must be finite, got {z}"),
+            ));
+        }
+    }
+    for (i, z) in map.zones.iter().enumerate() {
+        check_text(&format!("zones[{i}].label"), &z.label)?;
+        if z.polygon_m.len() < 3 {
+            return Err(invalid(
+                format!("zones[{i}].polygon_m"),
+                format!("{} vertices, at least 3 needed", z.polygon_m.len()),
+            ));
+        }
+        for (j, &p) in z.polygon_m.iter().enumerate() {
+            check_point(&format!("zones[{i}].polygon_m[{j}]"), p)?;
+        }
+    }
+    if let ColourScale::Percentile { lower, upper } = map.scale {
+        if !(lower.is_finite()
+            && upper.is_finite()
+            && 0.0 <= lower
+            && lower < upper
+            && upper <= 100.0)
+        {
+            return Err(invalid(
+                "scale",
+                format!(
+                    "percentiles must satisfy 0 <= lower < upper <= 100, got ({lower}, {upper})"
+                ),
+            ));
+        }
+    }
     for (name, v) in [
         ("width_m", map.width_m),
         ("height_m", map.height_m),
@@ -289,7 +498,8 @@ fn extent_m(map: &HexMap) -> ((f64, f64), (f64, f64)) {
         .iter()
         .chain(map.origin_m.iter())
         .chain(map.destination_m.iter())
-        .chain(map.paths.iter().flat_map(|p| p.points_m.iter()));
+        .chain(map.paths.iter().flat_map(|p| p.points_m.iter()))
+        .chain(map.zones.iter().flat_map(|z| z.polygon_m.iter()));
     for &(x, y) in points {
         x0 = x0.min(x);
         x1 = x1.max(x);
@@ -303,6 +513,9 @@ fn extent_m(map: &HexMap) -> ((f64, f64), (f64, f64)) {
 #[derive(Clone, Debug)]
 enum LegendSample {
     Path(PathKind),
+    Zone,
+    Altitude,
+    Clipped,
     Station,
     Origin,
     Destination,
@@ -327,6 +540,34 @@ fn legend_entries(map: &HexMap) -> Vec<(LegendSample, String)> {
     }
     if map.cells.iter().any(|c| c.value.is_none()) {
         entries.push((LegendSample::NoLink, "no link".to_string()));
+    }
+    for z in &map.zones {
+        entries.push((LegendSample::Zone, z.label.clone()));
+    }
+    if let Some((lo, hi)) = altitude_range(map) {
+        entries.push((
+            LegendSample::Altitude,
+            format!("altitude {lo:.0}-{hi:.0} m"),
+        ));
+    }
+    let range = colour_bar_range(map);
+    if scale_clips(map, range) {
+        let (lo, hi) = range.unwrap_or((0.0, 0.0));
+        let how = match (map.value_range, map.scale) {
+            (None, ColourScale::Percentile { lower, upper }) => {
+                format!("percentiles {lower}-{upper}")
+            }
+            _ => "the given range".to_string(),
+        };
+        let span = hi - lo;
+        entries.push((
+            LegendSample::Clipped,
+            format!(
+                "colour scale clipped to {how}: {} to {}",
+                tick_label(lo, span),
+                tick_label(hi, span)
+            ),
+        ));
     }
     entries
 }
@@ -392,6 +633,17 @@ pub fn map_geometry(map: &HexMap, layout: &MapLayout) -> Result<MapGeometry, Ren
         x1: plot_px.x1 + BAR_GAP_PX + BAR_W_PX,
         y1: y0 + ph,
     });
+    let colour_bar_ticks_px = match (colour_bar_px, colour_bar_range(map)) {
+        (Some(bar), Some((lo, hi))) => nice_ticks(lo, hi, 6)
+            .into_iter()
+            .map(|v| {
+                let t = (v - lo) / (hi - lo);
+                let y = f64::from(bar.y1 - 1) - t * f64::from(bar.y1 - 1 - bar.y0);
+                (v, y.round() as i32)
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
     let ly0 = plot_px.y1 + X_LABEL_H_PX;
     let legend_px = PixelRect {
         x0: MARGIN_PX,
@@ -402,6 +654,7 @@ pub fn map_geometry(map: &HexMap, layout: &MapLayout) -> Result<MapGeometry, Ren
     Ok(MapGeometry {
         plot_px,
         colour_bar_px,
+        colour_bar_ticks_px,
         legend_px,
         x_range_m: xr,
         y_range_m: yr,
@@ -469,8 +722,12 @@ impl Painter for MapPainter<'_> {
 
         // Title, centred.
         let title_style = black_text(TITLE_FONT_PX, HPos::Center);
-        root.draw_text(&map.title, &title_style, (w as i32 / 2, TITLE_H_PX / 2))
-            .map_err(drawing_err)?;
+        root.draw_text(
+            &full_title(map),
+            &title_style,
+            (w as i32 / 2, TITLE_H_PX / 2),
+        )
+        .map_err(drawing_err)?;
 
         // The map chart: its plotting area is exactly geo.plot_px.
         let p = geo.plot_px;
@@ -515,14 +772,42 @@ impl Painter for MapPainter<'_> {
             }))
             .map_err(drawing_err)?;
 
-        // Paths: shortest first, planned on top.
-        for (kind, style) in [
-            (PathKind::Shortest, SHORTEST_STYLE),
-            (PathKind::Planned, PLANNED_STYLE),
-        ] {
-            for path in map.paths.iter().filter(|p| p.kind == kind) {
-                draw_path(&mut chart, &path.points_m, &style)?;
+        // No-fly zones: a light veil (the ring closed, so never a six-point polygon) and an outline.
+        for z in &map.zones {
+            let mut ring = z.polygon_m.clone();
+            ring.push(ring[0]);
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    ring.clone(),
+                    rgb(NO_FLY_RGB).mix(0.25).filled(),
+                )))
+                .map_err(drawing_err)?;
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    ring,
+                    rgb(NO_FLY_RGB).stroke_width(3),
+                )))
+                .map_err(drawing_err)?;
+        }
+
+        // Paths: planned first (wide), shortest on top (thin), so both show where they coincide.
+        let alt_range = altitude_range(map);
+        for path in map.paths.iter().filter(|p| p.kind == PathKind::Planned) {
+            draw_path(&mut chart, &path.points_m, &PLANNED_STYLE)?;
+            if let (Some((lo, hi)), false) = (alt_range, path.altitudes_m.is_empty()) {
+                for (w, z) in path.points_m.windows(2).zip(path.altitudes_m.windows(2)) {
+                    let t = (0.5 * (z[0] + z[1]) - lo) / (hi - lo);
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![w[0], w[1]],
+                            rgb(altitude_colour(t)).stroke_width(ALTITUDE_CORE_WIDTH_PX),
+                        )))
+                        .map_err(drawing_err)?;
+                }
             }
+        }
+        for path in map.paths.iter().filter(|p| p.kind == PathKind::Shortest) {
+            draw_path(&mut chart, &path.points_m, &SHORTEST_STYLE)?;
         }
 
         // Markers, in pixel space around the mapped points.
@@ -540,27 +825,34 @@ impl Painter for MapPainter<'_> {
 
         // Colour bar.
         if let (Some(bar), Some((lo, hi))) = (geo.colour_bar_px, range) {
-            let area = root.clone().shrink(
-                (bar.x0, bar.y0),
+            // Ticks of BAR_TICK_PX outward from the bar's right edge, a gap, then the label.
+            let tick_style = black_text(TICK_FONT_PX, HPos::Left);
+            for &(v, y) in &geo.colour_bar_ticks_px {
+                root.draw(&Rectangle::new(
+                    [(bar.x1, y), (bar.x1 + BAR_TICK_PX, y + 1)],
+                    BLACK.filled(),
+                ))
+                .map_err(drawing_err)?;
+                root.draw_text(
+                    &tick_label(v, hi - lo),
+                    &tick_style,
+                    (bar.x1 + BAR_TICK_PX + BAR_TICK_GAP_PX, y),
+                )
+                .map_err(drawing_err)?;
+            }
+            let desc = font(LABEL_FONT_PX)
+                .color(&BLACK)
+                .transform(FontTransform::Rotate90)
+                .pos(Pos::new(HPos::Center, VPos::Center));
+            root.draw_text(
+                &map.value_label,
+                &desc,
                 (
-                    (bar.x1 - bar.x0 + BAR_LABEL_W_PX) as u32,
-                    (bar.y1 - bar.y0) as u32,
+                    bar.x1 + BAR_LABEL_W_PX - LABEL_FONT_PX as i32 / 2 - 2,
+                    (bar.y0 + bar.y1) / 2,
                 ),
-            );
-            let mut cb = ChartBuilder::on(&area)
-                .set_label_area_size(LabelAreaPosition::Right, BAR_LABEL_W_PX as u32)
-                .build_cartesian_2d(0f64..1f64, lo..hi)
-                .map_err(drawing_err)?;
-            cb.configure_mesh()
-                .disable_mesh()
-                .disable_x_axis()
-                .y_desc(map.value_label.as_str())
-                .label_style(font(TICK_FONT_PX))
-                .axis_desc_style(font(LABEL_FONT_PX))
-                .y_labels(8)
-                .y_label_formatter(&|v| tick_label(*v, hi - lo))
-                .draw()
-                .map_err(drawing_err)?;
+            )
+            .map_err(drawing_err)?;
             let rows = bar.y1 - bar.y0;
             for k in 0..rows {
                 // Row k from the top shows t in [1 - (k+1)/rows, 1 - k/rows]; colour at its middle.
@@ -593,6 +885,15 @@ impl Painter for MapPainter<'_> {
     }
 }
 
+/// The title line: the title, then `stations: SOURCE` when the source is given.
+fn full_title(map: &HexMap) -> String {
+    match &map.stations_source {
+        Some(src) if map.title.is_empty() => format!("stations: {src}"),
+        Some(src) => format!("{} | stations: {src}", map.title),
+        None => map.title.clone(),
+    }
+}
+
 /// Black text of `size_px`, centred vertically and anchored at `h` horizontally.
 fn black_text(size_px: u32, h: HPos) -> TextStyle<'static> {
     font(size_px).color(&BLACK).pos(Pos::new(h, VPos::Center))
@@ -607,7 +908,7 @@ struct PathStyle {
     dash_rgb: Option<Rgb>,
 }
 
-/// The shortest path: a wide white line under a black dashed one.
+/// The shortest path: a thin white line under a black dashed one, drawn over the planned path.
 const SHORTEST_STYLE: PathStyle = PathStyle {
     dot_rgb: SHORTEST_DASH_RGB,
     line_rgb: SHORTEST_RGB,
@@ -650,7 +951,7 @@ fn draw_path<DB: DrawingBackend>(
                     points_m.iter().copied(),
                     8,
                     6,
-                    rgb(dash).stroke_width(2),
+                    rgb(dash).stroke_width(1),
                 ))
                 .map_err(drawing_err)?;
         }
@@ -722,6 +1023,41 @@ fn draw_legend_sample<DB: DrawingBackend>(
             }
             Ok(())
         }
+        LegendSample::Zone => {
+            root.draw(&Rectangle::new(
+                [(x + 3, y - 7), (x + w - 3, y + 7)],
+                rgb(NO_FLY_RGB).mix(0.25).filled(),
+            ))
+            .map_err(drawing_err)?;
+            root.draw(&Rectangle::new(
+                [(x + 3, y - 7), (x + w - 3, y + 7)],
+                rgb(NO_FLY_RGB).stroke_width(2),
+            ))
+            .map_err(drawing_err)
+        }
+        LegendSample::Altitude => {
+            for k in 0..w {
+                let t = f64::from(k) / f64::from(w - 1);
+                root.draw(&Rectangle::new(
+                    [(x + k, y - 4), (x + k + 1, y + 4)],
+                    rgb(altitude_colour(t)).filled(),
+                ))
+                .map_err(drawing_err)?;
+            }
+            Ok(())
+        }
+        LegendSample::Clipped => {
+            // The bar's two ends with arrow heads: values beyond take the end colours.
+            for (k, t) in [(0, 0.0), (1, 1.0)] {
+                let x0 = x + k * (w / 2);
+                root.draw(&Rectangle::new(
+                    [(x0 + 2, y - 5), (x0 + w / 2 - 2, y + 5)],
+                    rgb(viridis(t)).filled(),
+                ))
+                .map_err(drawing_err)?;
+            }
+            Ok(())
+        }
         LegendSample::Station => draw_station(root, (x + w / 2, y)),
         LegendSample::Origin => draw_od(root, (x + w / 2, y), ORIGIN_RGB, "O"),
         LegendSample::Destination => draw_od(root, (x + w / 2, y), DESTINATION_RGB, "D"),
@@ -773,6 +1109,7 @@ mod tests {
             origin_m: Some((10.0, 10.0)),
             destination_m: Some((70.0, 50.0)),
             paths: vec![],
+            ..Default::default()
         }
     }
 

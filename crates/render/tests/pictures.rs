@@ -57,6 +57,7 @@ fn sample_map() -> HexMap {
                 kind: PathKind::Shortest,
                 label: "shortest: 431 m, delivery 0.61".into(),
                 points_m: vec![(30.0, 30.0), (360.0, 270.0)],
+                altitudes_m: Vec::new(),
             },
             PathLayer {
                 kind: PathKind::Planned,
@@ -68,8 +69,10 @@ fn sample_map() -> HexMap {
                     (250.0, 230.0),
                     (360.0, 270.0),
                 ],
+                altitudes_m: Vec::new(),
             },
         ],
+        ..Default::default()
     }
 }
 
@@ -324,6 +327,7 @@ fn degenerate_maps_render() {
         origin_m: None,
         destination_m: None,
         paths: vec![],
+        ..Default::default()
     };
     assert_eq!(colour_bar_range(&single), Some((2.5, 3.5)));
     let img = decode(&render_map(&single, Format::Png, &layout).unwrap());
@@ -381,7 +385,9 @@ fn a_61600_cell_map_renders() {
             kind: PathKind::Planned,
             label: "planned".into(),
             points_m: vec![(10.0, 10.0), (1000.0, 200.0), (1990.0, 1990.0)],
+            altitudes_m: Vec::new(),
         }],
+        ..Default::default()
     };
     let img = decode(&render_map(&map, Format::Png, &MapLayout::default()).unwrap());
     assert_eq!((img.width, img.height), (900, 800));
