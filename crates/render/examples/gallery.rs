@@ -1,15 +1,15 @@
 //! Draws a sample of every picture trackplan-render makes and times a 61,600-AU map.
 //!
 //! `cargo run -p trackplan-render --release --example gallery -- OUT_DIR`
-//! writes `map-small.{png,svg}`, `map-large.{png,svg}`, `fig5.{png,svg}`, `fig6.{png,svg}` into
+//! writes `map-small.{png,svg}`, `map-large.{png,svg}`, `fig5.{png,svg}`, `fig6.{png,svg}`, `profile.{png,svg}` into
 //! OUT_DIR and prints the rendering times. The data are synthetic (a toy path-loss field), not
 //! trackplan's radio model.
 
 use std::time::Instant;
 
 use trackplan_render::{
-    render_chart, render_map, ColourScale, Format, HexCell, HexMap, LineChart, MapLayout, PathKind,
-    PathLayer, Series, ZoneLayer,
+    render_chart, render_map, render_profile, ColourScale, Format, HexCell, HexMap, LineChart,
+    MapLayout, PathKind, PathLayer, Profile, ProfilePanel, Series, ZoneLayer,
 };
 
 /// Flat-topped hexagon centres over [0, w] x [0, h]: x = 1.5 a q, y = √3 a (r + q/2).
@@ -198,6 +198,41 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 render_chart(chart, fmt, 800, 560)?,
             )?;
         }
+    }
+    // A profile along a synthetic 3-D flight.
+    let d: Vec<f64> = (0..=60).map(|i| 15.0 * f64::from(i)).collect();
+    let profile = Profile {
+        title: "profile along the planned path (synthetic)".into(),
+        panels: vec![
+            ProfilePanel {
+                y_label: "altitude (m)".into(),
+                values: d
+                    .iter()
+                    .map(|x| Some((30.0 + x / 5.0).min(120.0).min(30.0 + (900.0 - x) / 2.0)))
+                    .collect(),
+                y_range: None,
+            },
+            ProfilePanel {
+                y_label: "SINR (dB)".into(),
+                values: d
+                    .iter()
+                    .map(|x| Some(12.0 + 8.0 * (x / 120.0).sin()))
+                    .collect(),
+                y_range: None,
+            },
+            ProfilePanel {
+                y_label: "energy left (Wh)".into(),
+                values: d.iter().map(|x| Some(90.0 - x / 25.0)).collect(),
+                y_range: Some((0.0, 100.0)),
+            },
+        ],
+        distance_m: d,
+    };
+    for (ext, fmt) in [("png", Format::Png), ("svg", Format::Svg)] {
+        std::fs::write(
+            dir.join(format!("profile.{ext}")),
+            render_profile(&profile, fmt, 800, 600)?,
+        )?;
     }
     Ok(())
 }

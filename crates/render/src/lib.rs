@@ -7,6 +7,9 @@
 //! * [`render_chart`]: line charts with markers and interval error bars (Fig. 5 and 6 of the paper:
 //!   path length and feasible share against the number of base stations, one curve per delta).
 //!
+//! * [`render_profile`]: a profile along a flight path, stacked panels (altitude, SINR or loss,
+//!   energy left) against the distance flown.
+//!
 //! The library prints nothing and touches no files: it returns the encoded bytes and the caller writes
 //! them. Text is set in DejaVu Sans, embedded in the library (`assets/DejaVuSans.ttf`, licence in
 //! `assets/DejaVu-LICENSE.txt`) and registered with plotters' `ab_glyph` font table, so no system font
@@ -24,12 +27,13 @@
 //! Rendering is built on `plotters` 0.3 (bitmap and SVG backends) with its coordinate arithmetic, so
 //! [`map_transform`] maps metres to the very pixels the map is drawn on.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 mod chart;
 mod colour;
 mod map;
 mod output;
+mod profile;
 
 use std::path::Path;
 
@@ -41,6 +45,7 @@ pub use map::{
     PathLayer, PixelRect, ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, DESTINATION_RGB, NO_FLY_RGB,
     NO_LINK_RGB, ORIGIN_RGB, PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB,
 };
+pub use profile::{render_profile, Profile, ProfilePanel, PROFILE_PALETTE};
 
 /// The largest picture side accepted, in pixels (guards against huge allocations).
 pub const MAX_SIDE_PX: u32 = 16_384;

@@ -351,4 +351,67 @@ mod tests {
         assert_eq!(tick_label(12.5, 10.0), "12.5");
         assert_eq!(tick_label(-0.0001, 1.0), "0.00");
     }
+
+    /// Ink columns of `text` drawn at `size` px through [`EvenText`].
+    fn ink_columns(text: &str, size: f64) -> Vec<bool> {
+        ensure_font().unwrap();
+        let (w, h) = (400u32, 80u32);
+        let mut rgb = vec![255u8; (w * h * 3) as usize];
+        {
+            let backend = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(
+                &mut rgb,
+                (w, h),
+            )
+            .unwrap();
+            let root = EvenText::new(backend).unwrap().into_drawing_area();
+            let style = font(size as u32).color(&BLACK);
+            root.draw_text(text, &style, (10, 10)).unwrap();
+            root.present().unwrap();
+        }
+        (0..w as usize)
+            .map(|x| (0..h as usize).any(|y| rgb[(y * w as usize + x) * 3] < 128))
+            .collect()
+    }
+
+    /// Runs of ink: (first column, one past the last).
+    fn runs(cols: &[bool]) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        let mut start = None;
+        for (x, &c) in cols.iter().enumerate() {
+            match (c, start) {
+                (true, None) => start = Some(x),
+                (false, Some(s)) => {
+                    out.push((s, x));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn glyphs_stand_where_the_font_metrics_put_them() {
+        use ab_glyph::{Font, ScaleFont};
+        // "l.l.l": the dots' side bearings differ from the l's; plotters 0.3.7 dropped them.
+        let size = 40.0;
+        let r = runs(&ink_columns("l.l.l", size));
+        assert_eq!(r.len(), 5, "{r:?}");
+        let font = ab_glyph::FontRef::try_from_slice(DEJAVU_SANS).unwrap();
+        let scaled = font.as_scaled(size as f32);
+        let (glyphs, _) = glyph_positions(&font, "l.l.l", size as f32);
+        for ((id, x), run) in glyphs.iter().zip(&r) {
+            // Left ink edge = pen position + left side bearing (+ the 10 px text origin).
+            let want = 10.0 + x + scaled.h_side_bearing(*id);
+            assert!(
+                (run.0 as f32 - want).abs() <= 1.0,
+                "glyph at {x}: ink at {} px, metrics say {want}",
+                run.0
+            );
+        }
+        // Equal glyphs, equal spacing: the l's start 2 advances apart (±1 px).
+        let adv = glyphs[2].1 - glyphs[0].1;
+        assert!(((r[2].0 - r[0].0) as f32 - adv).abs() <= 1.0);
+        assert!(((r[4].0 - r[2].0) as f32 - adv).abs() <= 1.0);
+    }
 }

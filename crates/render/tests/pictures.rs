@@ -2,9 +2,10 @@
 //! the legend, determinism, and the degenerate inputs.
 
 use trackplan_render::{
-    colour_bar_range, map_geometry, map_transform, render_chart, render_map, viridis, Format,
-    HexCell, HexMap, LineChart, MapLayout, PathKind, PathLayer, Rgb, Series, NO_LINK_RGB,
-    PLANNED_RGB, SERIES_PALETTE,
+    altitude_colour, colour_bar_range, map_geometry, map_transform, percentile, render_chart,
+    render_map, viridis, ColourScale, Format, HexCell, HexMap, LineChart, MapLayout, PathKind,
+    PathLayer, Rgb, Series, ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, NO_FLY_RGB, NO_LINK_RGB,
+    PLANNED_RGB, SERIES_PALETTE, SHORTEST_DASH_RGB, SHORTEST_RGB,
 };
 
 /// Flat-topped hexagon centres over [0, w] x [0, h] (x = 1.5 a q, y = √3 a (r + q/2), odd columns
@@ -505,4 +506,133 @@ fn the_no_link_legend_entry_appears_only_with_unlinked_cells() {
         !svg(&map).contains("no link"),
         "legend shows `no link` without such a cell"
     );
+}
+
+#[test]
+fn colour_bar_ticks_are_visible_and_apart_from_their_labels() {
+    let map = sample_map();
+    let layout = MapLayout::default();
+    let img = decode(&render_map(&map, Format::Png, &layout).unwrap());
+    let geo = map_geometry(&map, &layout).unwrap();
+    let bar = geo.colour_bar_px.unwrap();
+    assert!(
+        geo.colour_bar_ticks_px.len() >= 4,
+        "{:?}",
+        geo.colour_bar_ticks_px
+    );
+    let dark = |c: Rgb| u32::from(c.0) + u32::from(c.1) + u32::from(c.2) < 300;
+    for &(v, y) in &geo.colour_bar_ticks_px {
+        for dx in 0..BAR_TICK_PX {
+            assert!(
+                dark(img.at(bar.x1 + dx, y)),
+                "tick {v} at row {y}, column +{dx}"
+            );
+        }
+        // The gap: white on the tick's row between its end and the label.
+        for dx in BAR_TICK_PX..BAR_TICK_PX + BAR_TICK_GAP_PX - 1 {
+            assert_eq!(
+                img.at(bar.x1 + dx, y),
+                (255, 255, 255),
+                "gap after tick {v}"
+            );
+        }
+        // And the label starts right after the gap: dark pixels within 12 px.
+        let x0 = bar.x1 + BAR_TICK_PX + BAR_TICK_GAP_PX;
+        let label = (x0..x0 + 12).any(|x| (y - 5..=y + 5).any(|yy| dark(img.at(x, yy))));
+        assert!(label, "no label next to tick {v}");
+    }
+}
+
+#[test]
+fn the_shortest_path_shows_over_the_planned_one_where_they_coincide() {
+    let mut map = sample_map();
+    // The shortest path follows the planned path's first segment.
+    map.paths[0].points_m = map.paths[1].points_m[..3].to_vec();
+    let layout = MapLayout::default();
+    let img = decode(&render_map(&map, Format::Png, &layout).unwrap());
+    let f = map_transform(&map, &layout).unwrap();
+    let (a, b) = (map.paths[1].points_m[1], map.paths[1].points_m[2]);
+    let (mut shortest, mut planned) = (0, 0);
+    for k in 2..=18 {
+        let t = f64::from(k) / 20.0;
+        let (px, py) = f(a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+        // Across the line (the segment runs east-north-east): look up and down a few pixels.
+        for dy in -4..=4 {
+            let c = img.at(px, py + dy);
+            if c == PLANNED_RGB {
+                planned += 1;
+            }
+            if c == SHORTEST_RGB || c == SHORTEST_DASH_RGB {
+                shortest += 1;
+            }
+        }
+    }
+    assert!(shortest >= 17, "the shortest path is hidden: {shortest}");
+    assert!(planned >= 2 * 17, "the planned path is hidden: {planned}");
+    // In SVG the shortest path's polyline comes after (over) the planned one.
+    let s = svg(&map);
+    assert!(s.find("stroke=\"#FFFFFF\"").unwrap() > s.find("stroke=\"#FF00FF\"").unwrap());
+}
+
+#[test]
+fn a_percentile_scale_fits_the_data_and_says_so() {
+    let mut map = sample_map();
+    // Outliers: a few cells far above the rest.
+    for c in map.cells.iter_mut().take(5) {
+        c.value = Some(500.0);
+    }
+    map.scale = ColourScale::Percentile {
+        lower: 2.0,
+        upper: 98.0,
+    };
+    let (lo, hi) = colour_bar_range(&map).unwrap();
+    let mut v: Vec<f64> = map.cells.iter().filter_map(|c| c.value).collect();
+    v.sort_by(f64::total_cmp);
+    assert_eq!((lo, hi), (percentile(&v, 2.0), percentile(&v, 98.0)));
+    assert!(hi < 500.0 && hi > 30.0, "{hi}");
+    let s = svg(&map);
+    assert!(
+        s.contains("colour scale clipped to percentiles 2-98"),
+        "legend"
+    );
+    // A cell beyond the range takes the end colour.
+    let layout = MapLayout::default();
+    let img = decode(&render_map(&map, Format::Png, &layout).unwrap());
+    let f = map_transform(&map, &layout).unwrap();
+    let c = map.cells.iter().find(|c| c.value == Some(500.0)).unwrap();
+    let (px, py) = f(c.x_m, c.y_m);
+    assert_eq!(img.at(px, py), viridis(1.0));
+    // Min-max says nothing.
+    map.scale = ColourScale::MinMax;
+    assert!(!svg(&map).contains("clipped"));
+    assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 50.0), 2.5);
+}
+
+#[test]
+fn title_zones_and_altitudes_are_drawn() {
+    let mut map = sample_map();
+    map.stations_source = Some("towers.csv (OpenCelliD)".into());
+    map.zones = vec![ZoneLayer {
+        label: "no-fly: pad".into(),
+        polygon_m: vec![(250.0, 40.0), (330.0, 40.0), (330.0, 110.0), (250.0, 110.0)],
+    }];
+    map.paths[1].altitudes_m = vec![30.0, 60.0, 120.0, 90.0, 30.0];
+    let s = svg(&map);
+    assert!(s.contains("test map | stations: towers.csv (OpenCelliD)"));
+    assert!(s.contains("no-fly: pad") && s.contains("altitude 30-120 m"));
+    let layout = MapLayout::default();
+    let img = decode(&render_map(&map, Format::Png, &layout).unwrap());
+    let f = map_transform(&map, &layout).unwrap();
+    // The zone's outline is crimson.
+    let (px, py) = f(290.0, 40.0);
+    let crimson = (py - 1..=py + 1).any(|y| img.at(px, y) == NO_FLY_RGB);
+    assert!(crimson, "{:?}", img.at(px, py));
+    // The path's core, mid-way along the segment at 60 -> 120 m, has the altitude colour of 90 m.
+    let (a, b) = (map.paths[1].points_m[1], map.paths[1].points_m[2]);
+    let (px, py) = f(0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
+    assert_eq!(img.at(px, py), altitude_colour((90.0 - 30.0) / 90.0));
+    // Control characters are refused.
+    map.title = "bad\u{1}".into();
+    let e = render_map(&map, Format::Svg, &layout).unwrap_err();
+    assert!(e.to_string().contains("title"), "{e}");
 }
