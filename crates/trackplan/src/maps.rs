@@ -1,7 +1,9 @@
 //! The pictures' inputs: a loss map (SINR or `P_i`) with the paths of a plan, for `render`.
 
 use trackplan_planner::Instance;
-use trackplan_render::{HexCell, HexMap, PathKind, PathLayer};
+use trackplan_render::{ColourScale, HexCell, HexMap, PathKind, PathLayer};
+
+use crate::scenario::{Scenario, StationSource};
 
 use crate::pipeline::{PathReport, Plan, Prepared};
 
@@ -31,6 +33,7 @@ fn layer(kind: PathKind, name: &str, p: &PathReport) -> PathLayer {
             p.length_m, p.delivery_ratio
         ),
         points_m: p.path.iter().map(|pt| (pt.x_m, pt.y_m)).collect(),
+        altitudes_m: Vec::new(),
     }
 }
 
@@ -71,15 +74,14 @@ pub fn coverage_map(p: &Prepared, value: MapValue, plan: Option<&Plan>) -> HexMa
         })
         .collect();
     HexMap {
-        title: title(
-            &format!(
-                "{} ({}, seed {})",
-                sc.name(),
-                count(sc.stations().len(), "station"),
-                sc.seed()
-            ),
-            plan,
-        ),
+        title: title(sc.name(), plan),
+        stations_source: Some(stations_source(sc)),
+        // Robust limits: a few AUs next to a station or deep in a hole do not set the scale.
+        scale: ColourScale::Percentile {
+            lower: 2.0,
+            upper: 98.0,
+        },
+        zones: Vec::new(),
         width_m: sc.area().width_m,
         height_m: sc.area().height_m,
         au_radius_m: sc.area().au_radius_m,
@@ -123,6 +125,9 @@ pub fn instance_map(instance: &Instance, plan: Option<&Plan>) -> HexMap {
     let max_y = instance.nodes.iter().map(|n| n.y_m).fold(0.0, f64::max);
     HexMap {
         title: title("instance", plan),
+        stations_source: None,
+        scale: ColourScale::MinMax,
+        zones: Vec::new(),
         width_m: max_x.max(au_radius_m),
         height_m: max_y.max(au_radius_m),
         au_radius_m,
@@ -141,5 +146,15 @@ pub fn instance_map(instance: &Instance, plan: Option<&Plan>) -> HexMap {
         origin_m: node(instance.o),
         destination_m: node(instance.d),
         paths: path_layers(plan),
+    }
+}
+
+/// Where a scenario's stations came from, for map titles: `25 stations drawn at random (seed 7)`,
+/// or `19 stations listed in <name>` (a scenario file, or the station file it was made from).
+pub fn stations_source(sc: &Scenario) -> String {
+    let n = count(sc.stations().len(), "station");
+    match sc.station_source() {
+        StationSource::Random { seed, .. } => format!("{n} drawn at random (seed {seed})"),
+        StationSource::List => format!("{n} listed in {}", sc.name()),
     }
 }
