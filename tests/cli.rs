@@ -1238,7 +1238,7 @@ fn colour_bar_ticks(svg: &str) -> Vec<(f64, f64)> {
 }
 
 #[test]
-fn colour_bar_spans_the_sinr_range_of_the_linked_aus() {
+fn colour_bar_spans_the_robust_sinr_range_of_the_linked_aus() {
     let dir = tempdir();
     let d = dir.path();
     ok_in(
@@ -1254,11 +1254,23 @@ fn colour_bar_spans_the_sinr_range_of_the_linked_aus() {
         .filter(|c| c.mcs.is_some())
         .map(|c| c.sinr_db)
         .collect();
-    let (lo, hi) = (
-        linked.iter().copied().fold(f64::INFINITY, f64::min),
-        linked.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    // The scale runs from the 2nd to the 98th percentile (Hyndman and Fan's type 7), as the legend
+    // says.
+    let mut sorted = linked.clone();
+    sorted.sort_by(f64::total_cmp);
+    let percentile = |p: f64| {
+        let h = (sorted.len() - 1) as f64 * p / 100.0;
+        let k = h.floor() as usize;
+        let next = sorted[(k + 1).min(sorted.len() - 1)];
+        sorted[k] + (h - k as f64) * (next - sorted[k])
+    };
+    let (lo, hi) = (percentile(2.0), percentile(98.0));
+    let svg = read_text(&d.join("m.svg"));
+    assert!(
+        svg.contains("percentiles 2-98"),
+        "the legend states the clipping"
     );
-    let ticks = colour_bar_ticks(&read_text(&d.join("m.svg")));
+    let ticks = colour_bar_ticks(&svg);
     assert!(ticks.len() >= 3, "colour bar ticks: {ticks:?}");
     let step = ticks[1].1 - ticks[0].1;
     assert!(step > 0.0, "{ticks:?}");
