@@ -148,21 +148,10 @@ fn path_m(plan: &Value) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Distance from p to the segment a-b.
-fn dist_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (vx, vy) = (b.0 - a.0, b.1 - a.1);
-    let len2 = vx * vx + vy * vy;
-    let t = if len2 == 0.0 {
-        0.0
-    } else {
-        (((p.0 - a.0) * vx + (p.1 - a.1) * vy) / len2).clamp(0.0, 1.0)
-    };
-    (p.0 - a.0 - t * vx).hypot(p.1 - a.1 - t * vy)
-}
-
 /// Checks mission waypoints (lat, lon) against the planned path: the first is O's AU centre and the
 /// last D's within 1e-6 deg; each is one of the path's AU centres (within 0.1 m), in the path's
-/// order; every AU of the path lies on the legs; a straight run is one leg.
+/// order; consecutive AUs are merged into legs (the library's tests check that each leg stays in
+/// the path's AUs and delivers no less than the plan).
 fn check_waypoints(what: &str, wps: &[(f64, f64)], path: &[(f64, f64)], plane: &LocalTangentPlane) {
     assert!(wps.len() >= 2, "{what}: {} waypoints", wps.len());
     let (lat0, lon0) = plane.to_geodetic(path[0].0, path[0].1);
@@ -188,22 +177,11 @@ fn check_waypoints(what: &str, wps: &[(f64, f64)], path: &[(f64, f64)], plane: &
             .unwrap_or_else(|| panic!("{what}: waypoint {i} {p:?} is no AU centre of the path"));
         k += found;
     }
-    // Every AU of the path lies on the legs (within 0.1 m).
-    for c in path {
-        let d = local
-            .windows(2)
-            .map(|s| dist_to_segment(*c, s[0], s[1]))
-            .fold(f64::INFINITY, f64::min);
-        assert!(d < 0.1, "{what}: AU centre {c:?} is {d} m off the legs");
-    }
-    // A straight run is one leg: no waypoint in the middle of a straight line.
-    for s in local.windows(3) {
+    // Merged legs: fewer waypoints than AUs, never two in a row at the same place.
+    for w in local.windows(2) {
         assert!(
-            dist_to_segment(s[1], s[0], s[2]) > 0.1,
-            "{what}: waypoint {:?} lies on the straight leg from {:?} to {:?}",
-            s[1],
-            s[0],
-            s[2]
+            (w[0].0 - w[1].0).hypot(w[0].1 - w[1].1) > 0.1,
+            "{what}: repeated waypoint"
         );
     }
     assert!(wps.len() < path.len(), "{what}: one waypoint per AU");
@@ -240,21 +218,47 @@ fn missions_parse_back_to_the_planned_path() {
     let plane = LocalTangentPlane::new(ORIGIN.0, ORIGIN.1, 120.0).unwrap();
     let altitude_m = 10.0; // Table 1's flight altitude (the paper preset).
 
-    // QGroundControl .plan
+    // QGroundControl .plan: take-off at O, the speed, waypoints at the plan's altitude, landing at D.
     let qgc = read_json(&d.join("m.plan"));
     assert_eq!(qgc["fileType"], "Plan");
     assert_eq!(qgc["mission"]["version"].as_u64(), Some(2));
+    assert_eq!(qgc["mission"]["cruiseSpeed"].as_f64(), Some(10.0));
+    assert_eq!(qgc["mission"]["hoverSpeed"].as_f64(), Some(10.0));
     let items = qgc["mission"]["items"].as_array().unwrap();
+    let commands: Vec<u64> = items
+        .iter()
+        .map(|it| it["command"].as_u64().unwrap())
+        .collect();
+    assert_eq!(commands[0], 22, "take-off first: {commands:?}");
+    assert_eq!(*commands.last().unwrap(), 21, "landing last: {commands:?}");
+    assert!(commands.contains(&178), "a speed change: {commands:?}");
     let mut wps = Vec::new();
     for it in items {
         assert_eq!(it["type"], "SimpleItem");
-        assert_eq!(it["command"].as_u64(), Some(16), "NAV_WAYPOINT");
         let p = it["params"].as_array().unwrap();
         assert_eq!(p.len(), 7);
-        assert_eq!(p[6].as_f64(), Some(altitude_m));
-        assert_eq!(it["Altitude"].as_f64(), Some(altitude_m));
-        wps.push((p[4].as_f64().unwrap(), p[5].as_f64().unwrap()));
+        match it["command"].as_u64() {
+            Some(16) => {
+                assert_eq!(p[6].as_f64(), Some(altitude_m));
+                assert_eq!(it["Altitude"].as_f64(), Some(altitude_m));
+                assert!(p[3].is_null(), "yaw unchanged (NaN)");
+                wps.push((p[4].as_f64().unwrap(), p[5].as_f64().unwrap()));
+            }
+            Some(178) => assert_eq!(p[1].as_f64(), Some(10.0), "the plan's speed"),
+            Some(22) => assert_eq!(p[6].as_f64(), Some(altitude_m), "take off to the altitude"),
+            Some(21) => {}
+            other => panic!("unexpected command {other:?}"),
+        }
     }
+    let take_off = &items[0]["params"];
+    let land = &items[items.len() - 1]["params"];
+    let at = |v: &Value| (v[4].as_f64().unwrap(), v[5].as_f64().unwrap());
+    assert_eq!(at(take_off), wps[0], "take-off at O");
+    assert_eq!(at(land), *wps.last().unwrap(), "landing at D");
+    assert_eq!(
+        qgc["geoFence"]["polygons"][0]["inclusion"], true,
+        "the area as a geofence"
+    );
     check_waypoints(".plan", &wps, &path, &plane);
     let home = qgc["mission"]["plannedHomePosition"].as_array().unwrap();
     let (hl, ho) = plane.to_geodetic(path[0].0, path[0].1);
@@ -273,16 +277,22 @@ fn missions_parse_back_to_the_planned_path() {
     );
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r[0], i.to_string(), "index");
-        assert_eq!(r[3], "16", "NAV_WAYPOINT");
     }
-    // Line 0 is home; the waypoints follow, latitude before longitude.
+    // Line 0 is home; then the same items as the .plan, latitude before longitude.
     let home = &rows[0];
     assert!((home[8].parse::<f64>().unwrap() - hl).abs() < 1e-6);
     assert!((home[9].parse::<f64>().unwrap() - ho).abs() < 1e-6);
+    let mp_commands: Vec<u64> = rows[1..].iter().map(|r| r[3].parse().unwrap()).collect();
+    assert_eq!(
+        mp_commands, commands,
+        "the .waypoints items are the .plan's"
+    );
     let wps_mp: Vec<(f64, f64)> = rows[1..]
         .iter()
+        .filter(|r| r[3] == "16")
         .map(|r| {
             assert_eq!(r[10].parse::<f64>().unwrap(), altitude_m);
+            assert_eq!(r[7], "nan", "yaw unchanged, as in the .plan");
             (r[8].parse().unwrap(), r[9].parse().unwrap())
         })
         .collect();
@@ -291,6 +301,7 @@ fn missions_parse_back_to_the_planned_path() {
     // KML
     let kml = read_text(&d.join("m.kml"));
     assert!(kml.contains("<kml") && kml.contains("<LineString>"));
+    assert!(kml.contains("<name>O</name>") && kml.contains("<name>D</name>"));
     assert!(kml.contains("<altitudeMode>relativeToGround</altitudeMode>"));
     let line = kml.split("<LineString>").nth(1).unwrap();
     let coords = line
@@ -313,12 +324,18 @@ fn missions_parse_back_to_the_planned_path() {
 
     // GeoJSON
     let gj = read_json(&d.join("m.geojson"));
-    let geometry = if gj["type"] == "FeatureCollection" {
-        gj["features"][0]["geometry"].clone()
-    } else {
-        assert_eq!(gj["type"], "Feature");
-        gj["geometry"].clone()
-    };
+    assert_eq!(gj["type"], "FeatureCollection");
+    let names: Vec<&str> = gj["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f["properties"]["name"].as_str())
+        .collect();
+    assert!(
+        names.contains(&"O") && names.contains(&"D"),
+        "O and D as named points: {names:?}"
+    );
+    let geometry = gj["features"][0]["geometry"].clone();
     assert_eq!(geometry["type"], "LineString");
     let wps_gj: Vec<(f64, f64)> = geometry["coordinates"]
         .as_array()
@@ -327,11 +344,7 @@ fn missions_parse_back_to_the_planned_path() {
         .map(|c| (c[1].as_f64().unwrap(), c[0].as_f64().unwrap()))
         .collect();
     check_waypoints(".geojson", &wps_gj, &path, &plane);
-    let props = if gj["type"] == "Feature" {
-        &gj["properties"]
-    } else {
-        &gj["features"][0]["properties"]
-    };
+    let props = &gj["features"][0]["properties"];
     assert!(
         props.to_string().contains(&format!("{altitude_m}")),
         "the altitude above ground is in properties: {props}"
@@ -368,6 +381,7 @@ fn export_needs_an_origin() {
         .as_array()
         .unwrap()
         .iter()
+        .filter(|it| it["command"] == 16)
         .map(|it| {
             (
                 it["params"][4].as_f64().unwrap(),
@@ -464,5 +478,5 @@ fn plain_csv_and_geojson_station_files() {
     assert_eq!(st[0]["height_m"].as_float(), Some(15.0));
     // The scenario plans.
     ok_in(d, &["plan", "b.toml", "--export", "b.geojson"]);
-    assert_eq!(read_json(&d.join("b.geojson"))["type"], "Feature");
+    assert_eq!(read_json(&d.join("b.geojson"))["type"], "FeatureCollection");
 }

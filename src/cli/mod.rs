@@ -249,8 +249,17 @@ pub struct PlanArgs {
     #[arg(long)]
     pub export: Option<PathBuf>,
     /// Geographic origin (the area's south-west corner) for --export, if the scenario has none.
-    #[arg(long, value_name = "LAT,LON")]
+    #[arg(long, value_name = "LAT,LON", allow_hyphen_values = true)]
     pub origin: Option<String>,
+    /// Autopilot of the mission file (`.plan` firmwareType).
+    #[arg(long, value_enum, default_value = "px4")]
+    pub firmware: FirmwareArg,
+    /// Airframe of the mission file (`.plan` vehicleType; take-off and landing commands).
+    #[arg(long, value_enum, default_value = "multirotor")]
+    pub vehicle: VehicleArg,
+    /// How the mission ends: land at D, or return to launch.
+    #[arg(long, value_enum, default_value = "land")]
+    pub end: EndArg,
     /// Fly the planned path N times and compare the simulated delivery ratio with the analytic one.
     #[arg(long, value_name = "N")]
     pub simulate: Option<u64>,
@@ -260,6 +269,54 @@ pub struct PlanArgs {
     /// Leave stats.solve_ms out of the JSON (null), so that the file is reproducible byte for byte.
     #[arg(long)]
     pub no_timing: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FirmwareArg {
+    /// PX4 (MAV_AUTOPILOT 12).
+    Px4,
+    /// ArduPilot (MAV_AUTOPILOT 3).
+    Ardupilot,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum VehicleArg {
+    /// A multirotor (MAV_TYPE 2).
+    Multirotor,
+    /// A fixed wing (MAV_TYPE 1).
+    FixedWing,
+    /// A VTOL quad-plane (MAV_TYPE 22).
+    Vtol,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EndArg {
+    /// Land at D.
+    Land,
+    /// Return to launch (O) and land there.
+    Rtl,
+}
+
+impl PlanArgs {
+    fn mission_options(&self) -> trackplan::geo::MissionOptions {
+        use trackplan::geo::{Firmware, MissionEnd, MissionOptions, Vehicle};
+        MissionOptions {
+            firmware: match self.firmware {
+                FirmwareArg::Px4 => Firmware::Px4,
+                FirmwareArg::Ardupilot => Firmware::ArduPilot,
+            },
+            vehicle: match self.vehicle {
+                VehicleArg::Multirotor => Vehicle::Multirotor,
+                VehicleArg::FixedWing => Vehicle::FixedWing,
+                VehicleArg::Vtol => Vehicle::Vtol,
+            },
+            end: match self.end {
+                EndArg::Land => MissionEnd::Land,
+                EndArg::Rtl => MissionEnd::ReturnToLaunch,
+            },
+            ..MissionOptions::default()
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -434,24 +491,7 @@ fn plan(a: &PlanArgs) -> Result<()> {
         _ => None,
     };
     let mut outputs = Outputs::default();
-    if let Some(path) = &a.out {
-        let options = PlanFileOptions {
-            timing: !a.no_timing,
-            scenario: match &source {
-                Source::Scenario(p) => Some(p.scenario().name()),
-                Source::Instance => None,
-            },
-            simulation: simulation.as_ref(),
-        };
-        outputs.add(path, formats::plan_file_json(&plan, &options).into_bytes());
-    }
-    if let (Some(path), Some(format)) = (&a.map, map_format) {
-        let map = match &source {
-            Source::Scenario(p) => map_input::coverage_map(p, a.map_value.into(), Some(&plan)),
-            Source::Instance => map_input::instance_map(&instance, Some(&plan)),
-        };
-        outputs.add(path, maps::render(&map, format)?);
-    }
+    let mut legs = None;
     if let (Some(path), Some(format)) = (&a.export, export_format) {
         let Source::Scenario(p) = &source else {
             return Err(bad(
@@ -475,18 +515,56 @@ fn plan(a: &PlanArgs) -> Result<()> {
         let Some(planned) = plan.planned().filter(|p| !p.path.is_empty()) else {
             return Err(bad("--export: there is no planned path to export"));
         };
-        let points: Vec<(f64, f64)> = planned.path.iter().map(|p| (p.x_m, p.y_m)).collect();
-        let input = trackplan::geo::MissionInput {
-            plane: &plane,
-            points_m: &points,
-            altitude_m: p.scenario().uav().altitude_m,
-            name: format!("trackplan {} delta {}", p.scenario().name(), plan.delta()),
+        let name = format!("trackplan {} delta {}", p.scenario().name(), plan.delta());
+        let file = trackplan::missions::mission_file(
+            p,
+            planned,
+            &plane,
+            format,
+            a.mission_options(),
+            name,
+        )
+        .map_err(|e| bad(format!("--export: {e}")))?;
+        legs = Some(file.legs);
+        outputs.add(path, file.text.into_bytes());
+    }
+    if let Some(path) = &a.out {
+        let options = PlanFileOptions {
+            timing: !a.no_timing,
+            scenario: match &source {
+                Source::Scenario(p) => Some(p.scenario().name()),
+                Source::Instance => None,
+            },
+            simulation: simulation.as_ref(),
+            legs: legs.as_ref(),
         };
-        let text = trackplan::geo::try_write_mission(format, &input).map_err(bad)?;
-        outputs.add(path, text.into_bytes());
+        outputs.add(path, formats::plan_file_json(&plan, &options).into_bytes());
+    }
+    if let (Some(path), Some(format)) = (&a.map, map_format) {
+        let map = match &source {
+            Source::Scenario(p) => map_input::coverage_map(p, a.map_value.into(), Some(&plan)),
+            Source::Instance => map_input::instance_map(&instance, Some(&plan)),
+        };
+        outputs.add(path, maps::render(&map, format)?);
     }
     outputs.write()?;
     print_plan_summary(&plan, a.simulate.is_some(), simulation.as_ref());
+    if let Some(l) = &legs {
+        eprintln!(
+            "  mission: {} waypoints, {} legs ({:.1} to {:.1} m, acceptance radius {:.1} m); flown {:.1} m, {:.1} s, delivery {:.4} (planned {:.1} m, {:.1} s, {:.4})",
+            l.flown.waypoints,
+            l.flown.legs,
+            l.flown.shortest_leg_m,
+            l.flown.longest_leg_m,
+            l.acceptance_radius_m,
+            l.flown.length_m,
+            l.flown.time_s,
+            l.flown.delivery_ratio,
+            l.planned.length_m,
+            l.planned.time_s,
+            l.planned.delivery_ratio
+        );
+    }
     Ok(())
 }
 

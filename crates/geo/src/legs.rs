@@ -437,8 +437,10 @@ fn figures(
 /// AUs of the planned path with their loss. From each kept point `a`, the leg is extended to
 /// `points[j]` for `j = a + 2, a + 3, ...` while every point from `a` to `j` has the same altitude,
 /// every point after `a` up to `j` has the same speed, and the straight segment `a -> j` lies inside
-/// the union of `aus` (exact clipping, see the module docs); the first `j` that fails ends the
-/// leg at `j - 1`. Consecutive repeats (same place and altitude) are dropped. The first and last
+/// the AUs the path visits from `a` to `j` (exact clipping, see the module docs), and while the
+/// merged path's delivery ratio (time in each AU weighted by its loss) stays at least the planned
+/// path's; the first `j` that fails ends the leg at `j - 1`. A merged leg is never longer than the
+/// moves it replaces, so the mission flies no longer and delivers no less than the plan. Consecutive repeats (same place and altitude) are dropped. The first and last
 /// points are always kept, so `O` and `D` stay the ends.
 ///
 /// # Errors
@@ -469,11 +471,33 @@ pub fn merge_legs(
     if let Some(last) = idx.last_mut() {
         *last = points.len() - 1;
     }
+    // Time and success time of every original move, as prefix sums over `idx`.
+    let mut pre_t = vec![0.0; idx.len()];
+    let mut pre_s = vec![0.0; idx.len()];
+    for k in 1..idx.len() {
+        let (_, t, s) = leg_figures(
+            &points[idx[k - 1]],
+            &points[idx[k]],
+            au_of_point[idx[k]],
+            &candidates,
+            aus,
+        );
+        pre_t[k] = pre_t[k - 1] + t;
+        pre_s[k] = pre_s[k - 1] + s;
+    }
+    let planned_ratio = if pre_t[idx.len() - 1] > 0.0 {
+        pre_s[idx.len() - 1] / pre_t[idx.len() - 1]
+    } else {
+        1.0
+    };
+    // Totals of the path as merged so far.
+    let (mut total_t, mut total_s) = (pre_t[idx.len() - 1], pre_s[idx.len() - 1]);
     let mut kept = vec![idx[0]];
     let mut a = 0usize; // position in idx of the current anchor
     while a + 1 < idx.len() {
         let pa = &points[idx[a]];
         let mut end = a + 1;
+        let mut end_leg = (pre_t[a + 1] - pre_t[a], pre_s[a + 1] - pre_s[a]);
         let first = &points[idx[a + 1]];
         if first.z_m == pa.z_m {
             let mut j = a + 2;
@@ -483,15 +507,29 @@ pub fn merge_legs(
                     break;
                 }
                 let (p, q) = (pa.xy(), pj.xy());
-                if (p.0 - q.0).hypot(p.1 - q.1) < SAME_POINT_M
-                    || pieces(p, q, &candidates, aus).is_none()
+                // The leg may only cross the AUs that the path visits between its two ends.
+                let mut sub: Vec<usize> = idx[a..=j].iter().map(|&i| au_of_point[i]).collect();
+                sub.sort_unstable();
+                sub.dedup();
+                if (p.0 - q.0).hypot(p.1 - q.1) < SAME_POINT_M || pieces(p, q, &sub, aus).is_none()
                 {
                     break;
                 }
+                // And the merged path must deliver at least what the planned one does.
+                let (_, t_leg, s_leg) = leg_figures(pa, pj, au_of_point[idx[j]], &sub, aus);
+                let (t_sub, s_sub) = (pre_t[j] - pre_t[a], pre_s[j] - pre_s[a]);
+                let t_after = total_t - t_sub + t_leg;
+                let s_after = total_s - s_sub + s_leg;
+                if t_after > 0.0 && s_after / t_after < planned_ratio - 1e-12 {
+                    break;
+                }
                 end = j;
+                end_leg = (t_leg, s_leg);
                 j += 1;
             }
         }
+        total_t += end_leg.0 - (pre_t[end] - pre_t[a]);
+        total_s += end_leg.1 - (pre_s[end] - pre_s[a]);
         kept.push(idx[end]);
         a = end;
     }
@@ -601,6 +639,29 @@ mod tests {
             assert!(segment_inside(w[0].xy(), w[1].xy(), &aus));
         }
         assert!(!segment_inside(pts[0].xy(), pts[7].xy(), &aus));
+    }
+
+    #[test]
+    fn a_detour_that_buys_delivery_is_not_cut_short() {
+        // Up column 0 and back down column 1 (a U), then east: the straight line from the start to
+        // the bottom of column 1 stays inside the path's AUs, but it would skip the lossless
+        // detour the planner flew to meet delta.
+        let mut axial: Vec<(i32, i32)> = (0..6).map(|r| (0, r)).collect();
+        axial.extend((0..6).rev().map(|r| (1, r - 1)));
+        axial.extend([(2, -2), (3, -2), (4, -3)]);
+        let mut p = vec![0.0; axial.len()];
+        let n = p.len();
+        p[n - 3..].copy_from_slice(&[1.0, 1.0, 1.0]);
+        let (pts, au, aus) = path(&axial, &p);
+        let m = merge_legs(&pts, &au, &aus).unwrap();
+        assert!(
+            m.report.flown.delivery_ratio >= m.report.planned.delivery_ratio - 1e-12,
+            "{:?}",
+            m.report
+        );
+        assert!(m.report.flown.time_s <= m.report.planned.time_s + 1e-9);
+        // The top of the U is kept.
+        assert!(m.kept.contains(&5) || m.kept.contains(&6), "{:?}", m.kept);
     }
 
     #[test]

@@ -6,6 +6,7 @@
 use serde::Serialize;
 
 use crate::coverage::CoverageMap;
+use crate::missions::LegSummary;
 use crate::pipeline::{PathPoint, PathReport, Plan};
 use crate::probe::Probe;
 use crate::simulate::SimulationReport;
@@ -133,6 +134,8 @@ pub struct PlanFileOptions<'a> {
     pub scenario: Option<&'a str>,
     /// The Monte Carlo check of the plan, if one was run.
     pub simulation: Option<&'a SimulationReport>,
+    /// The mission's legs, when a mission file was written.
+    pub legs: Option<&'a LegSummary>,
 }
 
 /// The plan file of `trackplan plan --out`: the plan's fields with `scenario` and `simulation`
@@ -142,6 +145,9 @@ pub fn plan_file_json(plan: &Plan, options: &PlanFileOptions) -> String {
         .expect("a plan serialises to JSON");
     if let Some(name) = options.scenario {
         value["scenario"] = serde_json::Value::String(name.to_string());
+    }
+    if let Some(legs) = options.legs {
+        value["legs"] = serde_json::to_value(legs).expect("legs serialise to JSON");
     }
     if let Some(sim) = options.simulation {
         value["simulation"] = serde_json::to_value(sim).expect("a simulation serialises to JSON");

@@ -47,6 +47,7 @@ pub mod coverage;
 pub mod energy;
 pub mod formats;
 pub mod maps;
+pub mod missions;
 pub mod pipeline;
 pub mod probe;
 pub mod scenario;

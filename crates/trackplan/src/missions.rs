@@ -1,0 +1,266 @@
+//! Mission files an autopilot flies as planned, and the GIS layers of a scenario.
+//!
+//! A planned path becomes flight points (local metres, altitude above ground, the speed of the move
+//! that reaches each point); consecutive points are merged into straight legs as long as a leg stays
+//! inside the path's AUs, so the per-AU loss estimate still holds for what is flown
+//! ([`trackplan_geo::merge_legs`]); the legs are written with a take-off at O, speed changes, a
+//! landing at D (or a return to launch), the planning area as an inclusion geofence and the no-fly
+//! zones as exclusion polygons ([`trackplan_geo::write_flight_mission`]). The acceptance radius is
+//! half the AU radius, so a waypoint is reached inside its own AU.
+
+use serde::Serialize;
+use trackplan_geo::{
+    acceptance_radius_m, area_fence_m, coverage_geojson, merge_legs, stations_geojson,
+    write_flight_mission, FlightMission, FlightPoint, GisCell, GisStation, LegReport,
+    LocalTangentPlane, MissionFormat, MissionOptions, PathAu, PathFigures,
+};
+use trackplan_hex::{Axial, PointM};
+
+use crate::pipeline::{PathReport, Prepared};
+
+/// Why a mission or a layer could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum MissionFileError {
+    /// The plan has no path to fly.
+    #[error("there is no planned path to export")]
+    NoPath,
+    /// The legs could not be merged.
+    #[error("{0}")]
+    Legs(#[from] trackplan_geo::LegError),
+    /// The mission writer refused the path.
+    #[error("{0}")]
+    Mission(#[from] trackplan_geo::MissionError),
+    /// A GIS layer could not be written.
+    #[error("{0}")]
+    Gis(#[from] trackplan_geo::GisError),
+}
+
+/// The planned and the flown figures of a mission, as reported.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LegFigures {
+    /// Waypoints (path points kept).
+    pub waypoints: usize,
+    /// Straight legs between them.
+    pub legs: usize,
+    /// Longest leg, m.
+    pub longest_leg_m: f64,
+    /// Shortest leg, m.
+    pub shortest_leg_m: f64,
+    /// Length, m.
+    pub length_m: f64,
+    /// Time, s.
+    pub time_s: f64,
+    /// Expected delivery ratio: the time spent in each AU along the legs, weighted by its loss.
+    pub delivery_ratio: f64,
+}
+
+impl From<PathFigures> for LegFigures {
+    fn from(f: PathFigures) -> LegFigures {
+        LegFigures {
+            waypoints: f.waypoints,
+            legs: f.legs,
+            longest_leg_m: f.longest_leg_m,
+            shortest_leg_m: f.shortest_leg_m,
+            length_m: f.length_m,
+            time_s: f.time_s,
+            delivery_ratio: f.delivery_ratio,
+        }
+    }
+}
+
+/// What merging the legs changed: the path as planned (AU by AU) and as flown (merged legs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct LegSummary {
+    /// The path AU by AU.
+    pub planned: LegFigures,
+    /// The merged legs, as the mission flies them.
+    pub flown: LegFigures,
+    /// The acceptance radius written in the mission, m.
+    pub acceptance_radius_m: f64,
+}
+
+impl LegSummary {
+    fn new(report: &LegReport, acceptance_radius_m: f64) -> LegSummary {
+        LegSummary {
+            planned: report.planned.into(),
+            flown: report.flown.into(),
+            acceptance_radius_m,
+        }
+    }
+}
+
+/// A mission file and what its legs fly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MissionFile {
+    /// The file's text.
+    pub text: String,
+    /// The planned and the flown figures.
+    pub legs: LegSummary,
+}
+
+/// The flight points of a planned path, the AU of each, and the path's AUs (hexagon and loss).
+fn flight_points(
+    prepared: &Prepared,
+    planned: &PathReport,
+) -> (Vec<FlightPoint>, Vec<usize>, Vec<PathAu>) {
+    let uav = prepared.scenario().uav();
+    let layout = prepared.grid().layout();
+    let mut aus: Vec<(u64, PathAu)> = Vec::new();
+    let mut au_of_point = Vec::with_capacity(planned.path.len());
+    let points = planned
+        .path
+        .iter()
+        .map(|p| {
+            let k = match aus.iter().position(|(id, _)| *id == p.id) {
+                Some(k) => k,
+                None => {
+                    let centre = layout.centre(Axial::new(p.q, p.r));
+                    let polygon_m = layout
+                        .vertices(centre)
+                        .iter()
+                        .map(|v| (v.x_m, v.y_m))
+                        .collect();
+                    let p_loss = prepared
+                        .grid()
+                        .id_of(Axial::new(p.q, p.r))
+                        .map_or(1.0, |id| prepared.coverage().cell(id).p_loss);
+                    aus.push((p.id, PathAu { polygon_m, p_loss }));
+                    aus.len() - 1
+                }
+            };
+            au_of_point.push(k);
+            FlightPoint {
+                x_m: p.x_m,
+                y_m: p.y_m,
+                z_m: uav.altitude_m,
+                speed_m_per_s: uav.speed_m_per_s,
+            }
+        })
+        .collect();
+    (
+        points,
+        au_of_point,
+        aus.into_iter().map(|(_, a)| a).collect(),
+    )
+}
+
+/// The mission file of a planned path in `format`, with the legs merged.
+pub fn mission_file(
+    prepared: &Prepared,
+    planned: &PathReport,
+    plane: &LocalTangentPlane,
+    format: MissionFormat,
+    options: MissionOptions,
+    name: String,
+) -> Result<MissionFile, MissionFileError> {
+    if planned.path.is_empty() {
+        return Err(MissionFileError::NoPath);
+    }
+    let (points, au_of_point, aus) = flight_points(prepared, planned);
+    let merged = merge_legs(&points, &au_of_point, &aus)?;
+    let area = prepared.scenario().area();
+    let options = MissionOptions {
+        acceptance_radius_m: acceptance_radius_m(area.au_radius_m),
+        ..options
+    };
+    let mission = FlightMission {
+        plane,
+        points: &merged.points,
+        name,
+        // Every hexagon of the grid lies within a of the area.
+        fence_m: Some(area_fence_m(area.width_m, area.height_m, area.au_radius_m)),
+        no_fly: &[],
+    };
+    let text = write_flight_mission(format, &mission, &options)?;
+    Ok(MissionFile {
+        text,
+        legs: LegSummary::new(&merged.report, options.acceptance_radius_m),
+    })
+}
+
+/// The loss map as GeoJSON: one hexagon polygon per AU in WGS84 with every column of the coverage
+/// table as a property.
+pub fn coverage_layer(
+    prepared: &Prepared,
+    plane: &LocalTangentPlane,
+) -> Result<String, MissionFileError> {
+    let layout = prepared.grid().layout();
+    let columns = [
+        "id",
+        "q",
+        "r",
+        "x_m",
+        "y_m",
+        "serving_bs",
+        "rx_power_dbm",
+        "sinr_db",
+        "mcs",
+        "ber",
+        "frame_success",
+        "p_loss",
+    ];
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let cells: Vec<GisCell> = prepared
+        .coverage()
+        .cells()
+        .iter()
+        .map(|c| GisCell {
+            polygon_m: layout
+                .vertices(PointM::new(c.x_m, c.y_m))
+                .iter()
+                .map(|v| (v.x_m, v.y_m))
+                .collect(),
+            values: vec![
+                Some(c.id.index() as f64),
+                Some(f64::from(c.q)),
+                Some(f64::from(c.r)),
+                Some(c.x_m),
+                Some(c.y_m),
+                Some(c.serving_bs as f64),
+                finite(c.rx_power_dbm),
+                finite(c.sinr_db),
+                c.mcs.map(|m| m as f64),
+                Some(c.ber),
+                Some(c.frame_success),
+                Some(c.p_loss),
+            ],
+        })
+        .collect();
+    Ok(coverage_geojson(
+        plane,
+        prepared.scenario().name(),
+        &columns,
+        &cells,
+    )?)
+}
+
+/// The stations as a GeoJSON point layer in WGS84, with their height, label, power and gain.
+pub fn stations_layer(
+    prepared: &Prepared,
+    plane: &LocalTangentPlane,
+) -> Result<String, MissionFileError> {
+    let sc = prepared.scenario();
+    let stations: Vec<GisStation> = sc
+        .stations()
+        .iter()
+        .enumerate()
+        .map(|(k, s)| GisStation {
+            x_m: s.x_m,
+            y_m: s.y_m,
+            height_m: Some(s.height_m),
+            label: s.label.clone(),
+            values: vec![
+                Some(k as f64),
+                Some(s.power.unwrap_or(sc.uav().tx_power).0),
+                Some(s.antenna_gain.0),
+                Some(s.sectors.len() as f64),
+            ],
+        })
+        .collect();
+    Ok(stations_geojson(
+        plane,
+        sc.name(),
+        &["index", "power_dbm", "antenna_gain_dbi", "sectors"],
+        &stations,
+    )?)
+}
