@@ -146,9 +146,15 @@ impl From<MapValue> for map_input::MapValue {
 pub struct CoverageArgs {
     #[command(flatten)]
     pub input: ScenarioInput,
-    /// Output file: .csv or .json.
+    /// Output file: .csv or .json, or .geojson (hexagons in WGS84; needs a geographic origin).
     #[arg(long)]
     pub out: PathBuf,
+    /// Also write the stations as a GeoJSON point layer (needs a geographic origin).
+    #[arg(long, value_name = "FILE.geojson")]
+    pub stations: Option<PathBuf>,
+    /// Geographic origin (the area's south-west corner) for GeoJSON layers, if the scenario has none.
+    #[arg(long, value_name = "LAT,LON", allow_hyphen_values = true)]
+    pub origin: Option<String>,
     /// Also draw the map: .png or .svg.
     #[arg(long)]
     pub map: Option<PathBuf>,
@@ -156,7 +162,7 @@ pub struct CoverageArgs {
     #[arg(long, value_enum, default_value = "sinr")]
     pub map_value: MapValue,
     /// Fly at this altitude instead of the scenario's, m.
-    #[arg(long, value_name = "Z")]
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
     pub altitude: Option<f64>,
 }
 
@@ -168,7 +174,7 @@ pub struct ProbeArgs {
     #[arg(long, value_name = "X,Y[,Z]", allow_hyphen_values = true)]
     pub at: String,
     /// Fly at this altitude instead of the scenario's, m (or give it as the third value of --at).
-    #[arg(long, value_name = "Z")]
+    #[arg(long, value_name = "Z", allow_hyphen_values = true)]
     pub altitude: Option<f64>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -231,7 +237,7 @@ pub struct PlanArgs {
     #[arg(long, conflicts_with_all = ["scenario", "preset"])]
     pub instance: Option<PathBuf>,
     /// Required delivery ratio, in (0, 1] (overrides the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub delta: Option<f64>,
     #[command(flatten)]
     pub budget: BudgetArgs,
@@ -324,7 +330,7 @@ pub struct ExportArgs {
     #[command(flatten)]
     pub input: ScenarioInput,
     /// Required delivery ratio, in (0, 1] (overrides the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub delta: Option<f64>,
     /// Write the planning instance (JSON): nodes, moves, o, d, delta.
     #[arg(long)]
@@ -390,11 +396,19 @@ fn scenario_cmd(a: &ScenarioCmd) -> Result<()> {
 
 fn coverage(a: &CoverageArgs) -> Result<()> {
     let ext = extension(&a.out);
-    if ext != "csv" && ext != "json" {
+    if !["csv", "json", "geojson"].contains(&ext.as_str()) {
         return Err(bad(format!(
-            "--out {}: use a .csv or .json file",
+            "--out {}: use a .csv, .json or .geojson file",
             a.out.display()
         )));
+    }
+    if a.stations
+        .as_deref()
+        .is_some_and(|p| extension(p) != "geojson")
+    {
+        return Err(bad(
+            "--stations: the stations layer is GeoJSON; use a .geojson file",
+        ));
     }
     let map_format = a.map.as_deref().map(maps::format_of).transpose()?;
     let mut scenario = a.input.load()?;
@@ -402,13 +416,29 @@ fn coverage(a: &CoverageArgs) -> Result<()> {
         scenario = scenario.with_altitude(z).map_err(bad)?;
     }
     let prepared = Prepared::new(scenario);
-    let text = if ext == "json" {
-        formats::coverage_json(prepared.coverage())
+    let needs_plane = ext == "geojson" || a.stations.is_some();
+    let plane = if needs_plane {
+        Some(plane_of(
+            a.origin.as_deref(),
+            prepared.scenario(),
+            "--out .geojson and --stations",
+        )?)
     } else {
-        formats::coverage_csv(prepared.coverage())
+        None
+    };
+    let text = match (ext.as_str(), &plane) {
+        ("json", _) => formats::coverage_json(prepared.coverage()),
+        ("geojson", Some(plane)) => {
+            trackplan::missions::coverage_layer(&prepared, plane).map_err(bad)?
+        }
+        _ => formats::coverage_csv(prepared.coverage()),
     };
     let mut outputs = Outputs::default();
     outputs.add(&a.out, text.into_bytes());
+    if let (Some(path), Some(plane)) = (&a.stations, &plane) {
+        let layer = trackplan::missions::stations_layer(&prepared, plane).map_err(bad)?;
+        outputs.add(path, layer.into_bytes());
+    }
     if let (Some(path), Some(format)) = (&a.map, map_format) {
         let map = map_input::coverage_map(&prepared, a.map_value.into(), None);
         outputs.add(path, maps::render(&map, format)?);
@@ -426,6 +456,26 @@ fn coverage(a: &CoverageArgs) -> Result<()> {
         prepared.scenario().seed()
     );
     Ok(())
+}
+
+/// The geographic frame for `what`: `--origin LAT,LON` if given, else the scenario's `[geo]` table.
+fn plane_of(
+    origin: Option<&str>,
+    scenario: &Scenario,
+    what: &str,
+) -> Result<trackplan::geo::LocalTangentPlane> {
+    match (origin, scenario.plane()) {
+        (Some(text), _) => {
+            let (lat, lon) =
+                trackplan::geo::parse_lat_lon(text).map_err(|e| bad(format!("--origin: {e}")))?;
+            trackplan::geo::LocalTangentPlane::new(lat, lon, 0.0)
+                .map_err(|e| bad(format!("--origin: {e}")))
+        }
+        (None, Some(plane)) => Ok(plane),
+        (None, None) => Err(bad(format!(
+            "{what} needs a geographic origin: a [geo] table in the scenario or --origin LAT,LON"
+        ))),
+    }
 }
 
 /// What `plan` plans on.
@@ -498,20 +548,7 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 "--export needs a scenario (for the altitude and the origin), not --instance",
             ));
         };
-        let plane = match (&a.origin, p.scenario().plane()) {
-            (Some(text), _) => {
-                let (lat, lon) = trackplan::geo::parse_lat_lon(text)
-                    .map_err(|e| bad(format!("--origin: {e}")))?;
-                trackplan::geo::LocalTangentPlane::new(lat, lon, 0.0)
-                    .map_err(|e| bad(format!("--origin: {e}")))?
-            }
-            (None, Some(plane)) => plane,
-            (None, None) => {
-                return Err(bad(
-                    "--export needs a geographic origin: a [geo] table in the scenario or --origin LAT,LON",
-                ))
-            }
-        };
+        let plane = plane_of(a.origin.as_deref(), p.scenario(), "--export")?;
         let Some(planned) = plan.planned().filter(|p| !p.path.is_empty()) else {
             return Err(bad("--export: there is no planned path to export"));
         };

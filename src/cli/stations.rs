@@ -7,11 +7,11 @@ use clap::{Args, ValueEnum};
 use trackplan::geo::{parse_lat_lon, parse_size};
 use trackplan::scenario::{RawGeo, RawScenario};
 use trackplan::stations::{
-    apply_origin_and_size as set_origin_and_size, apply_station_text, StationFileError,
-    StationFileOptions, StationFormat,
+    apply_origin_and_size as set_origin_and_size, apply_station_file as read_stations,
+    StationFileError, StationFileOptions, StationFormat,
 };
 
-use super::files::{bad, extension, read_text};
+use super::files::bad;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BsFormat {
@@ -33,10 +33,10 @@ pub struct StationFileArgs {
     #[arg(long, value_enum, default_value = "auto", requires = "bs_file")]
     pub bs_format: BsFormat,
     /// Geographic origin: the area's south-west corner (needed for OpenCelliD and GeoJSON).
-    #[arg(long, value_name = "LAT,LON")]
+    #[arg(long, value_name = "LAT,LON", allow_hyphen_values = true)]
     pub origin: Option<String>,
     /// Ground altitude of the origin above mean sea level, m.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub ground_alt_m: f64,
     /// Size of the area, WIDTHxHEIGHT in metres (e.g. 2000x2000).
     #[arg(long, value_name = "WxH")]
@@ -45,7 +45,7 @@ pub struct StationFileArgs {
     #[arg(long, value_delimiter = ',')]
     pub radio: Vec<String>,
     /// Cells closer than this are merged into one site, m.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = 50.0, allow_hyphen_values = true)]
     pub merge_m: f64,
     /// Skip malformed rows (each is reported with its line) instead of rejecting the file.
     #[arg(long)]
@@ -82,12 +82,13 @@ pub fn apply_station_file(a: &StationFileArgs, raw: &mut RawScenario) -> Result<
     let Some(path) = &a.bs_file else {
         return Ok(Vec::new());
     };
-    let text = read_text(path)?;
+    let bytes =
+        std::fs::read(path).map_err(|e| bad(format!("cannot read {}: {e}", path.display())))?;
     let format = match a.bs_format {
-        BsFormat::Auto => StationFormat::detect(&extension(path), &text),
-        BsFormat::Opencellid => StationFormat::OpenCellId,
-        BsFormat::Csv => StationFormat::PlainCsv,
-        BsFormat::Geojson => StationFormat::GeoJson,
+        BsFormat::Auto => None,
+        BsFormat::Opencellid => Some(StationFormat::OpenCellId),
+        BsFormat::Csv => Some(StationFormat::PlainCsv),
+        BsFormat::Geojson => Some(StationFormat::GeoJson),
     };
     let options = StationFileOptions {
         format,
@@ -96,10 +97,24 @@ pub fn apply_station_file(a: &StationFileArgs, raw: &mut RawScenario) -> Result<
         skip_bad_rows: a.skip_bad_rows,
     };
     let where_ = path.display().to_string();
-    let stem = path.file_stem().and_then(|s| s.to_str());
-    let notes = apply_station_text(raw, &text, &options, stem).map_err(|e| match e {
-        StationFileError::NoOrigin => bad(format!("--bs-file: {e}")),
-        StationFileError::Origin(_) => bad(e),
+    // `towers.csv.gz` is a CSV file named `towers`.
+    let file_name = path.file_name().and_then(|s| s.to_str()).unwrap_or("");
+    let mut parts: Vec<&str> = file_name.split('.').collect();
+    if parts.len() > 2 && parts.last().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
+        parts.pop();
+    }
+    let ext = if parts.len() > 1 {
+        parts.last().unwrap_or(&"").to_ascii_lowercase()
+    } else {
+        String::new()
+    };
+    let name = match parts.len() {
+        0 | 1 => file_name.to_string(),
+        n => parts[..n - 1].join("."),
+    };
+    let name = Some(name.as_str()).filter(|n| !n.is_empty());
+    let notes = read_stations(raw, &bytes, &ext, &options, name).map_err(|e| match e {
+        StationFileError::Origin(_) | StationFileError::Option { .. } => bad(e),
         _ => bad(format!("{where_}: {e}")),
     })?;
     Ok(notes

@@ -5,55 +5,21 @@
 //! scenario. [`apply_origin_and_size`] sets the area and the geographic origin first.
 
 use trackplan_geo::{
-    parse_geojson, parse_opencellid, parse_plain_csv, BadRowPolicy, GeoJsonOptions,
-    LocalTangentPlane, OpenCellIdOptions, ParsedStations, PlainCsvOptions,
+    read_station_file, BadRowPolicy, BsFileError, LocalTangentPlane, ParsedStations,
+    StationFileOptions as GeoOptions,
 };
+
+pub use trackplan_geo::StationFormat;
 
 use crate::maps::count;
 use crate::scenario::{RawGeo, RawScenario, RawStation};
 
-/// The format of a station file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StationFormat {
-    /// OpenCelliD's CSV export (`radio,mcc,net,area,cell,unit,lon,lat,...`).
-    OpenCellId,
-    /// Plain CSV: `x_m,y_m[,height_m,power_dbm,label]` in metres on the area's plane.
-    PlainCsv,
-    /// GeoJSON points (longitude, latitude).
-    GeoJson,
-}
-
-impl StationFormat {
-    /// The format a file is in, from its extension and its first line: `.geojson`/`.json` GeoJSON;
-    /// otherwise OpenCelliD if the header (or the first row's radio type) says so, else plain CSV.
-    pub fn detect(extension: &str, text: &str) -> StationFormat {
-        match extension {
-            "geojson" | "json" => StationFormat::GeoJson,
-            _ => {
-                let first = text
-                    .trim_start_matches('\u{feff}')
-                    .lines()
-                    .next()
-                    .unwrap_or("")
-                    .to_ascii_lowercase();
-                let radio = first.split(',').next().unwrap_or("").trim().to_string();
-                if first.starts_with("radio,")
-                    || ["gsm", "umts", "cdma", "lte", "nr"].contains(&radio.as_str())
-                {
-                    StationFormat::OpenCellId
-                } else {
-                    StationFormat::PlainCsv
-                }
-            }
-        }
-    }
-}
-
 /// How to read a station file.
 #[derive(Clone, Debug)]
 pub struct StationFileOptions {
-    /// The file's format.
-    pub format: StationFormat,
+    /// The file's format; `None`: from its extension and first line
+    /// ([`StationFormat::detect`]).
+    pub format: Option<StationFormat>,
     /// Radio types kept from an OpenCelliD file (empty: all).
     pub radios: Vec<String>,
     /// Cells of an OpenCelliD file closer than this are merged into one site, m.
@@ -65,19 +31,24 @@ pub struct StationFileOptions {
 /// Why a station file was refused.
 #[derive(Debug, thiserror::Error)]
 pub enum StationFileError {
-    /// A latitude/longitude file without a geographic origin.
-    #[error("latitude/longitude stations need --origin LAT,LON (or a [geo] table)")]
-    NoOrigin,
     /// The origin is not a valid position.
     #[error("--origin: {0}")]
     Origin(trackplan_geo::GeoError),
+    /// An option cannot be used (`--radio`, `--merge-m`).
+    #[error("{flag}: {reason}")]
+    Option {
+        /// The command-line flag the option comes from.
+        flag: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// The file is malformed (the message gives the line and the field).
-    #[error("{message}{}", if *.rejected { " (use --skip-bad-rows to skip malformed rows and report them)" } else { "" })]
+    #[error("{error}{}", if *.rejected_row { " (use --skip-bad-rows to skip malformed rows and report them)" } else { "" })]
     Parse {
         /// What the reader said.
-        message: String,
-        /// Whether the file was rejected for a bad row (rather than skipped).
-        rejected: bool,
+        error: BsFileError,
+        /// Whether a malformed row rejected the file (then skipping it is an option).
+        rejected_row: bool,
     },
     /// No station is left inside the area.
     #[error("no station left inside the area [0, {width_m}] x [0, {height_m}] m")]
@@ -87,6 +58,37 @@ pub enum StationFileError {
         /// Height of the area, m.
         height_m: f64,
     },
+}
+
+impl From<BsFileError> for StationFileError {
+    fn from(error: BsFileError) -> StationFileError {
+        match error {
+            BsFileError::InvalidOption { field, reason } => StationFileError::Option {
+                flag: match field.as_str() {
+                    "radios" | "radio" => "--radio",
+                    "merge_radius_m" | "merge_m" => "--merge-m",
+                    _ => "--bs-file",
+                },
+                reason,
+            },
+            BsFileError::NeedsOrigin { .. } => StationFileError::Option {
+                flag: "--bs-file",
+                reason: format!(
+                    "{error}: give --origin LAT,LON (or a [geo] table in the scenario)"
+                ),
+            },
+            e @ (BsFileError::BadRow { .. } | BsFileError::BadFeature { .. }) => {
+                StationFileError::Parse {
+                    error: e,
+                    rejected_row: true,
+                }
+            }
+            e => StationFileError::Parse {
+                error: e,
+                rejected_row: false,
+            },
+        }
+    }
 }
 
 /// Sets the area's size (and D at its far corner) and the geographic origin of a raw scenario.
@@ -105,12 +107,14 @@ pub fn apply_origin_and_size(
     }
 }
 
-/// Parses a station file's `text` and replaces the raw scenario's stations with its stations.
-/// Returns notes for the user: a count of what was kept, merged and skipped, and one line per
-/// skipped row. The scenario is named `name` (the file's stem) when given.
-pub fn apply_station_text(
+/// Reads a station file (its bytes: plain or gzip-compressed, with or without a byte-order mark)
+/// and replaces the raw scenario's stations with its stations. `extension` is the file's (for the
+/// format). Returns notes for the user: a count of what was kept, merged and skipped, and one line
+/// per skipped row. The scenario is named `name` (the file's stem) when given.
+pub fn apply_station_file(
     raw: &mut RawScenario,
-    text: &str,
+    bytes: &[u8],
+    extension: &str,
     options: &StationFileOptions,
     name: Option<&str>,
 ) -> Result<Vec<String>, StationFileError> {
@@ -120,33 +124,27 @@ pub fn apply_station_text(
         BadRowPolicy::Reject
     };
     let area_m = (raw.area.width_m, raw.area.height_m);
-    let plane = || -> Result<LocalTangentPlane, StationFileError> {
-        let g = raw.geo.as_ref().ok_or(StationFileError::NoOrigin)?;
-        LocalTangentPlane::new(g.origin_lat_deg, g.origin_lon_deg, g.ground_alt_m)
-            .map_err(StationFileError::Origin)
+    let plane = raw
+        .geo
+        .as_ref()
+        .map(|g| {
+            LocalTangentPlane::new(g.origin_lat_deg, g.origin_lon_deg, g.ground_alt_m)
+                .map_err(StationFileError::Origin)
+        })
+        .transpose()?;
+    let geo_options = GeoOptions {
+        radios: options.radios.clone(),
+        area_m,
+        merge_radius_m: options.merge_m,
+        on_bad_row: policy,
     };
-    let parsed: ParsedStations = match options.format {
-        StationFormat::OpenCellId => {
-            let mut opts = OpenCellIdOptions::new(area_m);
-            opts.radios = options.radios.clone();
-            opts.merge_radius_m = options.merge_m;
-            opts.on_bad_row = policy;
-            parse_opencellid(text, &plane()?, &opts)
-        }
-        StationFormat::PlainCsv => parse_plain_csv(text, &PlainCsvOptions { on_bad_row: policy }),
-        StationFormat::GeoJson => parse_geojson(
-            text,
-            &plane()?,
-            &GeoJsonOptions {
-                area_m: Some(area_m),
-                on_bad_row: policy,
-            },
-        ),
-    }
-    .map_err(|e| StationFileError::Parse {
-        message: e.to_string(),
-        rejected: policy == BadRowPolicy::Reject,
-    })?;
+    let (_, parsed): (StationFormat, ParsedStations) = read_station_file(
+        bytes,
+        extension,
+        options.format,
+        plane.as_ref(),
+        &geo_options,
+    )?;
     let mut notes = vec![format!(
         "{} ({} cells merged into sites, {} outside the area, {} of other radio types, {} malformed rows skipped)",
         count(parsed.stations.len(), "station"),
