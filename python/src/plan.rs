@@ -5,9 +5,12 @@ use std::path::PathBuf;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
+use std::sync::Arc;
 use trackplan::formats::{plan_file_json, PlanFileOptions};
-use trackplan::geo::{try_write_mission, LocalTangentPlane, MissionFormat, MissionInput};
-use trackplan::pipeline::{PathReport, Plan};
+
+use trackplan::geo::{LocalTangentPlane, MissionFormat, MissionOptions};
+use trackplan::missions::mission_file;
+use trackplan::pipeline::{PathReport, Plan, Prepared};
 use trackplan::scenario::Scenario;
 
 use crate::columns::{f64s, frozen, i64s, Columns};
@@ -23,15 +26,17 @@ pub struct PlanContext {
     name: String,
     altitude_m: f64,
     plane: Option<LocalTangentPlane>,
+    prepared: Arc<Prepared>,
 }
 
 impl PlanContext {
-    /// The context of a plan of `scenario`.
-    pub fn of(scenario: &Scenario) -> PlanContext {
+    /// The context of a plan of `scenario`, prepared as `prepared`.
+    pub fn of(scenario: &Scenario, prepared: Arc<Prepared>) -> PlanContext {
         PlanContext {
             name: scenario.name().to_string(),
             altitude_m: scenario.uav().altitude_m,
             plane: scenario.plane(),
+            prepared,
         }
     }
 }
@@ -308,6 +313,7 @@ impl PyPlan {
                 timing,
                 scenario: Some(&self.context.name),
                 simulation: None,
+                legs: None,
             },
         )
     }
@@ -364,17 +370,20 @@ impl PyPlan {
                 self.plan.status()
             )));
         };
-        let points: Vec<(f64, f64)> = planned.path.iter().map(|p| (p.x_m, p.y_m)).collect();
-        let input = MissionInput {
-            plane: &plane,
-            points_m: &points,
-            altitude_m: self.context.altitude_m,
-            name: format!(
-                "trackplan {} delta {}",
-                self.context.name,
-                self.plan.delta()
-            ),
-        };
-        try_write_mission(format, &input).map_err(value_error)
+        let name = format!(
+            "trackplan {} delta {}",
+            self.context.name,
+            self.plan.delta()
+        );
+        mission_file(
+            &self.context.prepared,
+            planned,
+            &plane,
+            format,
+            MissionOptions::default(),
+            name,
+        )
+        .map(|m| m.text)
+        .map_err(value_error)
     }
 }

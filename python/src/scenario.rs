@@ -261,7 +261,7 @@ impl PyScenario {
             pipeline::plan(&instance, &budget)
         })?
         .map_err(value_error)?;
-        PyPlan::new(py, plan, PlanContext::of(&self.scenario))
+        PyPlan::new(py, plan, PlanContext::of(&self.scenario, prepared))
     }
 
     fn __repr__(&self) -> String {
