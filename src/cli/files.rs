@@ -1,10 +1,10 @@
-//! File helpers of the binary: whole-or-nothing writes, input errors that exit with code 2.
+//! File helpers of the binary: bounded text inputs, input errors that exit with code 2, output
+//! folders. Output files are written by [`super::output`].
 
 use std::fmt;
-use std::io::Write;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 /// An error caused by the user's input (a file, a flag, a value): the binary exits with code 2.
 #[derive(Debug)]
@@ -23,56 +23,65 @@ pub fn bad(e: impl fmt::Display) -> anyhow::Error {
     anyhow::Error::new(BadInput(e.to_string()))
 }
 
-/// Reads a text file; a missing or unreadable input file is bad input.
+/// Largest text input read (scenario, instance, station file), bytes (1 GiB). A larger file is
+/// refused while it is read, before it fills the memory.
+pub const MAX_TEXT_INPUT_BYTES: u64 = 1 << 30;
+
+/// Reads a text file: UTF-8, without NUL bytes (a binary file or a device such as `/dev/zero` is
+/// refused at its first NUL), at most [`MAX_TEXT_INPUT_BYTES`], a leading byte-order mark dropped.
+/// A missing, unreadable, binary or oversized input is bad input; any other I/O failure (a read
+/// error of the device) is an I/O failure naming the file.
 pub fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read {}: {e}", path.display())))
+    read_text_limited(path, MAX_TEXT_INPUT_BYTES)
 }
 
-/// The folder `path` will be written in, which must exist, while `path` must not be a folder (bad
-/// input otherwise).
-fn existing_folder(path: &Path) -> Result<&Path> {
-    if path.is_dir() {
-        return Err(bad(format!(
-            "cannot write {}: it is a folder",
-            path.display()
-        )));
-    }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
+/// [`read_text`] with another size limit.
+pub fn read_text_limited(path: &Path, limit: u64) -> Result<String> {
+    use std::io::{ErrorKind, Read};
+    let shown = path.display();
+    let open_error = |e: std::io::Error| match e.kind() {
+        ErrorKind::NotFound | ErrorKind::PermissionDenied | ErrorKind::IsADirectory => {
+            bad(format!("cannot read {shown}: {e}"))
+        }
+        _ => anyhow::Error::new(e).context(format!("cannot read {shown}")),
     };
-    if !dir.is_dir() {
-        return Err(bad(format!(
-            "cannot write {}: folder {} does not exist",
-            path.display(),
-            dir.display()
-        )));
+    if path.is_dir() {
+        return Err(bad(format!("cannot read {shown}: it is a folder")));
     }
-    Ok(dir)
-}
-
-/// Writes `bytes` to `path` whole or not at all: a temporary file in the same folder, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = existing_folder(path)?;
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".trackplan-").suffix(".tmp");
-    // Temporary files are private (0600) by default; an output file gets the mode of an ordinary new
-    // file (0666 less the umask).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    let mut file = std::fs::File::open(path).map_err(open_error)?;
+    let mut bytes = Vec::new();
+    let mut chunk = vec![0u8; 1 << 20];
+    loop {
+        let n = match file.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+            Err(e) => return Err(open_error(e)),
+        };
+        if let Some(k) = chunk[..n].iter().position(|&b| b == 0) {
+            return Err(bad(format!(
+                "{shown}: not a text file (a NUL byte at byte {})",
+                bytes.len() + k
+            )));
+        }
+        if bytes.len() as u64 + n as u64 > limit {
+            return Err(bad(format!(
+                "{shown}: larger than {} MiB, the most a text input may be",
+                limit >> 20
+            )));
+        }
+        bytes.extend_from_slice(&chunk[..n]);
     }
-    let mut tmp = builder
-        .tempfile_in(dir)
-        .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes)
-        .and_then(|_| tmp.as_file().sync_all())
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| e.error)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    let mut text = String::from_utf8(bytes).map_err(|e| {
+        bad(format!(
+            "{shown}: not UTF-8 text (invalid byte at byte {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
 }
 
 /// The lower-case extension of a path, if any.
@@ -83,30 +92,7 @@ pub fn extension(path: &Path) -> String {
         .to_ascii_lowercase()
 }
 
-/// Output files of one command, collected as bytes and written only once all of them are ready, so
-/// that a command refused half-way leaves no file behind.
-#[derive(Default)]
-pub struct Outputs {
-    files: Vec<(std::path::PathBuf, Vec<u8>)>,
-}
-
-impl Outputs {
-    /// Queues `bytes` for `path`.
-    pub fn add(&mut self, path: &Path, bytes: Vec<u8>) {
-        self.files.push((path.to_path_buf(), bytes));
-    }
-
-    /// Checks that every folder exists, then writes every file (each whole or not at all).
-    pub fn write(self) -> Result<()> {
-        for (path, _) in &self.files {
-            existing_folder(path)?;
-        }
-        for (path, bytes) in &self.files {
-            write_atomic(path, bytes)?;
-        }
-        Ok(())
-    }
-}
+pub use super::output::write_atomic;
 
 /// Creates the output folder of a command that writes several files; an existing file there is bad
 /// input.

@@ -1,12 +1,14 @@
 //! Command-line interface: raw flags (clap) -> validated inputs -> library calls -> files.
 
 pub mod bench;
+pub mod exit;
 pub mod files;
+pub mod limits;
 pub mod maps;
+pub mod output;
 pub mod stations;
 pub mod sweep;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
@@ -21,7 +23,9 @@ use trackplan::scenario::{
 };
 use trackplan::simulate::{simulate_plan, SimulationReport};
 
-use files::{bad, create_folder, extension, read_text, write_atomic, Outputs};
+use files::{bad, create_folder, extension, read_text};
+use limits::{Deadline, Work};
+use output::{check_paths, write_stdout, Outputs};
 
 /// Plans UAV flights that stay trackable over terrestrial wireless networks.
 #[derive(Parser, Debug)]
@@ -29,6 +33,10 @@ use files::{bad, create_folder, extension, read_text, write_atomic, Outputs};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Most memory a command may use (e.g. 512M, 16G) [default: the memory available now, from
+    /// /proc/meminfo]. A command whose estimate is larger is refused before it starts (exit code 3).
+    #[arg(long, global = true, value_name = "SIZE")]
+    pub max_memory: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -259,12 +267,17 @@ pub struct ExportArgs {
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
+    let max_memory = cli
+        .max_memory
+        .as_deref()
+        .map(limits::parse_size)
+        .transpose()?;
     match cli.command {
         Command::Demo(a) => demo(&a),
         Command::Scenario(a) => scenario_cmd(&a),
-        Command::Coverage(a) => coverage(&a),
-        Command::Plan(a) => plan(&a),
-        Command::Export(a) => export(&a),
+        Command::Coverage(a) => coverage(&a, max_memory),
+        Command::Plan(a) => plan(&a, max_memory),
+        Command::Export(a) => export(&a, max_memory),
         Command::Sweep(a) => sweep::sweep(&a),
         Command::Merge(a) => sweep::merge(&a),
         Command::Bench(a) => bench::bench(&a),
@@ -281,6 +294,11 @@ fn scenario_cmd(a: &ScenarioCmd) -> Result<()> {
     if input.scenario.is_none() && input.preset.is_none() {
         input.preset = Some(Preset::Paper);
     }
+    let outputs: Vec<(&str, &Path)> = a.out.iter().map(|p| ("--out", p.as_path())).collect();
+    check_paths(
+        &outputs,
+        &inputs_of(&a.input, a.stations.bs_file.as_deref()),
+    )?;
     let mut raw = input.raw()?;
     let mut notes = Vec::new();
     if a.stations.bs_file.is_some() {
@@ -299,15 +317,40 @@ fn scenario_cmd(a: &ScenarioCmd) -> Result<()> {
         eprintln!("{n}");
     }
     match &a.out {
-        Some(path) => write_atomic(path, text.as_bytes()),
-        None => {
-            std::io::stdout().write_all(text.as_bytes())?;
-            Ok(())
-        }
+        Some(path) => output::write_atomic(path, text.as_bytes()),
+        None => write_stdout(text.as_bytes()),
     }
 }
 
-fn coverage(a: &CoverageArgs) -> Result<()> {
+/// The input files of a command (for [`check_paths`]).
+fn inputs_of<'a>(
+    input: &'a ScenarioInput,
+    extra: Option<&'a Path>,
+) -> Vec<(&'static str, &'a Path)> {
+    let mut v: Vec<(&'static str, &'a Path)> = Vec::new();
+    if let Some(p) = &input.scenario {
+        v.push(("SCENARIO.toml", p.as_path()));
+    }
+    if let Some(p) = extra {
+        v.push(("the input", p));
+    }
+    v
+}
+
+/// Loads the scenario and refuses it if `work` would need more memory than allowed.
+fn load_within_memory(
+    input: &ScenarioInput,
+    what: &str,
+    work: Work,
+    max_memory: Option<u64>,
+) -> Result<Scenario> {
+    let sc = input.load()?;
+    let est = limits::estimate(limits::au_count(&sc), work);
+    limits::check_memory(what, &est, max_memory)?;
+    Ok(sc)
+}
+
+fn coverage(a: &CoverageArgs, max_memory: Option<u64>) -> Result<()> {
     let ext = extension(&a.out);
     if ext != "csv" && ext != "json" {
         return Err(bad(format!(
@@ -316,7 +359,17 @@ fn coverage(a: &CoverageArgs) -> Result<()> {
         )));
     }
     let map_format = a.map.as_deref().map(maps::format_of).transpose()?;
-    let prepared = Prepared::new(a.input.load()?);
+    let mut outputs = vec![("--out", a.out.as_path())];
+    outputs.extend(a.map.iter().map(|p| ("--map", p.as_path())));
+    check_paths(&outputs, &inputs_of(&a.input, None))?;
+    let svg = map_format == Some(maps::SVG);
+    let work = Work {
+        coverage: true,
+        text_bytes_per_au: limits::coverage_text_per_au(&ext)
+            + if svg { limits::SVG_TEXT_PER_AU } else { 0 },
+        ..Work::default()
+    };
+    let prepared = Prepared::new(load_within_memory(&a.input, "coverage", work, max_memory)?);
     let text = if ext == "json" {
         formats::coverage_json(prepared.coverage())
     } else {
@@ -353,7 +406,31 @@ fn load_instance(path: &Path) -> Result<Instance> {
     Instance::from_json(&read_text(path)?).map_err(|e| bad(format!("{}: {e}", path.display())))
 }
 
-fn plan(a: &PlanArgs) -> Result<()> {
+/// Most simulated position messages of one `plan --simulate` (flights times messages per flight):
+/// about 10 s of work on one core.
+pub const MAX_SIMULATED_MESSAGES: f64 = 1.0e9;
+
+/// Estimated memory of planning on an instance file of `bytes` bytes: the text, the parsed
+/// instance (no larger than its text) and the planner's graph and tables (about as large again).
+fn instance_file_estimate(bytes: u64) -> limits::Estimate {
+    // An instance file holds about INSTANCE_TEXT_PER_AU bytes per node.
+    let nodes = bytes / limits::INSTANCE_TEXT_PER_AU + 1;
+    let mut est = limits::estimate(
+        nodes,
+        Work {
+            plan: true,
+            ..Work::default()
+        },
+    );
+    est.parts
+        .push(("instance text and parsed instance", bytes * 2));
+    est
+}
+
+fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
+    let budget = a.budget.budget_or(default_plan_budget());
+    // Every phase counts against the time budget, reading and the loss map included.
+    let deadline = Deadline::new(budget.time_ms);
     let map_format = a.map.as_deref().map(maps::format_of).transpose()?;
     let export_format = a
         .export
@@ -380,19 +457,60 @@ fn plan(a: &PlanArgs) -> Result<()> {
     if a.origin.is_some() && a.export.is_none() {
         return Err(bad("--origin is only used with --export"));
     }
+    if let Some(d) = a.delta {
+        check_delta(d)?;
+    }
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    outputs.extend(a.out.iter().map(|p| ("--out", p.as_path())));
+    outputs.extend(a.map.iter().map(|p| ("--map", p.as_path())));
+    outputs.extend(a.export.iter().map(|p| ("--export", p.as_path())));
+    check_paths(&outputs, &inputs_of(&a.input, a.instance.as_deref()))?;
     let (source, mut instance) = match &a.instance {
-        Some(path) => (Source::Instance, load_instance(path)?),
+        Some(path) => {
+            if let Ok(m) = std::fs::metadata(path) {
+                limits::check_memory("plan", &instance_file_estimate(m.len()), max_memory)?;
+            }
+            (Source::Instance, load_instance(path)?)
+        }
         None => {
-            let prepared = Prepared::new(a.input.load()?);
+            let svg = map_format == Some(maps::SVG);
+            let work = Work {
+                coverage: true,
+                instance: true,
+                plan: true,
+                text_bytes_per_au: if svg { limits::SVG_TEXT_PER_AU } else { 0 },
+            };
+            let sc = load_within_memory(&a.input, "plan", work, max_memory)?;
+            let prepared = match deadline.at() {
+                Some(at) => Prepared::new_until(sc, at)
+                    .ok_or_else(|| deadline.ran_out("computing the loss map"))?,
+                None => Prepared::new(sc),
+            };
+            if deadline.passed() {
+                return Err(deadline.ran_out("computing the loss map"));
+            }
             let instance = prepared.instance();
             (Source::Scenario(Box::new(prepared)), instance)
         }
     };
+    if deadline.passed() {
+        return Err(deadline.ran_out("building the planning instance"));
+    }
     if let Some(d) = a.delta {
         instance.delta = check_delta(d)?;
     }
-    let plan =
-        pipeline::plan(&instance, &a.budget.budget_or(default_plan_budget())).map_err(bad)?;
+    if instance.o == instance.d {
+        return Err(bad(format!(
+            "the origin and the destination are the same {} (node {}): there is nothing to plan",
+            if a.instance.is_some() { "node" } else { "AU" },
+            instance.o
+        )));
+    }
+    let solver_budget = Budget {
+        time_ms: deadline.remaining_ms(),
+        ..budget
+    };
+    let plan = pipeline::plan(&instance, &solver_budget).map_err(bad)?;
     let simulation = match (a.simulate, plan.planned()) {
         (Some(flights), Some(planned)) => {
             // An instance file records no message period: one message a second is assumed.
@@ -401,6 +519,14 @@ fn plan(a: &PlanArgs) -> Result<()> {
                 Source::Instance => 1.0,
             };
             let seed = a.sim_seed.or(instance.seed).unwrap_or(DEFAULT_SEED);
+            let per_flight = planned.delay_s / period_s + 1.0;
+            if flights as f64 * per_flight > MAX_SIMULATED_MESSAGES {
+                return Err(bad(format!(
+                    "--simulate {flights}: {flights} flights of about {per_flight:.0} position messages each \
+                     are more than the {MAX_SIMULATED_MESSAGES:.0e} simulated messages allowed; give at most {} flights",
+                    ((MAX_SIMULATED_MESSAGES / per_flight).floor() as u64).max(1)
+                )));
+            }
             simulate_plan(&instance, planned, period_s, flights, seed)
         }
         _ => None,
@@ -500,13 +626,39 @@ fn print_plan_summary(plan: &Plan, simulated: bool, simulation: Option<&Simulati
     );
 }
 
-fn export(a: &ExportArgs) -> Result<()> {
+fn export(a: &ExportArgs, max_memory: Option<u64>) -> Result<()> {
     if a.instance.is_none() && a.lp.is_none() && a.lp_paper.is_none() {
         return Err(bad(
             "nothing to export: give --instance, --lp and/or --lp-paper",
         ));
     }
-    let prepared = Prepared::new(a.input.load()?);
+    if let Some(d) = a.delta {
+        check_delta(d)?;
+    }
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    outputs.extend(a.instance.iter().map(|p| ("--instance", p.as_path())));
+    outputs.extend(a.lp.iter().map(|p| ("--lp", p.as_path())));
+    outputs.extend(a.lp_paper.iter().map(|p| ("--lp-paper", p.as_path())));
+    check_paths(&outputs, &inputs_of(&a.input, None))?;
+    let text_bytes_per_au = a
+        .instance
+        .as_ref()
+        .map_or(0, |_| limits::INSTANCE_TEXT_PER_AU)
+        + a.lp.as_ref().map_or(0, |_| limits::LP_TEXT_PER_AU)
+        + a.lp_paper.as_ref().map_or(0, |_| limits::LP_TEXT_PER_AU);
+    let work = Work {
+        coverage: true,
+        instance: true,
+        plan: false,
+        text_bytes_per_au,
+    };
+    let prepared = Prepared::new(load_within_memory(&a.input, "export", work, max_memory)?);
+    if prepared.o() == prepared.d() {
+        return Err(bad(format!(
+            "the origin and the destination are in the same AU ({}): there is nothing to plan",
+            prepared.o()
+        )));
+    }
     let mut instance = prepared.instance();
     if let Some(d) = a.delta {
         instance.delta = check_delta(d)?;
@@ -536,26 +688,32 @@ fn demo(a: &DemoArgs) -> Result<()> {
     let sc = Scenario::preset(Preset::Demo, DEMO_STATIONS, DEMO_SEED).map_err(bad)?;
     let prepared = Prepared::new(sc);
     let s = prepared.coverage().summary();
-    write_atomic(
+    // Every file is staged and written at the end, all or none; the table is printed after.
+    let mut files = Outputs::default();
+    let mut text = String::new();
+    use std::fmt::Write as _;
+    files.add(
         &a.out.join("coverage.csv"),
-        formats::coverage_csv(prepared.coverage()).as_bytes(),
-    )?;
+        formats::coverage_csv(prepared.coverage()).into_bytes(),
+    );
     let sinr = map_input::coverage_map(&prepared, map_input::MapValue::Sinr, None);
-    write_atomic(&a.out.join("sinr.png"), &maps::render(&sinr, maps::PNG)?)?;
+    files.add(&a.out.join("sinr.png"), maps::render(&sinr, maps::PNG)?);
     let scenario_text = scenario::to_toml(prepared.scenario());
-    write_atomic(&a.out.join("scenario.toml"), scenario_text.as_bytes())?;
-    println!(
+    files.add(&a.out.join("scenario.toml"), scenario_text.into_bytes());
+    writeln!(text,
         "trackplan demo: preset `demo` (Table 1 with EIRP capped at 20 dBm: 0 dBi antennas), {} stations, seed {}",
         DEMO_STATIONS, DEMO_SEED
-    );
-    println!(
+    )?;
+    writeln!(
+        text,
         "{} AUs, {:.1}% with a link, mean loss {:.3}",
         s.aus,
         100.0 * s.linked_share,
         s.mean_p_loss
-    );
-    println!();
-    println!(
+    )?;
+    writeln!(text)?;
+    writeln!(
+        text,
         "{:>5}  {:<10} {:>5} {:>9} {:>9}   {:>5} {:>9} {:>9}  {:>8}",
         "delta",
         "status",
@@ -566,11 +724,12 @@ fn demo(a: &DemoArgs) -> Result<()> {
         "length_m",
         "delivery",
         "solve_ms"
-    );
-    println!(
+    )?;
+    writeln!(
+        text,
         "{:>5}  {:<10} {:>25}   {:>25}",
         "", "", "planned", "shortest"
-    );
+    )?;
     let mut instance = prepared.instance();
     for delta in [0.1, 0.9] {
         instance.delta = delta;
@@ -578,21 +737,24 @@ fn demo(a: &DemoArgs) -> Result<()> {
         // Timings vary from run to run; the demo's files must not (the JSON leaves them out).
         let solve_ms = plan.stats().solve_ms;
         let name = format!("plan-{delta}");
-        let text = formats::plan_json(&plan);
-        write_atomic(&a.out.join(format!("{name}.json")), text.as_bytes())?;
+        files.add(
+            &a.out.join(format!("{name}.json")),
+            formats::plan_json(&plan).into_bytes(),
+        );
         let map = map_input::coverage_map(&prepared, map_input::MapValue::Sinr, Some(&plan));
-        write_atomic(
+        files.add(
             &a.out.join(format!("{name}.png")),
-            &maps::render(&map, maps::PNG)?,
-        )?;
-        write_atomic(
+            maps::render(&map, maps::PNG)?,
+        );
+        files.add(
             &a.out.join(format!("{name}.svg")),
-            &maps::render(&map, maps::SVG)?,
-        )?;
+            maps::render(&map, maps::SVG)?,
+        );
         let sh = plan.shortest();
         let planned = plan.planned();
         let dash = "-".to_string();
-        println!(
+        writeln!(
+            text,
             "{:>5}  {:<10} {:>5} {:>9} {:>9}   {:>5} {:>9} {:>9}  {:>8.1}",
             delta,
             plan.status().as_str(),
@@ -609,9 +771,10 @@ fn demo(a: &DemoArgs) -> Result<()> {
             sh.map(|p| format!("{:.3}", p.delivery_ratio))
                 .unwrap_or(dash.clone()),
             solve_ms
-        );
+        )?;
     }
-    println!();
-    println!("files in {}: scenario.toml, coverage.csv, sinr.png, plan-0.1.{{json,png,svg}}, plan-0.9.{{json,png,svg}}", a.out.display());
-    Ok(())
+    writeln!(text)?;
+    writeln!(text, "files in {}: scenario.toml, coverage.csv, sinr.png, plan-0.1.{{json,png,svg}}, plan-0.9.{{json,png,svg}}", a.out.display())?;
+    files.write()?;
+    write_stdout(text.as_bytes())
 }

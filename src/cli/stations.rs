@@ -78,6 +78,19 @@ pub fn apply_origin_and_size(a: &StationFileArgs, raw: &mut RawScenario) -> Resu
 
 /// Reads --bs-file into the raw scenario's station list; returns notes for the terminal.
 pub fn apply_station_file(a: &StationFileArgs, raw: &mut RawScenario) -> Result<Vec<String>> {
+    // Checked here, whatever the file's format.
+    if !(a.merge_m.is_finite() && a.merge_m >= 0.0) {
+        return Err(bad(format!(
+            "--merge-m: must be a finite distance >= 0 m, got {}",
+            a.merge_m
+        )));
+    }
+    if !a.ground_alt_m.is_finite() || a.ground_alt_m.abs() > 1.0e5 {
+        return Err(bad(format!(
+            "--ground-alt-m: must be in [-100000, 100000] m, got {}",
+            a.ground_alt_m
+        )));
+    }
     apply_origin_and_size(a, raw)?;
     let Some(path) = &a.bs_file else {
         return Ok(Vec::new());

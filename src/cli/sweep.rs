@@ -383,21 +383,22 @@ fn title_of(base: &RawScenario) -> String {
     format!("scenario {}", base.name)
 }
 
-/// Writes `runs.csv`, `summary.csv` and the figures, each whole or not at all.
+/// Writes `runs.csv`, `summary.csv` and the figures, all or none (staged, then renamed).
 fn write_outputs(dir: &Path, rows: &[RunRow], title: String) -> Result<()> {
-    write_atomic(&dir.join("runs.csv"), runs_csv(rows).as_bytes())?;
+    let mut files = super::output::Outputs::default();
+    files.add(&dir.join("runs.csv"), runs_csv(rows).into_bytes());
     let summary = summarize(rows);
-    write_atomic(&dir.join("summary.csv"), summary_csv(&summary).as_bytes())?;
+    files.add(&dir.join("summary.csv"), summary_csv(&summary).into_bytes());
     for (name, chart) in [
         ("fig5", figure5(&summary, &title)),
         ("fig6", figure6(&summary, &title)),
     ] {
         for (ext, format) in [("png", Format::Png), ("svg", Format::Svg)] {
             let bytes = render_chart(&chart, format, 900, 600)?;
-            write_atomic(&dir.join(format!("{name}.{ext}")), &bytes)?;
+            files.add(&dir.join(format!("{name}.{ext}")), bytes);
         }
     }
-    Ok(())
+    files.write()
 }
 
 pub fn merge(a: &MergeArgs) -> Result<()> {

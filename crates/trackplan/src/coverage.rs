@@ -9,8 +9,11 @@
 //! hexagon lies between its values at the nearest and farthest ground distances of the hexagon
 //! (each propagation branch decreases with distance; a branch switch inside that range is checked
 //! on both sides). A station whose upper bound is below the best lower bound cannot serve the AU and
-//! is never averaged; stations are bucketed on a square grid and visited ring by ring outwards, so
-//! that far stations are not even bounded once no station that far can beat the best lower bound.
+//! is never averaged; stations are bucketed on a grid of near-square buckets (about two stations each,
+//! shaped to the area so that a long strip costs no more per AU than a square) and visited ring by
+//! ring outwards, so that far stations are not even bounded once no station that far can beat the
+//! best lower bound. Each AU's search visits only buckets that exist, and stops at the first ring
+//! beyond which no station can serve it: the work is near-linear in the number of AUs.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -108,10 +111,16 @@ struct Emitter {
     budget_mw: f64,
 }
 
-/// Stations bucketed on a square grid over the area, with a distance bound valid for every station,
-/// so that an AU looks at the stations near it first and stops once no farther one can serve it.
+/// Stations bucketed on a grid of rectangular buckets over the area, with a distance bound valid
+/// for every station, so that an AU looks at the stations near it first and stops once no farther
+/// one can serve it.
+///
+/// The buckets hold about two stations each and are as square as the area allows: on a strip
+/// narrower than a square bucket, the buckets span the strip's width and are taller, so the number
+/// of buckets stays proportional to the number of stations whatever the aspect ratio.
 struct StationIndex {
-    cell_m: f64,
+    cell_x_m: f64,
+    cell_y_m: f64,
     nx: usize,
     ny: usize,
     /// Station indices per bucket, bucket `(ix, iy)` at `iy * nx + ix`, ascending within a bucket.
@@ -122,39 +131,84 @@ struct StationIndex {
     max_height_m: f64,
 }
 
+/// Most buckets of a [`StationIndex`] (about two stations each, so 1 million stations fit).
+const MAX_BUCKETS: f64 = 1.0e6;
+
 impl StationIndex {
     fn new(emitters: &[Emitter], width_m: f64, height_m: f64) -> StationIndex {
-        // About two stations per bucket.
-        let cell_m = ((width_m * height_m * 2.0) / emitters.len().max(1) as f64)
-            .sqrt()
-            .max(1e-3);
-        let nx = ((width_m / cell_m).ceil() as usize).clamp(1, 4096);
-        let ny = ((height_m / cell_m).ceil() as usize).clamp(1, 4096);
+        let (w, h) = (width_m.max(1e-3), height_m.max(1e-3));
+        // Bucket area for about two stations per bucket, and at most MAX_BUCKETS buckets.
+        let per_bucket_m2 = (w * h * 2.0 / emitters.len().max(1) as f64).max(w * h / MAX_BUCKETS);
+        let side_m = per_bucket_m2.sqrt();
+        // As square as the area allows: a side longer than the area's narrow side is cut to it,
+        // and the other side grows to keep the bucket's area.
+        let (cell_x_m, cell_y_m) = if side_m >= w {
+            (w, (per_bucket_m2 / w).min(h))
+        } else if side_m >= h {
+            ((per_bucket_m2 / h).min(w), h)
+        } else {
+            (side_m, side_m)
+        };
+        let nx = ((w / cell_x_m).ceil() as usize).max(1);
+        let ny = ((h / cell_y_m).ceil() as usize).max(1);
         let mut buckets = vec![Vec::new(); nx * ny];
-        for (k, e) in emitters.iter().enumerate() {
-            let (ix, iy) = Self::bucket_of(cell_m, nx, ny, e.position[0], e.position[1]);
-            buckets[iy * nx + ix].push(k as u32);
-        }
-        StationIndex {
-            cell_m,
+        let mut index = StationIndex {
+            cell_x_m,
+            cell_y_m,
             nx,
             ny,
-            buckets,
+            buckets: Vec::new(),
             max_budget_mw: emitters.iter().map(|e| e.budget_mw).fold(0.0, f64::max),
             max_height_m: emitters.iter().map(|e| e.position[2]).fold(0.0, f64::max),
+        };
+        for (k, e) in emitters.iter().enumerate() {
+            let (ix, iy) = index.bucket_of(e.position[0], e.position[1]);
+            buckets[iy * nx + ix].push(k as u32);
         }
+        index.buckets = buckets;
+        index
     }
 
-    fn bucket_of(cell_m: f64, nx: usize, ny: usize, x: f64, y: f64) -> (usize, usize) {
-        let ix = ((x / cell_m).floor().max(0.0) as usize).min(nx - 1);
-        let iy = ((y / cell_m).floor().max(0.0) as usize).min(ny - 1);
+    fn bucket_of(&self, x: f64, y: f64) -> (usize, usize) {
+        let ix = ((x / self.cell_x_m).floor().max(0.0) as usize).min(self.nx - 1);
+        let iy = ((y / self.cell_y_m).floor().max(0.0) as usize).min(self.ny - 1);
         (ix, iy)
+    }
+
+    /// The smallest distance from `(x, y)` to any station outside the buckets
+    /// `[ix0, ix1] x [iy0, iy1]`: to the nearest side of that block that has buckets beyond it
+    /// (infinite once the block covers the whole grid). A station on the edge of a bucket is
+    /// counted in that bucket or the next, so the distance to the block's edge bounds both.
+    fn beyond_m(
+        &self,
+        x: f64,
+        y: f64,
+        (ix0, ix1): (usize, usize),
+        (iy0, iy1): (usize, usize),
+    ) -> f64 {
+        let mut d = f64::INFINITY;
+        if ix0 > 0 {
+            d = d.min(x - ix0 as f64 * self.cell_x_m);
+        }
+        if ix1 + 1 < self.nx {
+            d = d.min((ix1 + 1) as f64 * self.cell_x_m - x);
+        }
+        if iy0 > 0 {
+            d = d.min(y - iy0 as f64 * self.cell_y_m);
+        }
+        if iy1 + 1 < self.ny {
+            d = d.min((iy1 + 1) as f64 * self.cell_y_m - y);
+        }
+        d.max(0.0)
     }
 
     /// An upper bound of `budget_mw * gain` for every station at ground distance >= `d_m` from any
     /// point of interest: the largest budget times the larger of Friis with no height difference and
     /// two-ray with the tallest station (each branch of every rule is below one of them), capped at 1.
     fn upper_bound_mw(&self, model: &Propagation, d_m: f64, z_uav: f64) -> f64 {
+        if d_m.is_infinite() {
+            return 0.0;
+        }
         if d_m <= 0.0 {
             return self.max_budget_mw;
         }
@@ -166,6 +220,20 @@ impl StationIndex {
 
 /// Computes the loss map. Runs on rayon's pool; the result does not depend on the thread count.
 pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
+    match compute_until(scenario, grid, None) {
+        Some(map) => map,
+        // Without a deadline every AU is computed.
+        None => CoverageMap { cells: Vec::new() },
+    }
+}
+
+/// [`compute`], given up (`None`) once `deadline` has passed: the clock is read once per AU, so the
+/// call returns within about one AU's work per thread after the deadline.
+pub fn compute_until(
+    scenario: &Scenario,
+    grid: &HexGrid,
+    deadline: Option<std::time::Instant>,
+) -> Option<CoverageMap> {
     let model = scenario.radio.propagation_model();
     let z = scenario.uav.altitude_m;
     let emitters: Vec<Emitter> = scenario
@@ -184,6 +252,9 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
     let cells = (0..grid.len())
         .into_par_iter()
         .map_init(Vec::new, |scratch, k| {
+            if deadline.is_some_and(|t| std::time::Instant::now() > t) {
+                return None;
+            }
             let id = AuId::new(k);
             let centre = grid.centre(id);
             let (serving_bs, pr_mw) = best_server(&model, &emitters, &index, scratch, centre, a, z);
@@ -191,7 +262,7 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
             let sinr: Db = rx - scenario.radio.noise_plus_interference;
             let link = evaluate_link(sinr, &scenario.radio.amc, &scenario.radio.link);
             let axial = grid.axial(id);
-            AuCoverage {
+            Some(AuCoverage {
                 id,
                 q: axial.q,
                 r: axial.r,
@@ -204,10 +275,10 @@ pub fn compute(scenario: &Scenario, grid: &HexGrid) -> CoverageMap {
                 ber: link.ber,
                 frame_success: link.frame_success,
                 p_loss: link.p_loss,
-            }
+            })
         })
-        .collect();
-    CoverageMap { cells }
+        .collect::<Option<Vec<_>>>()?;
+    Some(CoverageMap { cells })
 }
 
 /// The station with the highest mean received power over the hexagon at `centre`, and that power in
@@ -230,38 +301,49 @@ fn best_server(
     let PointM { x_m: x, y_m: y } = centre;
     candidates.clear();
     let mut best_lower = f64::NEG_INFINITY;
-    let (bx, by) = StationIndex::bucket_of(index.cell_m, index.nx, index.ny, x, y);
-    let max_ring = index.nx.max(index.ny);
-    for ring in 0..=max_ring {
-        let (r, bxi, byi) = (ring as i64, bx as i64, by as i64);
-        for iy in (byi - r).max(0)..=(byi + r).min(index.ny as i64 - 1) {
-            let full_row = iy == byi - r || iy == byi + r;
-            let columns: &mut dyn Iterator<Item = i64> = if full_row {
-                &mut ((bxi - r)..=(bxi + r))
-            } else {
-                // Inner rows of the ring: only its two side columns.
-                &mut [bxi - r, bxi + r]
-                    .into_iter()
-                    .take(if r == 0 { 1 } else { 2 })
-            };
-            for ix in columns {
-                if ix < 0 || ix >= index.nx as i64 {
-                    continue;
-                }
-                for &k in &index.buckets[iy as usize * index.nx + ix as usize] {
-                    let e = &emitters[k as usize];
-                    let dg = ((e.position[0] - x).powi(2) + (e.position[1] - y).powi(2)).sqrt();
-                    let (lo, hi) = gain_bounds(model, (dg - a).max(0.0), dg + a, z, e.position[2]);
-                    best_lower = best_lower.max(lo * e.budget_mw);
-                    candidates.push((k, hi * e.budget_mw));
-                }
-            }
+    let (bx, by) = index.bucket_of(x, y);
+    let visit = |ix: usize, iy: usize, candidates: &mut Vec<(u32, f64)>, best_lower: &mut f64| {
+        for &k in &index.buckets[iy * index.nx + ix] {
+            let e = &emitters[k as usize];
+            let dg = ((e.position[0] - x).powi(2) + (e.position[1] - y).powi(2)).sqrt();
+            let (lo, hi) = gain_bounds(model, (dg - a).max(0.0), dg + a, z, e.position[2]);
+            *best_lower = best_lower.max(lo * e.budget_mw);
+            candidates.push((k, hi * e.budget_mw));
         }
-        // Every station beyond this ring is at least `ring * cell` away from (x, y).
-        let beyond_m = ring as f64 * index.cell_m - a;
-        if best_lower > index.upper_bound_mw(model, beyond_m, z) {
+    };
+    // The block of buckets visited so far, `[ix0, ix1] x [iy0, iy1]`, grown by one ring at a time;
+    // each ring visits only the buckets that exist (its sides clipped to the grid), so a ring costs
+    // what it holds, not its nominal perimeter.
+    let (mut ix0, mut ix1, mut iy0, mut iy1) = (bx, bx, by, by);
+    visit(bx, by, candidates, &mut best_lower);
+    loop {
+        // Every station outside the block is at least `beyond` from (x, y), so at least
+        // `beyond - a` from any point of the hexagon.
+        let beyond_m = index.beyond_m(x, y, (ix0, ix1), (iy0, iy1));
+        if beyond_m.is_infinite() || best_lower > index.upper_bound_mw(model, beyond_m - a, z) {
             break;
         }
+        let (nx0, nx1) = (ix0.saturating_sub(1), (ix1 + 1).min(index.nx - 1));
+        let (ny0, ny1) = (iy0.saturating_sub(1), (iy1 + 1).min(index.ny - 1));
+        if ny0 < iy0 {
+            for ix in nx0..=nx1 {
+                visit(ix, ny0, candidates, &mut best_lower);
+            }
+        }
+        if ny1 > iy1 {
+            for ix in nx0..=nx1 {
+                visit(ix, ny1, candidates, &mut best_lower);
+            }
+        }
+        for iy in iy0..=iy1 {
+            if nx0 < ix0 {
+                visit(nx0, iy, candidates, &mut best_lower);
+            }
+            if nx1 > ix1 {
+                visit(nx1, iy, candidates, &mut best_lower);
+            }
+        }
+        (ix0, ix1, iy0, iy1) = (nx0, nx1, ny0, ny1);
     }
     // Station order, so that ties go to the lower index whatever the ring order.
     candidates.sort_unstable_by_key(|c| c.0);

@@ -34,6 +34,19 @@ impl Prepared {
         let area = scenario.area();
         let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
         let coverage = coverage::compute(&scenario, &grid);
+        Self::from_parts(scenario, grid, coverage)
+    }
+
+    /// [`Prepared::new`], given up (`None`) once `deadline` has passed (the loss map is computed
+    /// until then).
+    pub fn new_until(scenario: Scenario, deadline: std::time::Instant) -> Option<Prepared> {
+        let area = scenario.area();
+        let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+        let coverage = coverage::compute_until(&scenario, &grid, Some(deadline))?;
+        Some(Self::from_parts(scenario, grid, coverage))
+    }
+
+    fn from_parts(scenario: Scenario, grid: HexGrid, coverage: CoverageMap) -> Prepared {
         let mission = scenario.mission();
         // The scenario guarantees O and D inside the area, so the grid is not empty.
         let snap = |p| grid.au_containing(p).unwrap_or(AuId::new(0));

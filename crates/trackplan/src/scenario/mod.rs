@@ -14,6 +14,7 @@
 
 mod preset;
 mod raw;
+mod strict;
 mod validate;
 mod write;
 

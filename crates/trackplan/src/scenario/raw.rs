@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use trackplan_radio::{Decoder, LinkParams, Mcs, PropagationRule};
 
 use super::preset::DEFAULT_SEED;
+use super::strict;
 use super::ScenarioError;
 
 /// A scenario file as written (TOML). Every field but the stations has a default.
@@ -20,22 +21,23 @@ pub struct RawScenario {
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// The area and its AU size.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub area: RawArea,
     /// The drone.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub uav: RawUav,
     /// The radio shared by every station.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub radio: RawRadio,
     /// The base stations: a random layout or a list.
+    #[serde(deserialize_with = "strict::table")]
     pub stations: RawStations,
     /// O, D and delta.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub mission: RawMission,
     /// Geographic origin: the area's south-west corner (0, 0). Needed for latitude/longitude positions
     /// and for mission files.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::opt_table")]
     pub geo: Option<RawGeo>,
 }
 
@@ -116,6 +118,7 @@ pub struct RawRadio {
     /// Frame-error model: `paper` (eq. 12) or `nist`.
     pub decoder: Decoder,
     /// The AMC table; absent: the 802.11n 20 MHz MCS0-7 table.
+    #[serde(deserialize_with = "strict::opt_table_vec")]
     pub amc: Option<Vec<Mcs>>,
 }
 impl Default for RawRadio {
@@ -145,10 +148,10 @@ pub struct RawStations {
     #[serde(default = "default_bs_gain")]
     pub antenna_gain_dbi: f64,
     /// A random layout: `count` stations uniform over the area, drawn from `seed`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::opt_table")]
     pub random: Option<RawRandomLayout>,
     /// Explicit stations.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table_vec")]
     pub list: Vec<RawStation>,
 }
 pub(super) fn default_bs_height() -> f64 {
@@ -195,12 +198,16 @@ pub struct RawStation {
 #[serde(deny_unknown_fields, default)]
 pub struct RawMission {
     /// O, m; absent: (0, 0).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub origin_m: Option<[f64; 2]>,
     /// D, m; absent: (X, Y).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub destination_m: Option<[f64; 2]>,
     /// O as [latitude, longitude] (needs `[geo]`).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub origin_latlon: Option<[f64; 2]>,
     /// D as [latitude, longitude] (needs `[geo]`).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub destination_latlon: Option<[f64; 2]>,
     /// Required expected ratio of delivered position messages, in (0, 1] (default 0.5).
     pub delta: f64,

@@ -28,14 +28,34 @@ const POWER_RANGE_DBM: (f64, f64) = (-100.0, 100.0);
 const GAIN_RANGE_DBI: (f64, f64) = (-50.0, 60.0);
 /// Largest height of a station or of the drone, m.
 const MAX_HEIGHT_M: f64 = 1.0e5;
+/// Range of the drone's ground speed, m/s: below 0.1 m/s a flight of the area's length takes
+/// months and its message count has no sensible bound.
+const SPEED_RANGE_M_PER_S: (f64, f64) = (0.1, 1.0e4);
+/// Range of the message period, s: below 1 ms the drone would send more than a thousand position
+/// messages a second, beyond any 802.11 link's frame rate for a 200-byte MPDU.
+const MESSAGE_PERIOD_RANGE_S: (f64, f64) = (1.0e-3, 1.0e6);
+/// Range of the carrier frequency, Hz (1 MHz to 1 THz).
+const FREQUENCY_RANGE_HZ: (f64, f64) = (1.0e6, 1.0e12);
+/// Largest absolute latitude of any point of the area, degrees: the east and north axes of the
+/// local tangent plane are undefined at the poles and distorted near them.
+pub const MAX_ABS_LATITUDE_DEG: f64 = 89.0;
+/// Metres per degree of latitude (mean meridian arc of WGS84, 111.32 km), for the extent check.
+const M_PER_DEG_LAT: f64 = 111_320.0;
+/// Longest scenario name or station label, characters.
+const MAX_NAME_CHARS: usize = 1000;
 
 impl RawScenario {
     /// Checks every value and resolves defaults, the random layout and geographic positions.
     pub fn validate(self) -> Result<Scenario, ScenarioError> {
+        check_name("name", &self.name)?;
         let area = validate_area(&self.area)?;
         let uav = validate_uav(&self.uav)?;
         let radio = validate_radio(&self.radio, &uav)?;
-        let geo = self.geo.as_ref().map(validate_geo).transpose()?;
+        let geo = self
+            .geo
+            .as_ref()
+            .map(|g| validate_geo(g, &area))
+            .transpose()?;
         let plane = geo
             .map(|g| {
                 LocalTangentPlane::new(g.lat_deg, g.lon_deg, g.ground_alt_m).map_err(|e| {
@@ -101,8 +121,18 @@ fn validate_uav(raw: &RawUav) -> Result<Uav, ScenarioError> {
         altitude_m: positive_within("uav.altitude_m", raw.altitude_m, MAX_HEIGHT_M)?,
         tx_power: power("uav.tx_power_dbm", raw.tx_power_dbm)?,
         antenna_gain: gain("uav.antenna_gain_dbi", raw.antenna_gain_dbi)?,
-        speed_m_per_s: positive_within("uav.speed_m_per_s", raw.speed_m_per_s, 1.0e4)?,
-        message_period_s: positive_within("uav.message_period_s", raw.message_period_s, 1.0e6)?,
+        speed_m_per_s: within(
+            "uav.speed_m_per_s",
+            raw.speed_m_per_s,
+            SPEED_RANGE_M_PER_S.0,
+            SPEED_RANGE_M_PER_S.1,
+        )?,
+        message_period_s: within(
+            "uav.message_period_s",
+            raw.message_period_s,
+            MESSAGE_PERIOD_RANGE_S.0,
+            MESSAGE_PERIOD_RANGE_S.1,
+        )?,
         message_bytes: if (1..=1_000_000).contains(&raw.message_bytes) {
             raw.message_bytes
         } else {
@@ -124,7 +154,12 @@ fn validate_radio(r: &RawRadio, uav: &Uav) -> Result<Radio, ScenarioError> {
         .map_err(|e| field_error("radio.amc", e.to_string()))?;
     let system_loss_db = within("radio.system_loss_db", r.system_loss_db, 0.0, 200.0)?;
     Ok(Radio {
-        frequency_hz: positive_within("radio.frequency_hz", r.frequency_hz, 1.0e12)?,
+        frequency_hz: within(
+            "radio.frequency_hz",
+            r.frequency_hz,
+            FREQUENCY_RANGE_HZ.0,
+            FREQUENCY_RANGE_HZ.1,
+        )?,
         noise_plus_interference: Dbm(within(
             "radio.noise_plus_interference_dbm",
             r.noise_plus_interference_dbm,
@@ -144,14 +179,31 @@ fn validate_radio(r: &RawRadio, uav: &Uav) -> Result<Radio, ScenarioError> {
     })
 }
 
-fn validate_geo(g: &RawGeo) -> Result<GeoOrigin, ScenarioError> {
+fn validate_geo(g: &RawGeo, area: &Area) -> Result<GeoOrigin, ScenarioError> {
     let origin = GeoOrigin {
         lat_deg: finite("geo.origin_lat_deg", g.origin_lat_deg)?,
         lon_deg: finite("geo.origin_lon_deg", g.origin_lon_deg)?,
         ground_alt_m: finite("geo.ground_alt_m", g.ground_alt_m)?,
     };
-    if !(-90.0..=90.0).contains(&origin.lat_deg) {
-        return Err(field_error("geo.origin_lat_deg", "must be in [-90, 90]"));
+    let max = MAX_ABS_LATITUDE_DEG;
+    if !(-max..=max).contains(&origin.lat_deg) {
+        return Err(field_error(
+            "geo.origin_lat_deg",
+            format!(
+                "must be in [-{max}, {max}] (the local tangent plane is undefined at the poles), got {}",
+                origin.lat_deg
+            ),
+        ));
+    }
+    let north_edge_deg = origin.lat_deg + area.height_m / M_PER_DEG_LAT;
+    if north_edge_deg > max {
+        return Err(field_error(
+            "geo.origin_lat_deg",
+            format!(
+                "the area's north edge ({} m north of {}) reaches latitude {north_edge_deg:.2}; every point must lie within [-{max}, {max}]",
+                area.height_m, origin.lat_deg
+            ),
+        ));
     }
     if !(-180.0..=180.0).contains(&origin.lon_deg) {
         return Err(field_error("geo.origin_lon_deg", "must be in [-180, 180]"));
@@ -299,6 +351,9 @@ fn validate_station(
     if let Some(p) = s.power_dbm {
         station.power = Some(power(&format!("{field}.power_dbm"), p)?);
     }
+    if let Some(label) = &s.label {
+        check_name(&format!("{field}.label"), label)?;
+    }
     station.label = s.label.clone();
     Ok(station)
 }
@@ -338,6 +393,16 @@ fn validate_mission(m: &RawMission, frame: &Frame) -> Result<Mission, ScenarioEr
     )?;
     frame.inside("mission.origin_m (O)", origin_m)?;
     frame.inside("mission.destination_m (D)", destination_m)?;
+    let layout = trackplan_hex::HexLayout::new(area.au_radius_m);
+    if layout.axial_containing(origin_m) == layout.axial_containing(destination_m) {
+        return Err(field_error(
+            "mission.destination_m (D)",
+            format!(
+                "({}, {}) lies in the same AU as O ({}, {}) at au_radius_m = {}: there is nothing to plan; move D or O",
+                destination_m.x_m, destination_m.y_m, origin_m.x_m, origin_m.y_m, area.au_radius_m
+            ),
+        ));
+    }
     check_delta("mission.delta", m.delta)?;
     Ok(Mission {
         origin_m,
@@ -357,6 +422,28 @@ pub fn random_positions(count: usize, seed: u64, area: &Area) -> Vec<(f64, f64)>
             (x, y)
         })
         .collect()
+}
+
+/// A name written into outputs (titles, KML, SVG, CSV): no control characters (XML 1.0 forbids most
+/// of them, and none belongs in a title), at most [`MAX_NAME_CHARS`] characters.
+fn check_name(field: &str, name: &str) -> Result<(), ScenarioError> {
+    if let Some((k, c)) = name.chars().enumerate().find(|(_, c)| c.is_control()) {
+        return Err(field_error(
+            field,
+            format!(
+                "contains the control character U+{:04X} at character {k}; names may hold any printable text",
+                c as u32
+            ),
+        ));
+    }
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS {
+        return Err(field_error(
+            field,
+            format!("is {n} characters long; at most {MAX_NAME_CHARS}"),
+        ));
+    }
+    Ok(())
 }
 
 fn finite(field: &str, value: f64) -> Result<f64, ScenarioError> {
