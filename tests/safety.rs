@@ -378,21 +378,64 @@ fn a_stale_temporary_file_of_a_killed_run_is_cleaned_by_the_next_write() {
 // ---------------------------------------------------------------------------------------------
 // Exit codes
 
+/// Makes a character device node `major:minor` in the temporary folder, if allowed (root).
+fn mknod_char(path: &Path, major: u32, minor: u32) -> bool {
+    Command::new("mknod")
+        .arg(path)
+        .args(["c", &major.to_string(), &minor.to_string()])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 #[test]
 fn a_failing_standard_output_is_named_and_exits_1() {
     let dir = tempdir();
     let d = dir.path();
-    // A read-only descriptor as standard output: every write fails (as /dev/full would).
-    write(&d.join("ro"), "");
+    // A "full" device (1:7, as /dev/full) made in the temporary folder: every write fails with
+    // ENOSPC. Creating a device node needs root; elsewhere the case is skipped.
+    let full = d.join("full");
+    if !mknod_char(&full, 1, 7) {
+        eprintln!("skipped: cannot create a device node here (not root)");
+        return;
+    }
     for args in [
         &["scenario", "--preset", "paper"][..],
         &["scenario", "--preset", "paper", "--out", "/dev/stdout"][..],
     ] {
-        let (code, err) =
-            run_with_stdout(d, args, Stdio::from(fs::File::open(d.join("ro")).unwrap()));
+        let out = fs::OpenOptions::new().write(true).open(&full).unwrap();
+        let (code, err) = run_with_stdout(d, args, Stdio::from(out));
         assert_eq!(code, 1, "{args:?}: {err}");
         assert!(err.contains("standard output"), "{args:?}: {err}");
     }
+    // As an output file: named, exit 1, still a device.
+    let err = code_in(
+        d,
+        &["scenario", "--preset", "paper", "--out", "full"],
+        1,
+        &["full"],
+    );
+    assert!(err.contains("No space left"), "{err}");
+    assert!(fs::metadata(&full).unwrap().file_type().is_char_device());
+}
+
+#[test]
+fn a_device_output_is_written_in_place() {
+    let dir = tempdir();
+    let d = dir.path();
+    // A null device (1:3, as /dev/null) made in the temporary folder.
+    let null = d.join("null");
+    if !mknod_char(&null, 1, 3) {
+        eprintln!("skipped: cannot create a device node here (not root)");
+        return;
+    }
+    ok_in(d, &["scenario", "--preset", "paper", "--out", "null"]);
+    ok_in(
+        d,
+        &["plan", "--preset", "demo", "--out", "null", "--no-timing"],
+    );
+    assert!(fs::metadata(&null).unwrap().file_type().is_char_device());
+    assert_eq!(list_dir(d), ["null"]);
 }
 
 #[test]
@@ -431,9 +474,10 @@ fn exit_codes_follow_one_table() {
         2,
         &["x.txt"],
     );
+    fs::create_dir(d.join("dir.csv")).unwrap();
     code_in(
         d,
-        &["coverage", "--preset", "demo", "--out", "."],
+        &["coverage", "--preset", "demo", "--out", "dir.csv"],
         2,
         &["folder"],
     );
@@ -755,7 +799,13 @@ fn a_byte_order_mark_is_accepted_in_every_text_input() {
     ok_in(d, &["plan", "--instance", "bom.json"]);
     let cell = repo_root().join("crates/geo/tests/data/synthetic_opencellid.csv");
     write(&d.join("cells.csv"), &format!("{bom}{}", read_text(&cell)));
-    let geo = ["--origin", "45.0,10.0", "--size", "2000x2000"];
+    let geo = [
+        "--origin",
+        "45.0,10.0",
+        "--size",
+        "2000x2000",
+        "--skip-bad-rows",
+    ];
     let mut a = vec!["scenario", "--bs-file"];
     let cell_s = s(&cell).to_string();
     a.push(&cell_s);
@@ -798,18 +848,11 @@ fn option_checks_do_not_depend_on_the_station_format() {
     let d = dir.path();
     write(&d.join("xy.csv"), "x_m,y_m\n10,10\n100,100\n");
     let cell = repo_root().join("crates/geo/tests/data/synthetic_opencellid.csv");
-    for m in ["-1", "nan", "inf"] {
+    for m in ["=-1", "=nan", "=inf"] {
+        let m = &format!("--merge-m{m}");
         code_in(
             d,
-            &[
-                "scenario",
-                "--bs-file",
-                "xy.csv",
-                "--size",
-                "250x250",
-                "--merge-m",
-                m,
-            ],
+            &["scenario", "--bs-file", "xy.csv", "--size", "250x250", m],
             2,
             &["--merge-m"],
         );
@@ -823,7 +866,6 @@ fn option_checks_do_not_depend_on_the_station_format() {
                 "45,10",
                 "--size",
                 "2000x2000",
-                "--merge-m",
                 m,
             ],
             2,

@@ -351,7 +351,11 @@ fn load_within_memory(
 }
 
 fn coverage(a: &CoverageArgs, max_memory: Option<u64>) -> Result<()> {
-    let ext = extension(&a.out);
+    // A device or FIFO (`--out /dev/stdout`) has no extension: CSV.
+    let ext = match extension(&a.out) {
+        e if e.is_empty() && output::is_stream(&a.out) => "csv".to_string(),
+        e => e,
+    };
     if ext != "csv" && ext != "json" {
         return Err(bad(format!(
             "--out {}: use a .csv or .json file",
@@ -437,7 +441,11 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
         .as_deref()
         .map(|p| trackplan::geo::MissionFormat::from_path(p).map_err(bad))
         .transpose()?;
-    if a.out.as_deref().is_some_and(|p| extension(p) != "json") {
+    if a
+        .out
+        .as_deref()
+        .is_some_and(|p| extension(p) != "json" && !output::is_stream(p))
+    {
         return Err(bad("--out: the plan is written as JSON; use a .json file"));
     }
     if a.export.is_some() && a.instance.is_some() {
