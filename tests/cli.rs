@@ -1317,7 +1317,9 @@ fn huge_simulation_counts_are_refused() {
 }
 
 #[test]
-fn origin_and_destination_in_one_au_give_a_zero_hop_plan() {
+fn origin_and_destination_in_one_au_are_refused() {
+    // A zero-move plan was reported "optimal" and its LP could not be solved: O and D in one AU
+    // are refused with a message naming the field (tests/safety.rs has the other cases).
     let dir = tempdir();
     let d = dir.path();
     std::fs::write(
@@ -1325,37 +1327,12 @@ fn origin_and_destination_in_one_au_give_a_zero_hop_plan() {
         "[mission]\norigin_m = [100.0, 100.0]\ndestination_m = [101.0, 101.0]\n[stations]\nrandom = { count = 3 }\n",
     )
     .unwrap();
-    let (_, err) = ok_in(
+    bad_in(
         d,
         &["plan", "od.toml", "--out", "od.json", "--map", "od.svg"],
+        &["mission.destination_m", "same AU"],
     );
-    let text = read_text(&d.join("od.json"));
-    let v: Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(v["status"], "optimal");
-    assert_eq!(v["hops"].as_u64(), Some(0));
-    assert_eq!(v["path"].as_array().unwrap().len(), 1);
-    assert_eq!(v["shortest"]["hops"].as_u64(), Some(0));
-    for report in [&v, &v["shortest"]] {
-        let len = f(report, "length_m");
-        assert!(len == 0.0 && len.is_sign_positive(), "length_m {len}");
-    }
-    assert!(!text.contains("-0.0"), "negative zero in the plan:\n{text}");
-    assert!(
-        !err.contains("-0.0"),
-        "negative zero in the summary:\n{err}"
-    );
-    assert!(
-        !err.contains("simulat"),
-        "no --simulate, yet the summary speaks of a simulation:\n{err}"
-    );
-    // Asked for, a simulation of a path without a move is explained, not silently dropped.
-    let (_, err) = ok_in(
-        d,
-        &["plan", "od.toml", "--simulate", "10", "--out", "od.json"],
-    );
-    assert!(err.contains("simulat"), "{err}");
-    assert!(read_json(&d.join("od.json"))["simulation"].is_null());
-    assert_eq!(count_hexagons(&read_text(&d.join("od.svg"))), 986);
+    assert_eq!(list_dir(d), ["od.toml"]);
 }
 
 #[test]

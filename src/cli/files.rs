@@ -106,3 +106,24 @@ pub fn create_folder(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_inputs_are_bounded_utf8_without_nul_and_lose_their_bom() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.txt");
+        std::fs::write(&p, "\u{feff}abc").unwrap();
+        assert_eq!(read_text(&p).unwrap(), "abc");
+        std::fs::write(&p, "0123456789ab").unwrap();
+        let e = read_text_limited(&p, 10).unwrap_err();
+        assert!(e.chain().any(|c| c.is::<BadInput>()) && e.to_string().contains("larger"));
+        assert_eq!(read_text_limited(&p, 12).unwrap(), "0123456789ab");
+        std::fs::write(&p, b"ab\0c").unwrap();
+        assert!(read_text(&p).unwrap_err().to_string().contains("NUL byte at byte 2"));
+        std::fs::write(&p, b"ab\xffc").unwrap();
+        assert!(read_text(&p).unwrap_err().to_string().contains("UTF-8"));
+    }
+}
