@@ -122,7 +122,10 @@ mod tests {
         assert!(e.chain().any(|c| c.is::<BadInput>()) && e.to_string().contains("larger"));
         assert_eq!(read_text_limited(&p, 12).unwrap(), "0123456789ab");
         std::fs::write(&p, b"ab\0c").unwrap();
-        assert!(read_text(&p).unwrap_err().to_string().contains("NUL byte at byte 2"));
+        assert!(read_text(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("NUL byte at byte 2"));
         std::fs::write(&p, b"ab\xffc").unwrap();
         assert!(read_text(&p).unwrap_err().to_string().contains("UTF-8"));
     }

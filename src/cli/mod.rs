@@ -441,8 +441,7 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
         .as_deref()
         .map(|p| trackplan::geo::MissionFormat::from_path(p).map_err(bad))
         .transpose()?;
-    if a
-        .out
+    if a.out
         .as_deref()
         .is_some_and(|p| extension(p) != "json" && !output::is_stream(p))
     {

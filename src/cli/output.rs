@@ -218,8 +218,10 @@ fn target_of(path: &Path) -> Result<Target> {
 /// Whether `path` is written in place (a device, a FIFO, standard output, `/dev/...`): such an
 /// output has no extension to choose a format by, and takes the command's default format.
 pub fn is_stream(path: &Path) -> bool {
-    matches!(target_of(path), Ok(Target::InPlace { truncate: false } | Target::Stdout))
-        || follow_links(path).is_ok_and(|(_, special)| special)
+    matches!(
+        target_of(path),
+        Ok(Target::InPlace { truncate: false } | Target::Stdout)
+    ) || follow_links(path).is_ok_and(|(_, special)| special)
 }
 
 /// What identifies a file for [`check_paths`]: its device and inode if it exists, else its
