@@ -18,7 +18,6 @@
 mod common;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
 
 use common::*;
 use trackplan::pipeline::{self, Prepared};
@@ -394,11 +393,10 @@ fn fuzzed_inputs_through_the_binary_exit_0_or_2() {
             if code == 2 {
                 assert_eq!(
                     list_dir(d),
-                    [input.clone()],
+                    std::slice::from_ref(&input),
                     "{args:?}: a refusal left a file"
                 );
             }
-            let _ = Path::new(&input);
         }
     }
 }

@@ -8,7 +8,7 @@ mod common;
 use std::fs;
 use std::io::Read;
 use std::os::unix::fs::{FileTypeExt, MetadataExt, PermissionsExt};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -889,5 +889,4 @@ fn refused_commands_leave_no_file() {
         &["area"],
     );
     assert_eq!(list_dir(d), ["bad.toml"]);
-    let _ = PathBuf::new();
 }

@@ -4,9 +4,9 @@
 //! The estimate counts the large tables of a command, per AU: the grid (axial coordinates), the
 //! loss map, the planning instance (nodes and six moves per AU), the planner's graph and tables,
 //! and the output text held in memory before it is written. The per-AU figures are the sizes of
-//! the types (`size_of`) and measured bytes per AU of each output format; the peak resident memory
-//! of `plan` and `coverage` on scenarios of 0.1 to 2 million AUs stayed below the estimate (see
-//! `docs/exit-codes.md`). The limit is `--max-memory` if given, else the memory the machine has
+//! the types (`size_of`) and measured bytes per AU of each output format, rounded up; measured
+//! peak resident memory stayed below the estimate (`plan` on 1.54 million AUs: 1.49 GB measured,
+//! 1.83 GB estimated; see `docs/exit-codes.md`). The limit is `--max-memory` if given, else the memory the machine has
 //! available (`MemAvailable` in `/proc/meminfo`, or the cgroup's remaining limit if lower).
 
 use std::mem::size_of;
@@ -24,9 +24,9 @@ use super::files::bad;
 /// Moves per AU of the planning instance (the six hexagonal neighbours).
 const MOVES_PER_AU: u64 = 6;
 /// Bytes per move of the planner's graph (adjacency, costs and scores) and of its copy while built.
-const GRAPH_BYTES_PER_MOVE: u64 = 64;
+const GRAPH_BYTES_PER_MOVE: u64 = 80;
 /// Bytes per node of the planner's per-node tables (distances, bounds, labels' heads, id index).
-const PLANNER_BYTES_PER_NODE: u64 = 160;
+const PLANNER_BYTES_PER_NODE: u64 = 320;
 /// Measured output sizes per AU (the largest seen, rounded up), bytes.
 const COVERAGE_CSV_BYTES_PER_AU: u64 = 180;
 /// JSON loss map, bytes per AU.
