@@ -275,18 +275,25 @@ pub fn link_budget(
     Context::new(scenario, cellular, altitude_m).link_budget(point)
 }
 
-/// The loss map of a cellular scenario over `grid`, the drone at `altitude_m`. Parallel over AUs;
-/// the result does not depend on the thread count.
-pub fn compute(
+/// The loss map of a cellular scenario over `grid`, the drone at `altitude_m`; `None` once
+/// `deadline` has passed (read once per AU). Parallel over AUs; the result does not depend on the
+/// thread count.
+pub fn compute_until(
     scenario: &Scenario,
     cellular: &Cellular,
     grid: &HexGrid,
     altitude_m: f64,
-) -> Vec<AuCoverage> {
+    deadline: Option<std::time::Instant>,
+) -> Option<Vec<AuCoverage>> {
     let ctx = Context::new(scenario, cellular, altitude_m);
     (0..grid.len())
         .into_par_iter()
-        .map(|k| ctx.cell(grid, AuId::new(k)))
+        .map(|k| {
+            if deadline.is_some_and(|t| std::time::Instant::now() > t) {
+                return None;
+            }
+            Some(ctx.cell(grid, AuId::new(k)))
+        })
         .collect()
 }
 

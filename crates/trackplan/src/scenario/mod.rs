@@ -15,6 +15,7 @@
 mod cellular;
 mod preset;
 mod raw;
+mod strict;
 mod validate;
 mod write;
 

@@ -9,6 +9,7 @@ use trackplan_radio::{Decoder, LinkDirection, LinkParams, Mcs, RangePolicy};
 use super::cellular::{PropagationModel, RawSectors};
 
 use super::preset::DEFAULT_SEED;
+use super::strict;
 use super::ScenarioError;
 
 /// A scenario file as written (TOML). Every field but the stations has a default.
@@ -22,22 +23,23 @@ pub struct RawScenario {
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// The area and its AU size.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub area: RawArea,
     /// The drone.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub uav: RawUav,
     /// The radio shared by every station.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub radio: RawRadio,
     /// The base stations: a random layout or a list.
+    #[serde(deserialize_with = "strict::table")]
     pub stations: RawStations,
     /// O, D and delta.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table")]
     pub mission: RawMission,
     /// Geographic origin: the area's south-west corner (0, 0). Needed for latitude/longitude positions
     /// and for mission files.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::opt_table")]
     pub geo: Option<RawGeo>,
 }
 
@@ -118,6 +120,7 @@ pub struct RawRadio {
     /// Frame-error model: `paper` (eq. 12) or `nist`.
     pub decoder: Decoder,
     /// The AMC table; absent: the 802.11n 20 MHz MCS0-7 table.
+    #[serde(deserialize_with = "strict::opt_table_vec")]
     pub amc: Option<Vec<Mcs>>,
     /// Cellular models: which links a message needs, `uplink` (default), `downlink` or `both`.
     #[serde(skip_serializing_if = "is_default")]
@@ -168,10 +171,10 @@ pub struct RawStations {
     #[serde(default = "default_bs_gain")]
     pub antenna_gain_dbi: f64,
     /// A random layout: `count` stations uniform over the area, drawn from `seed`.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::opt_table")]
     pub random: Option<RawRandomLayout>,
     /// Explicit stations.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "strict::table_vec")]
     pub list: Vec<RawStation>,
     /// Cellular models: the sectors of every station that gives no azimuths of its own.
     #[serde(default, skip_serializing_if = "is_default")]
@@ -224,12 +227,16 @@ pub struct RawStation {
 #[serde(deny_unknown_fields, default)]
 pub struct RawMission {
     /// O, m; absent: (0, 0).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub origin_m: Option<[f64; 2]>,
     /// D, m; absent: (X, Y).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub destination_m: Option<[f64; 2]>,
     /// O as [latitude, longitude] (needs `[geo]`).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub origin_latlon: Option<[f64; 2]>,
     /// D as [latitude, longitude] (needs `[geo]`).
+    #[serde(deserialize_with = "strict::opt_pair")]
     pub destination_latlon: Option<[f64; 2]>,
     /// Required expected ratio of delivered position messages, in (0, 1] (default 0.5).
     pub delta: f64,
