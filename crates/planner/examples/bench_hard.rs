@@ -5,7 +5,7 @@
 //! `--dump DIR` writes each instance's JSON there; `--labels N` adds a label budget.
 
 use trackplan_planner::synth::{synth_instance, SynthConfig};
-use trackplan_planner::{check_path, solve, Budget, Instance, Problem};
+use trackplan_planner::{check_path, solve, Budget, Instance};
 
 fn load(arg: &str) -> Instance {
     if let Some(spec) = arg.strip_prefix("synth:") {
@@ -49,13 +49,8 @@ fn main() {
         if let Some(dir) = &dump {
             std::fs::write(format!("{dir}/instance{i}.json"), inst.to_json()).expect("writable");
         }
-        let (g, o, d) = inst.graph().expect("valid graph");
-        let problem = Problem {
-            graph: &g,
-            o,
-            d,
-            delta: inst.delta,
-        };
+        let (g, _, _) = inst.graph().expect("valid graph");
+        let problem = inst.problem(&g).expect("valid problem");
         let budget = Budget {
             time_ms: Some(budget_ms),
             max_labels,
@@ -65,10 +60,12 @@ fn main() {
             check_path(&problem, p).expect("returned path passes the checker");
         }
         println!(
-            "{file}: status={:?} hops={:?} ratio={:?} lb_hops={:?} labels={} iters={} ms={:.0}",
+            "{file}: status={:?} hops={:?} cost_s={:?} ratio={:?} lb_cost_s={:?} lb_hops={:?} labels={} iters={} ms={:.0}",
             sol.status,
             sol.path.as_ref().map(|p| p.hops()),
+            sol.path.as_ref().map(|p| p.cost_s),
             sol.path.as_ref().map(|p| p.delivery_ratio()),
+            sol.lower_bound_cost_s,
             sol.lower_bound_hops,
             sol.stats.labels,
             sol.stats.iterations,

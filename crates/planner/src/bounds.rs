@@ -10,6 +10,8 @@
 //!   capacity `cap(v) = max(0, max_out w)` is collected at most once, clusters of positive nodes
 //!   must be reached by paying the reduced weights `r_e = cap(tail) - w_e >= 0`, and a Held-Karp
 //!   dynamic program over clusters gives the best prize-collecting order.
+//! - [`gap_need`]: for the gap limit, the least outage time a walk from `v` to `d` must spend
+//!   before its first covered move (label-correcting, since a covered move resets the run).
 
 use crate::dijkstra::distances_to;
 use crate::graph::Graph;
@@ -154,6 +156,46 @@ impl Lagrange {
         }
         h
     }
+}
+
+/// Gap completion bound: `need[v]` = least time of consecutive outage moves a walk from `v` to
+/// `d` must fly first (before its first non-outage move, or until `d`), over walks whose every
+/// later run stays within `limit`; `INFINITY` if no such walk exists. A partial path arriving at
+/// `v` with a current run of `r` seconds can be completed within the limit only if
+/// `r + need[v] <= limit`: a relaxation (walks), hence valid for elementary paths.
+///
+/// Label-correcting (FIFO): labels only decrease, and each is a sum of move durations along a
+/// simple chain, so the pass ends; O(n m) in the worst case, near-linear on grids.
+pub(crate) fn gap_need(g: &Graph, d: usize, outage: &[bool], limit: f64) -> Vec<f64> {
+    let n = g.n_nodes();
+    let mut need = vec![f64::INFINITY; n];
+    let mut queued = vec![false; n];
+    let mut queue = std::collections::VecDeque::new();
+    need[d] = 0.0;
+    queue.push_back(d);
+    queued[d] = true;
+    let lim = limit + crate::problem::RESOURCE_TOL * limit.max(1.0);
+    while let Some(u) = queue.pop_front() {
+        queued[u] = false;
+        for (v, e) in g.predecessors(u) {
+            if v == d {
+                continue;
+            }
+            let cand = if outage[e] {
+                need[u] + g.move_cost(e)
+            } else {
+                0.0
+            };
+            if cand <= lim && cand < need[v] {
+                need[v] = cand;
+                if !queued[v] {
+                    queued[v] = true;
+                    queue.push_back(v);
+                }
+            }
+        }
+    }
+    need
 }
 
 /// Maximum number of clusters in the Held-Karp bound (smaller ones are merged).
@@ -382,5 +424,166 @@ impl ClusterBound {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Each bound against brute force on small random graphs.
+    use super::*;
+    use crate::graph::Move;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A random graph on `n` nodes, some parallel moves, integer costs 1..=3, scores in
+    /// {0, 0.25, 0.5, 1}, weights 1..=2.
+    fn random_graph(rng: &mut ChaCha8Rng, n: usize) -> Graph {
+        let mut moves = Vec::new();
+        for a in 0..n {
+            for b in 0..n {
+                if a != b && rng.random_range(0..3) == 0 {
+                    for _ in 0..rng.random_range(1..=2) {
+                        moves.push(Move {
+                            messages: rng.random_range(1..=2) as f64,
+                            ..Move::flat(
+                                a,
+                                b,
+                                rng.random_range(1..=3) as f64,
+                                [0.0, 0.25, 0.5, 1.0][rng.random_range(0..4)],
+                            )
+                        });
+                    }
+                }
+            }
+        }
+        Graph::from_moves(n, &moves).unwrap()
+    }
+
+    fn weights(g: &Graph, delta: f64) -> Vec<f64> {
+        (0..g.n_moves())
+            .map(|e| g.internal(e).messages * (g.move_score(e) - delta))
+            .collect()
+    }
+
+    /// Max w-sum of a walk `v -> d` with at most `h` moves (brute force).
+    fn best_walk(g: &Graph, w: &[f64], v: usize, d: usize, h: usize) -> f64 {
+        let mut best = if v == d { 0.0 } else { f64::NEG_INFINITY };
+        if h > 0 {
+            for s in g.successors(v) {
+                let b = best_walk(g, w, s.to, d, h - 1);
+                if b > f64::NEG_INFINITY {
+                    best = best.max(w[s.id] + b);
+                }
+            }
+        }
+        best
+    }
+
+    /// Max w-sum of an elementary path `v -> d` avoiding `seen` (brute force).
+    fn best_path(g: &Graph, w: &[f64], v: usize, d: usize, seen: &mut [bool]) -> f64 {
+        if v == d {
+            return 0.0;
+        }
+        let mut best = f64::NEG_INFINITY;
+        for s in g.successors(v) {
+            if !seen[s.to] {
+                seen[s.to] = true;
+                let b = best_path(g, w, s.to, d, seen);
+                seen[s.to] = false;
+                if b > f64::NEG_INFINITY {
+                    best = best.max(w[s.id] + b);
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn hop_table_equals_brute_force_and_lagrange_bounds_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..40 {
+            let g = random_graph(&mut rng, 5);
+            let d = 4;
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let relevant = vec![true; 5];
+            let mut table = HopTable::new(&g, d, &relevant);
+            table.ensure(&g, &w, &relevant, 4);
+            let w_max = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let lag = Lagrange::new(&g, d, &w, w_max);
+            for v in 0..5 {
+                for h in 0..=table.height() {
+                    let brute = best_walk(&g, &w, v, d, h);
+                    assert_eq!(table.get(h, v), brute, "v {v} h {h}");
+                }
+                for h in 0..7 {
+                    let brute = best_walk(&g, &w, v, d, h);
+                    assert!(lag.bound(v, h) >= brute - 1e-9, "v {v} h {h}");
+                    if brute > f64::NEG_INFINITY {
+                        assert!(lag.first_at_least(v, brute) <= h);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cluster_bound_holds_for_every_elementary_path() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        for _ in 0..60 {
+            let g = random_graph(&mut rng, 6);
+            let (o, d) = (0, 5);
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let cb = ClusterBound::new(&g, o, d, &w, &[true; 6]);
+            let mut seen = vec![false; 6];
+            seen[o] = true;
+            let brute = best_path(&g, &w, o, d, &mut seen);
+            let t0 = cb.bit(o);
+            let bound = cb.cap_of(t0) + cb.rest(o, t0);
+            assert!(bound >= brute - 1e-9, "bound {bound} < best path {brute}");
+        }
+    }
+
+    #[test]
+    fn gap_need_equals_a_state_search() {
+        // exact check on the finite state space (node, current run) with integer costs
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        for _ in 0..60 {
+            let g = random_graph(&mut rng, 6);
+            let d = 5;
+            let limit = rng.random_range(0..=4) as f64;
+            let outage: Vec<bool> = (0..g.n_moves()).map(|e| g.move_score(e) <= 0.5).collect();
+            let need = gap_need(&g, d, &outage, limit);
+            let lim = limit as usize;
+            // ok[v][r]: from v with current run r (<= limit) some walk reaches d within the limit
+            let mut ok = vec![vec![false; lim + 1]; 6];
+            ok[d] = vec![true; lim + 1];
+            loop {
+                let mut changed = false;
+                for v in 0..6 {
+                    for r in 0..=lim {
+                        if ok[v][r] {
+                            continue;
+                        }
+                        let reach = g.successors(v).any(|s| {
+                            let r2 = if outage[s.id] { r + s.cost_s as usize } else { 0 };
+                            r2 <= lim && ok[s.to][r2]
+                        });
+                        if reach {
+                            ok[v][r] = true;
+                            changed = true;
+                        }
+                    }
+                }
+                if !changed {
+                    break;
+                }
+            }
+            for v in 0..6 {
+                for r in 0..=lim {
+                    let by_bound = r as f64 + need[v] <= limit;
+                    assert_eq!(by_bound, ok[v][r], "v {v} r {r} need {}", need[v]);
+                }
+            }
+        }
     }
 }

@@ -1,11 +1,14 @@
-//! Dijkstra's algorithm (Dijkstra 1959) on move costs: the shortest-path baseline of the paper's
-//! Fig. 3-4, and the backward distance labels the exact search uses as bounds.
+//! Dijkstra's algorithm (Dijkstra 1959), written once for both directions: the shortest-path
+//! baseline of the paper's Fig. 3-4, the backward distance labels that the exact search uses as
+//! completion bounds (on time, on energy, on the Lagrangian and cluster weights), and the
+//! segments of the primal heuristic.
 //!
 //! Ties are broken deterministically: the heap pops the smallest `(distance, node index)` and a
 //! label is replaced only on a strict improvement, so equal inputs give equal paths.
 
 use crate::graph::Graph;
 use crate::path::Path;
+use crate::problem::Problem;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -30,53 +33,76 @@ impl PartialOrd for Entry {
     }
 }
 
-/// The least-cost path from `o` to `d` (sum of `cost_s`), or `None` if `d` is unreachable or an
-/// index is out of range. Deterministic tie-breaks (see module docs).
-///
-/// # Complexity
-/// O((n + m) log n).
-pub fn shortest_path(graph: &Graph, o: usize, d: usize) -> Option<Path> {
-    let n = graph.n_nodes();
-    if o >= n || d >= n {
-        return None;
-    }
-    let all = vec![true; n];
-    // costs are > 0 (Graph validates them), so the clamp and the settled-node skip of
-    // `shortest_nodes_by` change nothing
-    let nodes = shortest_nodes_by(
-        graph,
-        o,
-        |v| v == d,
-        &all,
-        |e| graph.move_cost(e),
-        None,
-        usize::MAX,
-    )?;
-    Path::from_nodes(graph, nodes)
+/// Direction of a Dijkstra pass.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Dir {
+    /// Along the moves, from the sources.
+    Forward,
+    /// Against the moves: distances from every node to the sources.
+    Backward,
 }
 
-/// Least-weight path from `o` to the nearest node with `is_target` through nodes with
-/// `allowed[v]` (targets must be allowed), never using move id `skip`, settling at most
-/// `max_settled` nodes; weights must be >= 0 (negative values are clamped to 0). Returns the
-/// node sequence, or `None` if no target is reached. Same deterministic tie-breaks as [`shortest_path`]; the path is elementary (each
-/// node's predecessor was settled before it).
-pub(crate) fn shortest_nodes_by(
+/// Limits and filters of one pass.
+pub(crate) struct Opts<'a> {
+    /// Nodes that may be entered (`None`: all).
+    pub(crate) allowed: Option<&'a [bool]>,
+    /// A move id never used.
+    pub(crate) skip: Option<usize>,
+    /// Stop after settling this many nodes.
+    pub(crate) max_settled: usize,
+}
+
+impl Opts<'_> {
+    pub(crate) const ALL: Opts<'static> = Opts {
+        allowed: None,
+        skip: None,
+        max_settled: usize::MAX,
+    };
+}
+
+/// Labels of a pass: distances, the move each label came by (`usize::MAX` at sources), and the
+/// first target settled.
+pub(crate) struct Labels {
+    pub(crate) dist: Vec<f64>,
+    pub(crate) via: Vec<usize>,
+    pub(crate) target: Option<usize>,
+}
+
+/// The one Dijkstra: from `sources`, in direction `dir`, on `weight(move id)` (negative values
+/// are clamped to 0, which keeps distances lower bounds), stopping at the first settled node
+/// with `is_target` or after `opts.max_settled` nodes.
+pub(crate) fn dijkstra(
     graph: &Graph,
-    o: usize,
-    is_target: impl Fn(usize) -> bool,
-    allowed: &[bool],
+    sources: &[usize],
+    dir: Dir,
     weight: impl Fn(usize) -> f64,
-    skip: Option<usize>,
-    max_settled: usize,
-) -> Option<Vec<usize>> {
-    let mut settled = 0usize;
+    is_target: impl Fn(usize) -> bool,
+    opts: &Opts,
+) -> Labels {
     let n = graph.n_nodes();
     let mut dist = vec![f64::INFINITY; n];
-    let mut pred = vec![usize::MAX; n];
+    let mut via = vec![usize::MAX; n];
     let mut done = vec![false; n];
     let mut heap = BinaryHeap::new();
-    dist[o] = 0.0;
-    heap.push(Entry { dist: 0.0, node: o });
+    for &s in sources {
+        dist[s] = 0.0;
+        heap.push(Entry { dist: 0.0, node: s });
+    }
+    let mut settled = 0usize;
+    let mut target = None;
+    let mut relax = |u: usize, e: usize, dv: f64, dist: &mut Vec<f64>, done: &Vec<bool>| {
+        if opts.allowed.is_some_and(|a| !a[u]) || Some(e) == opts.skip || done[u] {
+            return None;
+        }
+        let nd = dv + weight(e).max(0.0);
+        if nd < dist[u] {
+            dist[u] = nd;
+            via[u] = e;
+            Some(Entry { dist: nd, node: u })
+        } else {
+            None
+        }
+    };
     while let Some(Entry { dist: dv, node: v }) = heap.pop() {
         if done[v] {
             continue;
@@ -84,66 +110,88 @@ pub(crate) fn shortest_nodes_by(
         done[v] = true;
         settled += 1;
         if is_target(v) {
-            let mut nodes = vec![v];
-            let mut x = v;
-            while x != o {
-                x = pred[x];
-                nodes.push(x);
-            }
-            nodes.reverse();
-            return Some(nodes);
+            target = Some(v);
+            break;
         }
-        if settled >= max_settled {
-            return None;
+        if settled >= opts.max_settled {
+            break;
         }
-        for s in graph.successors(v) {
-            if !allowed[s.to] || Some(s.id) == skip || done[s.to] {
-                continue;
+        match dir {
+            Dir::Forward => {
+                for s in graph.successors(v) {
+                    if let Some(x) = relax(s.to, s.id, dv, &mut dist, &done) {
+                        heap.push(x);
+                    }
+                }
             }
-            let nd = dv + weight(s.id).max(0.0);
-            if nd < dist[s.to] {
-                dist[s.to] = nd;
-                pred[s.to] = v;
-                heap.push(Entry {
-                    dist: nd,
-                    node: s.to,
-                });
+            Dir::Backward => {
+                for (u, e) in graph.predecessors(v) {
+                    if let Some(x) = relax(u, e, dv, &mut dist, &done) {
+                        heap.push(x);
+                    }
+                }
             }
         }
     }
-    None
+    Labels { dist, via, target }
+}
+
+/// Least-weight moves from `o` to the nearest node with `is_target` (see [`dijkstra`]), as
+/// internal move ids, or `None` if no target is reached. The path is elementary.
+pub(crate) fn path_moves_by(
+    graph: &Graph,
+    o: usize,
+    is_target: impl Fn(usize) -> bool,
+    weight: impl Fn(usize) -> f64,
+    opts: &Opts,
+) -> Option<Vec<usize>> {
+    let lab = dijkstra(graph, &[o], Dir::Forward, weight, is_target, opts);
+    let mut x = lab.target?;
+    let mut moves = Vec::new();
+    while x != o {
+        let e = lab.via[x];
+        moves.push(e);
+        x = graph.internal(e).from.0;
+    }
+    moves.reverse();
+    Some(moves)
+}
+
+/// The node sequence of [`path_moves_by`].
+pub(crate) fn path_nodes_by(
+    graph: &Graph,
+    o: usize,
+    is_target: impl Fn(usize) -> bool,
+    weight: impl Fn(usize) -> f64,
+    opts: &Opts,
+) -> Option<Vec<usize>> {
+    let moves = path_moves_by(graph, o, is_target, weight, opts)?;
+    let mut nodes = vec![o];
+    nodes.extend(moves.iter().map(|&e| graph.internal(e).to.0));
+    Some(nodes)
 }
 
 /// Backward distances: `dist[v]` = least sum of `weight(move id)` over walks from `v` to any node
-/// of `targets` (`INFINITY` if none). Weights must be >= 0 (negative values are clamped to 0,
-/// which keeps the result a lower bound).
+/// of `targets` (`INFINITY` if none).
 pub(crate) fn distances_to(
     graph: &Graph,
     targets: &[usize],
     weight: impl Fn(usize) -> f64,
 ) -> Vec<f64> {
-    let n = graph.n_nodes();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut done = vec![false; n];
-    let mut heap = BinaryHeap::new();
-    for &t in targets {
-        dist[t] = 0.0;
-        heap.push(Entry { dist: 0.0, node: t });
-    }
-    while let Some(Entry { dist: dv, node: v }) = heap.pop() {
-        if done[v] {
-            continue;
-        }
-        done[v] = true;
-        for (u, e) in graph.predecessors(v) {
-            let nd = dv + weight(e).max(0.0);
-            if nd < dist[u] {
-                dist[u] = nd;
-                heap.push(Entry { dist: nd, node: u });
-            }
-        }
-    }
-    dist
+    dijkstra(graph, targets, Dir::Backward, weight, |_| false, &Opts::ALL).dist
+}
+
+/// The least-time path from o to d of `problem` (sum of `cost_s`, ignoring delta and the
+/// budgets: the paper's baseline), or `None` if d is unreachable. Deterministic tie-breaks (see
+/// the module docs).
+///
+/// # Complexity
+/// O((n + m) log n).
+pub fn shortest_path(problem: &Problem) -> Option<Path> {
+    let g = problem.graph();
+    let d = problem.d_index();
+    let moves = path_moves_by(g, problem.o_index(), |v| v == d, |e| g.move_cost(e), &Opts::ALL)?;
+    Some(Path::from_internal(problem, &moves))
 }
 
 /// Breadth-first hop counts from `v` to `d` over the reverse graph (`usize::MAX` if unreachable).
@@ -183,17 +231,12 @@ pub(crate) fn reachable_from(graph: &Graph, o: usize) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::Move;
+    use crate::graph::{Move, NodeId};
 
     #[test]
     fn picks_cheapest_and_breaks_ties_by_index() {
-        let m = |from, to, cost_s| Move {
-            from,
-            to,
-            cost_s,
-            score: 1.0,
-        };
-        // two equal routes 0-1-3 and 0-2-3, one dearer 0-3
+        let m = |from, to, cost_s| Move::flat(from, to, cost_s, 1.0);
+        // two equal routes 0-1-3 and 0-2-3, one dearer 0-3, a parallel cheaper 2-3
         let g = Graph::from_moves(
             4,
             &[
@@ -205,36 +248,53 @@ mod tests {
             ],
         )
         .unwrap();
-        let p = shortest_path(&g, 0, 3).unwrap();
-        assert_eq!(p.nodes, vec![0, 1, 3]);
-        assert_eq!(p.cost_s, 2.0);
-        assert!(shortest_path(&g, 3, 0).is_none());
-        assert_eq!(shortest_path(&g, 2, 2).unwrap().nodes, vec![2]);
+        let p = |o, d| Problem::new(&g, NodeId(o), NodeId(d), 0.5).unwrap();
+        let sp = shortest_path(&p(0, 3)).unwrap();
+        assert_eq!(sp.nodes, vec![NodeId(0), NodeId(1), NodeId(3)]);
+        assert_eq!(sp.cost_s, 2.0);
+        assert!(shortest_path(&p(3, 0)).is_none());
+        assert_eq!(shortest_path(&p(2, 2)).unwrap().nodes, vec![NodeId(2)]);
         let h = hops_to(&g, 3);
         assert_eq!(h[0], 1);
         let dist = distances_to(&g, &[3], |e| g.move_cost(e));
         assert_eq!(dist[0], 2.0);
         // restricted, multi-target, skipping a move
-        let all = vec![true; 4];
+        let all = Opts::ALL;
         let by_cost = |e: usize| g.move_cost(e);
         assert_eq!(
-            shortest_nodes_by(&g, 0, |v| v == 3, &all, by_cost, None, usize::MAX),
+            path_nodes_by(&g, 0, |v| v == 3, by_cost, &all),
             Some(vec![0, 1, 3])
         );
-        let no1 = vec![true, false, true, true];
-        assert_eq!(
-            shortest_nodes_by(&g, 0, |v| v == 3, &no1, by_cost, None, usize::MAX),
-            Some(vec![0, 2, 3])
-        );
+        let no1 = [true, false, true, true];
+        let o1 = Opts {
+            allowed: Some(&no1),
+            ..Opts::ALL
+        };
+        assert_eq!(path_nodes_by(&g, 0, |v| v == 3, by_cost, &o1), Some(vec![0, 2, 3]));
         let e03 = g.find_move(0, 3).unwrap().id;
-        let only03 = vec![true, false, false, true];
+        let only03 = [true, false, false, true];
+        let o2 = Opts {
+            allowed: Some(&only03),
+            skip: Some(e03),
+            max_settled: usize::MAX,
+        };
+        assert_eq!(path_nodes_by(&g, 0, |v| v == 3, by_cost, &o2), None);
         assert_eq!(
-            shortest_nodes_by(&g, 0, |v| v == 3, &only03, by_cost, Some(e03), usize::MAX),
-            None
-        );
-        assert_eq!(
-            shortest_nodes_by(&g, 0, |v| v == 1 || v == 2, &all, by_cost, None, usize::MAX),
+            path_nodes_by(&g, 0, |v| v == 1 || v == 2, by_cost, &all),
             Some(vec![0, 1])
         );
+    }
+
+    #[test]
+    fn parallel_moves_take_the_cheaper() {
+        let g = Graph::from_moves(
+            2,
+            &[Move::flat(0, 1, 2.0, 1.0), Move::flat(0, 1, 1.0, 0.0)],
+        )
+        .unwrap();
+        let p = Problem::new(&g, NodeId(0), NodeId(1), 0.5).unwrap();
+        let sp = shortest_path(&p).unwrap();
+        assert_eq!(sp.moves, vec![crate::MoveId(1)]);
+        assert_eq!(sp.cost_s, 1.0);
     }
 }

@@ -1,11 +1,16 @@
 //! The planning-instance file: a graph of area units with per-move cost and loss, written and read
 //! as JSON (`trackplan export --instance`, `trackplan plan --instance`).
 //!
-//! Format: `{"nodes": [{id, q, r, x_m, y_m, p_loss}], "moves": [{from, to, cost_s, p_ij}], "o", "d",
-//! "delta", "seed"?}`. Unknown fields are rejected. Node ids are arbitrary distinct u64; moves and
-//! `o`, `d` refer to ids. A move's score is `1 - p_ij` (MODEL.md section 4).
+//! Format: `{"nodes": [{id, q, r, x_m, y_m, p_loss}], "moves": [{from, to, cost_s, p_ij,
+//! messages?, energy_j?}], "o", "d", "delta", "seed"?, "energy_budget_j"?, "gap"?: {loss_threshold,
+//! max_s}}`. Unknown fields are rejected. Node ids are arbitrary distinct u64; moves and `o`, `d`
+//! refer to ids; several moves may join two nodes. A move's score is `1 - p_ij`
+//! (`docs/model.md`). The optional fields are written only when set, so files without them (the
+//! flat model: one message per move, no energy, no budgets) read and write as before; a move
+//! without `messages` carries one message, without `energy_j` none.
 
-use crate::graph::{Graph, Move, PlanError};
+use crate::graph::{Graph, Move, NodeId, PlanError};
+use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -39,6 +44,22 @@ pub struct InstanceMove {
     pub cost_s: f64,
     /// Loss probability on the move, P_ij in [0, 1].
     pub p_ij: f64,
+    /// Messages sent during the move (> 0); one when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub messages: Option<f64>,
+    /// Energy of the move in joules (>= 0); none when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_j: Option<f64>,
+}
+
+/// The gap limit of an instance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceGap {
+    /// A move whose loss `p_ij` is at least this (in (0, 1]) counts towards a gap.
+    pub loss_threshold: f64,
+    /// Longest gap allowed in seconds (>= 0).
+    pub max_s: f64,
 }
 
 /// A planning instance.
@@ -58,6 +79,12 @@ pub struct Instance {
     /// Seed of the scenario that produced the instance, if any.
     #[serde(default)]
     pub seed: Option<u64>,
+    /// Energy budget of the path in joules, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub energy_budget_j: Option<f64>,
+    /// Gap limit, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gap: Option<InstanceGap>,
 }
 
 /// Errors reading or validating an instance; each names the field and index at fault.
@@ -76,7 +103,7 @@ pub enum InstanceError {
         /// What is wrong, e.g. "is outside [0, 1]".
         problem: String,
     },
-    /// The graph could not be built.
+    /// The graph or the problem could not be built.
     #[error("instance graph: {0}")]
     Graph(#[from] PlanError),
 }
@@ -151,7 +178,8 @@ impl Instance {
     }
 
     /// Checks every field: distinct node ids, finite coordinates, p_loss and p_ij in [0, 1],
-    /// cost_s finite and > 0, moves and o, d naming node ids, delta in (0, 1], no duplicate moves.
+    /// cost_s finite and > 0, messages > 0 and energy_j >= 0 when given, moves and o, d naming
+    /// node ids, no self-loops, delta in (0, 1], the budgets in range.
     pub fn validate(&self) -> Result<(), InstanceError> {
         let ids = self.id_index();
         for w in ids.windows(2) {
@@ -197,6 +225,24 @@ impl Instance {
                 ));
             }
             check_unit(format!("moves[{i}].p_ij"), m.p_ij)?;
+            if let Some(n) = m.messages {
+                if !(n.is_finite() && n > 0.0) {
+                    return Err(field_err(
+                        format!("moves[{i}].messages"),
+                        n,
+                        "must be finite and > 0",
+                    ));
+                }
+            }
+            if let Some(e) = m.energy_j {
+                if !(e.is_finite() && e >= 0.0) {
+                    return Err(field_err(
+                        format!("moves[{i}].energy_j"),
+                        e,
+                        "must be finite and >= 0",
+                    ));
+                }
+            }
         }
         for (name, id) in [("o", self.o), ("d", self.d)] {
             if !known(id) {
@@ -210,31 +256,40 @@ impl Instance {
                 "is outside (0, 1]",
             ));
         }
-        let mut pairs: Vec<(u64, u64, usize)> = self
-            .moves
-            .iter()
-            .enumerate()
-            .map(|(i, m)| (m.from, m.to, i))
-            .collect();
-        pairs.sort_unstable();
-        for w in pairs.windows(2) {
-            if w[0].0 == w[1].0 && w[0].1 == w[1].1 {
+        if let Some(b) = self.energy_budget_j {
+            if !(b.is_finite() && b >= 0.0) {
                 return Err(field_err(
-                    format!("moves[{}]", w[1].2),
-                    format!("{} -> {}", w[1].0, w[1].1),
-                    &format!("duplicates moves[{}]", w[0].2),
+                    "energy_budget_j".to_string(),
+                    b,
+                    "must be finite and >= 0",
+                ));
+            }
+        }
+        if let Some(gap) = &self.gap {
+            if !(gap.loss_threshold > 0.0 && gap.loss_threshold <= 1.0) {
+                return Err(field_err(
+                    "gap.loss_threshold".to_string(),
+                    gap.loss_threshold,
+                    "is outside (0, 1]",
+                ));
+            }
+            if !(gap.max_s.is_finite() && gap.max_s >= 0.0) {
+                return Err(field_err(
+                    "gap.max_s".to_string(),
+                    gap.max_s,
+                    "must be finite and >= 0",
                 ));
             }
         }
         Ok(())
     }
 
-    /// Validates and builds the planning graph (node index = position in `nodes`, score =
-    /// 1 - p_ij), returning it with the indices of o and d.
-    pub fn graph(&self) -> Result<(Graph, usize, usize), InstanceError> {
+    /// Validates and builds the planning graph (node index = position in `nodes`, move id =
+    /// position in `moves`, score = 1 - p_ij), returning it with the nodes of o and d.
+    pub fn graph(&self) -> Result<(Graph, NodeId, NodeId), InstanceError> {
         self.validate()?;
         let ids = self.id_index();
-        let idx = |id: u64| index_in(&ids, id).expect("validated");
+        let idx = |id: u64| NodeId(index_in(&ids, id).expect("validated"));
         let moves: Vec<Move> = self
             .moves
             .iter()
@@ -243,10 +298,31 @@ impl Instance {
                 to: idx(m.to),
                 cost_s: m.cost_s,
                 score: 1.0 - m.p_ij,
+                messages: m.messages.unwrap_or(1.0),
+                energy_j: m.energy_j.unwrap_or(0.0),
             })
             .collect();
         let g = Graph::from_moves(self.nodes.len(), &moves)?;
         Ok((g, idx(self.o), idx(self.d)))
+    }
+
+    /// The planning problem of the instance on its graph (from [`Instance::graph`]): o, d,
+    /// delta, and the energy budget and gap limit when set.
+    pub fn problem<'a>(&self, graph: &'a Graph) -> Result<Problem<'a>, InstanceError> {
+        let ids = self.id_index();
+        let idx = |name: &str, id: u64| {
+            index_in(&ids, id)
+                .map(NodeId)
+                .ok_or_else(|| field_err(name.to_string(), id, "is not a node id"))
+        };
+        let mut p = Problem::new(graph, idx("o", self.o)?, idx("d", self.d)?, self.delta)?;
+        if let Some(b) = self.energy_budget_j {
+            p = p.with_energy_budget(b)?;
+        }
+        if let Some(gap) = &self.gap {
+            p = p.with_gap_limit(gap.loss_threshold, gap.max_s)?;
+        }
+        Ok(p)
     }
 }
 
@@ -268,6 +344,8 @@ mod tests {
             to,
             cost_s: 1.0,
             p_ij: 0.25,
+            messages: None,
+            energy_j: None,
         };
         Instance {
             nodes: vec![node(10, 0, 0.0), node(20, 1, 0.5), node(30, 2, 0.0)],
@@ -276,6 +354,8 @@ mod tests {
             d: 30,
             delta: 0.5,
             seed: Some(7),
+            energy_budget_j: None,
+            gap: None,
         }
     }
 
@@ -285,8 +365,12 @@ mod tests {
         let back = Instance::from_json(&inst.to_json()).unwrap();
         assert_eq!(back, inst);
         let (g, o, d) = inst.graph().unwrap();
-        assert_eq!((g.n_nodes(), g.n_moves(), o, d), (3, 4, 0, 2));
-        assert_eq!(g.find_move(0, 1).unwrap().score, 0.75);
+        assert_eq!((g.n_nodes(), g.n_moves(), o, d), (3, 4, NodeId(0), NodeId(2)));
+        assert_eq!(g.get(crate::MoveId(0)).score, 0.75);
+        assert_eq!(g.get(crate::MoveId(0)).messages, 1.0);
+        let p = inst.problem(&g).unwrap();
+        assert_eq!((p.o(), p.d(), p.delta()), (o, d, 0.5));
+        assert!(!inst.to_json().contains("messages"), "old format kept");
         assert_eq!(inst.index_of(20), Some(1));
         assert_eq!(inst.index_of(99), None);
     }
@@ -313,8 +397,36 @@ mod tests {
         i.nodes[1].p_loss = f64::NAN;
         assert!(err(&i).contains("nodes[1].p_loss"));
         let mut i = tiny();
-        i.moves.push(i.moves[0].clone());
-        assert!(err(&i).contains("moves[4]"));
+        i.moves[2].messages = Some(0.0);
+        assert_eq!(err(&i), "moves[2].messages = 0 must be finite and > 0");
+        let mut i = tiny();
+        i.gap = Some(InstanceGap {
+            loss_threshold: 0.5,
+            max_s: -1.0,
+        });
+        assert!(err(&i).starts_with("gap.max_s = -1"));
+    }
+
+    #[test]
+    fn new_fields_round_trip_and_reach_the_problem() {
+        let mut inst = tiny();
+        inst.moves.push(InstanceMove {
+            messages: Some(2.0),
+            energy_j: Some(30.0),
+            ..inst.moves[0].clone()
+        });
+        inst.energy_budget_j = Some(100.0);
+        inst.gap = Some(InstanceGap {
+            loss_threshold: 0.6,
+            max_s: 4.0,
+        });
+        let back = Instance::from_json(&inst.to_json()).unwrap();
+        assert_eq!(back, inst);
+        let (g, _, _) = inst.graph().unwrap();
+        assert_eq!(g.n_moves(), 5, "a parallel move");
+        let p = inst.problem(&g).unwrap();
+        assert_eq!(p.energy_budget_j(), Some(100.0));
+        assert_eq!((p.outage_loss(), p.max_gap_s()), (0.6, Some(4.0)));
     }
 
     #[test]

@@ -1,90 +1,107 @@
 //! # trackplan-planner: the fastest tracked path, exact and proven
 //!
-//! The planning problem of MODEL.md section 4 (Bekhti et al., Wireless Days 2016, eq. 1a-1g, read
-//! as MODEL.md says), on a graph that knows nothing of radio: a directed [`Graph`] whose moves
-//! carry a cost `c_e` in seconds (> 0) and a success score `s_e = 1 - P_ij` in [0, 1]; an origin
-//! `o`, a destination `d`, a threshold `delta` in (0, 1]. Among **elementary** o-d paths (each
-//! node at most once), find one of least total cost with
-//! `sum over moves (s_e - delta) >= 0` (eq. 1f: mean score >= delta), or prove that none exists.
+//! The planning problem of `docs/model.md` on a graph that knows nothing of radio: a directed
+//! multigraph ([`Graph`]) whose moves carry a duration `t_e` in seconds (> 0), a success score
+//! `s_e = 1 - P_e` in [0, 1], a message weight `n_e > 0` (`n_e = t_e / T` for a message period
+//! T) and an energy `energy_j >= 0`; several moves may join two nodes (one per speed). A
+//! [`Problem`] adds an origin `o`, a destination `d`, a threshold `delta` in (0, 1] and,
+//! optionally, an energy budget `E` and a gap limit `G` with an outage threshold `L`. Among
+//! **elementary** o-d paths (each node at most once), find one of least total time with
 //!
-//! - [`shortest_path`]: Dijkstra on cost, the paper's baseline (deterministic tie-breaks).
+//! - `sum n_e ((1 - P_e) - delta) >= 0` (the expected delivery ratio `sum n_e s_e / sum n_e` is
+//!   at least delta; with equal `n_e` this is the paper's mean-score constraint, eq. 1f),
+//! - `sum energy_j <= E`,
+//! - every run of consecutive moves with loss `1 - s_e >= L` lasting at most `G` seconds (an
+//!   outage-duration constraint after Zhang and Zhang, "Trajectory design for
+//!   cellular-connected UAV under outage duration constraint", arXiv:1901.04286),
+//!
+//! or prove that none exists. Every answer reports its time, delivery ratio, energy and
+//! longest gap ([`Path`]).
+//!
+//! - [`shortest_path`]: Dijkstra on time, the paper's baseline (deterministic tie-breaks).
 //! - [`solve()`]: the exact search, answering [`Status::Optimal`], [`Status::Infeasible`] with an
 //!   [`InfeasibleReason`], or [`Status::BudgetExhausted`] with the best path found and a proven
 //!   lower bound.
-//! - [`check_path`]: an independent checker of any returned path.
+//! - [`check_path`]: an independent checker of every constraint of any returned path.
 //! - [`Instance`]: the planning-instance JSON file; [`write_lp`] / [`write_lp_paper`]: the ILPs.
-//! - [`synth`]: seeded synthetic hex-grid instances for tests and benchmarks.
+//! - [`synth`]: seeded synthetic instances (flat hex grids; layered grids with several speeds
+//!   and a battery) for tests and benchmarks.
 //!
-//! ## The method
-//! Write `w_e = s_e - delta`. Steps of [`solve()`]:
-//! 1. **Screens.** o = d: the empty path. d unreachable: `Unreachable`. If the Dijkstra path meets
-//!    delta it is optimal (it is least-cost among all paths). Walk relaxation: if a positive
-//!    2-cycle exists among moves lying on o-d walks, some walk meets delta (oscillate on it);
-//!    otherwise a Bellman-Ford longest-walk pass decides, and a negative answer is `NoWalk`.
-//! 2. **Bounds** on the w-sum still collectable by a remainder `v -> d`:
+//! ## The method, and why
+//! This is a resource-constrained elementary shortest path problem (RCSPP) with one
+//! "collectable" resource (the delivery slack, which may grow or shrink along a path), one
+//! consumable resource (energy) and one resource that resets (the current gap). The literature
+//! offers labelling algorithms (Irnich and Desaulniers 2005), their bidirectional variants,
+//! ng-route and DSSR relaxations of elementarity (Baldacci, Mingozzi and Roberti 2011;
+//! Righini and Salani 2008), and the *pulse* algorithm (Lozano and Medaglia 2013): a
+//! depth-first search that prunes with completion bounds from backward Dijkstra passes. We use
+//! the pulse algorithm, because (i) the slack is not monotone along a path, so labels dominate
+//! poorly and label-setting methods keep huge fronts, while a depth-first search needs memory
+//! only for the current path; (ii) elementarity is then free (a visited set); (iii) the
+//! backward bounds it needs are cheap on these sparse graphs. Instead of ng-routes or DSSR we
+//! relax elementarity *inside the bounds* (walk bounds, below), and restore it with an
+//! elementary cluster bound; bidirectional search is not used (the backward bounds already
+//! play its role). Write `w_e = (n_e / n_min) (s_e - delta)`. Steps of [`solve()`]:
+//! 1. **Screens.** o = d: the empty path. d unreachable: `Unreachable`. Least energy to d
+//!    (backward Dijkstra on energy) above the budget: `BatteryCannotReachD`; nodes whose least
+//!    energy from o plus to d exceeds it are dropped. No walk within the gap limit (a
+//!    label-correcting pass, since a covered move resets the run): `NoPathWithinGap`. If the
+//!    Dijkstra path meets every constraint it is optimal. Walk relaxation: a positive 2-cycle
+//!    among moves on o-d walks, or a Bellman-Ford longest-walk pass, decides whether some walk
+//!    meets delta; if none does: `NoWalk`.
+//! 2. **Completion bounds** on what a remainder `v -> d` can still collect or must spend:
+//!    - *Backward Dijkstra on time and on energy*: the least time and the least energy to d.
+//!    - *Gap need*: the least outage time a remainder must fly before its first covered move;
+//!      a partial path with current run `r` at `v` needs `r + need(v) <= G`.
 //!    - *Layered DP by hop count*: `P[h][v]` = max w-sum of a walk `v -> d` with at most `h`
 //!      moves, `P[h][v] = max(P[h-1][v], max_e w_e + B[h-1][head])`; grown on demand, at most
 //!      8 M entries. Beyond its height, the *Lagrangian hop bound* `h * lambda - pen_lambda(v)`,
-//!      `pen_lambda` = least `sum (lambda - w_e)` over `v -> d` (Dijkstra, `lambda >= max w`):
-//!      any walk with at most `h` moves has `sum w = |W| lambda - sum (lambda - w) <= h lambda - pen`.
-//!      Both are valid for elementary paths because elementary paths are walks.
+//!      `pen_lambda` = least `sum (lambda - w_e)` over `v -> d` (Dijkstra, `lambda >= max w`).
+//!      Both hold for elementary paths because elementary paths are walks.
 //!    - *Elementary cluster bound* (valid for paths of any length): with
 //!      `cap(v) = max(0, max_out w)` and `r_e = cap(tail) - w_e >= 0`, every path has
-//!      `sum w = sum_{v on path, v != d} cap(v) - sum r_e`. An elementary path collects each
-//!      node's `cap` at most once, hence at most `cap(C)` from each cluster `C` (connected set of
-//!      positive-cap nodes; the 11 largest kept, the rest merged) it touches, and between first
-//!      visits of consecutive clusters it pays at least their `r`-distance. A Held-Karp DP over
-//!      cluster subsets (2^k k^2, k <= 12) gives the best prize-collecting order. During the
-//!      search the bound is `cap(touched) - r(prefix) + max over untouched subsets`.
-//! 3. **Exact search: iterative deepening on the cost cap with depth-first branch and bound**
-//!    (the pulse algorithm of Lozano & Medaglia 2013, with elementarity kept by a visited set).
-//!    Level `L` enumerates elementary paths of cost `<= L` (and below the incumbent), pruning a
-//!    partial path at `v` with cost `C` and w-sum `S` when `C + dist_cost(v) > L`, when
+//!      `sum w = sum_{v on path, v != d} cap(v) - sum r_e`; an elementary path collects each
+//!      node's `cap` at most once, hence at most `cap(C)` from each cluster `C` of positive
+//!      nodes it touches (the 11 largest kept, the rest merged), paying at least the
+//!      `r`-distances between them: a Held-Karp DP over cluster subsets (2^k k^2, k <= 12).
+//! 3. **Exact search: iterative deepening on the time cap with the pulse algorithm.** Level
+//!    `L` enumerates elementary paths of time `<= L` (and below the incumbent), pruning a
+//!    partial path when it cannot finish within the energy budget or the gap limit, when the
+//!    cluster bound is negative, when its time plus the least time to d exceeds `L`, or when
 //!    `S + P[h][v] < 0` for the `h = min(floor((L - C) / c_min), unvisited nodes)` moves still
-//!    allowed, or when the cluster bound is negative. Each cap prune records the least cost a
-//!    feasible completion could have (the next `h` at which the bound turns non-negative); the
-//!    minimum of these is a proven lower bound and the next level. A level that finds a path
-//!    finishes its branch and bound, so the path is optimal: every path not enumerated costs at
-//!    least the recorded minimum, which exceeds the cap. A level with no cap prune proves
-//!    `NoElementaryPath` (the remaining prunes hold for every length). With uniform costs (the
-//!    hex grid) the levels are hop counts H = LB, LB + 1, ... and the root level is the layered
-//!    DP's hop lower bound. Successors are tried by best bound, then fewest unvisited
-//!    neighbours (Warnsdorff), then index: deterministic.
-//!    Before the levels (and again, fully, if the first level is slow: step 4), a **primal
-//!    heuristic** (module `heur`) builds an incumbent: Lagrangian relaxation of the delivery
-//!    constraint (Dijkstra on `lambda c_e / c_min - w_e >= 0`, `lambda` bisected to where the
-//!    path turns infeasible and a few fixed values, plus base paths through the best cluster
-//!    sequences of the cluster bound), repaired to feasibility by inserting the detours of best
-//!    `gain / added cost` (one- and two-cell bumps with Warnsdorff tie-breaks, re-routed windows
-//!    of up to 3 moves, Lagrangian detours), then shortened by removals, segment shortcuts and
-//!    swaps. If its cost meets the proven lower bound it is optimal
-//!    at once (typical when the optimum snakes through a large covered region: the walk bound
-//!    is then tight); otherwise it prunes the levels (`cost >= incumbent`).
-//! 4. **Budgets**: labels (partial paths) and time are checked throughout (the clock every 1024
-//!    labels). A quick heuristic pass (one base path) runs first; the first level runs under a
-//!    50 000-label probe; if that is not enough, the full heuristic runs and, if there is still
-//!    no incumbent, a heuristic dive (at most 20 000 labels; stays on positive moves,
-//!    wall-following, heads for the best clusters, never walls itself off from d, stops at its
-//!    first path) seeks one; then the exact levels resume. On exhaustion the answer carries the
-//!    best path found (if any; the full heuristic is run at the latest then, within the time
-//!    budget) and the proven lower bound (the current level's cap).
+//!    allowed. Each cap prune records the least time a feasible completion could have; their
+//!    minimum is a proven lower bound and the next level. A level that finds a path finishes
+//!    its branch and bound, so the path is optimal. A level with no cap prune proves
+//!    `NoElementaryPath` (the other prunes hold for every length). Successors are tried by
+//!    best bound, then fewest unvisited neighbours (Warnsdorff), then index: deterministic.
+//!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
+//!    search; a dive when those fail) provides incumbents; if one meets the proven bound it is
+//!    optimal at once.
+//! 4. **Ties** ([`Ties::MostDelivered`]): once the least time `C*` is proven, one more level
+//!    with cap `C*` and the threshold raised to the current path's ratio (plus 1e-8) seeks a
+//!    least-time path of higher ratio, repeatedly, until none exists (Dinkelbach 1967): the
+//!    answer then has the highest ratio among least-time paths, proven. The planner knows no
+//!    geometry, so the last tie-break of a pilot (fewest straight legs) is the caller's: a
+//!    smoothing pass over the path's cells that keeps its time and delivery.
+//! 5. **Budgets**: labels and time are checked throughout. On exhaustion the answer carries
+//!    the best path found (if any) and the proven lower bound (the current level's cap).
 //!
-//! **Exactness**: every prune uses an upper bound on what any elementary completion can collect,
-//! or a lower bound on its cost; the cap levels are lower bounds; hence `Optimal` and
-//! `Infeasible` are proofs (up to the tolerances [`FEAS_TOL`] = 1e-9 on the constraint and 1e-7
-//! on prunes, which only make pruning more cautious).
+//! **Exactness**: every prune uses an upper bound on what any elementary completion can
+//! collect, or a lower bound on what it must spend; the cap levels are lower bounds; hence
+//! `Optimal` and `Infeasible` are proofs (up to the tolerances [`FEAS_TOL`] = 1e-9 on the
+//! delivery constraint, 1e-9 relative on energy and gap, and 1e-7 on prunes, which only make
+//! pruning more cautious). With equal message weights, no energy budget and no gap limit the
+//! search is the original single-resource one, with the same answers.
 //!
-//! **Complexity**: preprocessing O(k (n + m) log n) for the Dijkstra passes (k = 9 multipliers
-//! plus 12 clusters), O(H m) for H DP layers, O(2^12 * 144) for Held-Karp; the search is
-//! exponential in the worst case (the problem is strongly NP-hard: a Hamiltonian path reduces to
-//! it). It is fast when the walk bound is nearly tight, which includes optima that snake through
-//! large covered regions (the heuristic then meets the bound); it is slow when coverage comes in
-//! small patches far apart (delta near 1), where walks can oscillate in a patch but elementary
-//! paths cannot: then the budget returns the heuristic's path (when it finds one) and a bound.
-//! The heuristic costs O(k m log n) for its base paths plus O(L deg^2) per insertion on a path
-//! of L nodes (a few ms on the paper's 986-AU grid).
+//! **Complexity**: preprocessing O(k (n + m) log n) for the Dijkstra passes, O(H m) for H DP
+//! layers, O(2^12 * 144) for Held-Karp; the search is exponential in the worst case (the
+//! problem is strongly NP-hard: a Hamiltonian path reduces to it). It is fast when the walk
+//! bound is nearly tight, slow when coverage comes in small patches far apart (delta near 1):
+//! then the budget returns the heuristic's path and a bound.
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
+
+#![deny(missing_docs)]
 
 mod bounds;
 mod dijkstra;
@@ -93,12 +110,15 @@ mod heur;
 pub mod instance;
 mod lp;
 mod path;
+mod problem;
+mod search;
 mod solve;
 pub mod synth;
 
 pub use dijkstra::shortest_path;
-pub use graph::{Graph, Move, PlanError, Succ};
+pub use graph::{Graph, Move, MoveId, NodeId, PlanError};
 pub use instance::{Instance, InstanceError, InstanceMove, InstanceNode};
 pub use lp::{write_lp, write_lp_paper};
-pub use path::{check_path, Path, PathDefect, Problem, FEAS_TOL};
+pub use path::{check_path, Path, PathDefect};
+pub use problem::{Problem, Ties, DEFAULT_OUTAGE_LOSS, FEAS_TOL};
 pub use solve::{solve, Budget, InfeasibleReason, Solution, Stats, Status};

@@ -5,8 +5,15 @@
 //! linear in between; `P_ij = (P_i + P_j) / 2`; every move costs `sqrt(3) a / S`.
 //! O is the AU nearest (0, 0) and D the AU nearest (X, Y). Seeded with ChaCha8 (reproducible).
 //!
+//! With [`SynthConfig::layered`] set, the instance is *3-D-like*: the grid repeated on several
+//! flight layers (coverage discs growing with the layer), horizontal moves at several speeds
+//! (parallel moves), vertical moves between layers, `n_e = t_e / T` messages per move, energy
+//! from the rotary-wing power model [`rotary_power_w`], and an energy budget at a factor of the
+//! least-energy o-d route.
+//!
 //! This is not the radio model (that is trackplan-radio); it only yields realistic-looking maps.
 
+use crate::dijkstra::distances_to;
 use crate::instance::{Instance, InstanceMove, InstanceNode};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -34,6 +41,77 @@ pub struct SynthConfig {
     pub delta: f64,
     /// Seed.
     pub seed: u64,
+    /// Layers, speeds and a battery (`None`: the flat single-speed grid).
+    pub layered: Option<LayeredConfig>,
+}
+
+/// The 3-D-like part of a synthetic instance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayeredConfig {
+    /// Number of flight layers (>= 1).
+    pub layers: usize,
+    /// Height between layers in metres.
+    pub layer_height_m: f64,
+    /// Horizontal speeds in m/s (one parallel move per speed).
+    pub speeds_m_s: Vec<f64>,
+    /// Vertical speed in m/s.
+    pub climb_speed_m_s: f64,
+    /// Message period T in seconds (`n_e = t_e / T`).
+    pub message_period_s: f64,
+    /// Energy budget as a factor of the least-energy o-d route.
+    pub energy_budget_factor: f64,
+    /// Growth of the coverage radius per layer (radius `R (1 + growth k)` on layer k).
+    pub radius_growth_per_layer: f64,
+}
+
+impl Default for LayeredConfig {
+    /// 4 layers 30 m apart, speeds 5, 10 and 15 m/s, climb at 3 m/s, a message every 0.5 s, a
+    /// budget of 1.2 times the least energy, discs 25 % larger per layer.
+    fn default() -> Self {
+        LayeredConfig {
+            layers: 4,
+            layer_height_m: 30.0,
+            speeds_m_s: vec![5.0, 10.0, 15.0],
+            climb_speed_m_s: 3.0,
+            message_period_s: 0.5,
+            energy_budget_factor: 1.2,
+            radius_growth_per_layer: 0.25,
+        }
+    }
+}
+
+/// Propulsion power of a rotary-wing UAV in level flight at speed `v_m_s`, in watts (Zeng, Xu
+/// and Zhang, "Energy minimization for wireless communication with rotary-wing UAV", IEEE
+/// Trans. Wireless Commun. 18(4), 2019, eq. 12, with the parameters of its Table I):
+///
+/// `P(V) = P0 (1 + 3 V^2 / U_tip^2) + Pi (sqrt(1 + V^4 / (4 v0^4)) - V^2 / (2 v0^2))^(1/2)
+///        + d0 rho s A V^3 / 2`,
+///
+/// `P0 = 79.8563 W` (blade profile), `Pi = 88.6279 W` (induced), `U_tip = 120 m/s`,
+/// `v0 = 4.03 m/s` (mean rotor induced velocity in hover), `d0 = 0.6`, `rho = 1.225 kg/m^3`,
+/// `s = 0.05`, `A = 0.503 m^2`. Hovering: `P(0) = P0 + Pi = 168.48 W`.
+pub fn rotary_power_w(v_m_s: f64) -> f64 {
+    const P0_W: f64 = 79.8563;
+    const PI_W: f64 = 88.6279;
+    const U_TIP_M_S: f64 = 120.0;
+    const V0_M_S: f64 = 4.03;
+    const D0: f64 = 0.6;
+    const RHO_KG_M3: f64 = 1.225;
+    const SOLIDITY: f64 = 0.05;
+    const AREA_M2: f64 = 0.503;
+    let v2 = v_m_s * v_m_s;
+    let v04 = V0_M_S.powi(4);
+    P0_W * (1.0 + 3.0 * v2 / (U_TIP_M_S * U_TIP_M_S))
+        + PI_W * ((1.0 + v2 * v2 / (4.0 * v04)).sqrt() - v2 / (2.0 * V0_M_S * V0_M_S)).sqrt()
+        + 0.5 * D0 * RHO_KG_M3 * SOLIDITY * AREA_M2 * v2 * v_m_s
+}
+
+/// Power of a vertical move in watts: hovering power plus, when climbing, the work against
+/// the weight, `P(0) + W v_z` with `W = 20 N` (the aircraft weight of the same Table I); a
+/// descent is taken at hovering power (a simplification for synthetic instances).
+pub fn vertical_power_w(climb_m_s: f64) -> f64 {
+    const WEIGHT_N: f64 = 20.0;
+    rotary_power_w(0.0) + WEIGHT_N * climb_m_s.max(0.0)
 }
 
 impl Default for SynthConfig {
@@ -51,6 +129,7 @@ impl Default for SynthConfig {
             ring_m: 6.0,
             delta: 0.5,
             seed: 1,
+            layered: None,
         }
     }
 }
@@ -97,10 +176,19 @@ pub fn disc_loss(dist_m: f64, radius_m: f64, ring_m: f64) -> f64 {
     }
 }
 
-/// Builds a synthetic instance (node ids are the cell positions 0..n).
+/// Builds a synthetic instance (node ids are the positions in `nodes`: layer-major, then
+/// cells ordered by q then r).
 pub fn synth_instance(cfg: &SynthConfig) -> Instance {
+    match &cfg.layered {
+        None => flat_instance(cfg),
+        Some(l) => layered_instance(cfg, l),
+    }
+}
+
+/// Stations `(x_m, y_m, radius_m)` of a configuration (seeded).
+fn stations(cfg: &SynthConfig) -> Vec<(f64, f64, f64)> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-    let stations: Vec<(f64, f64, f64)> = (0..cfg.n_stations)
+    (0..cfg.n_stations)
         .map(|_| {
             let x = rng.random::<f64>() * cfg.width_m;
             let y = rng.random::<f64>() * cfg.height_m;
@@ -108,7 +196,114 @@ pub fn synth_instance(cfg: &SynthConfig) -> Instance {
                 + rng.random::<f64>() * (cfg.radius_max_m - cfg.radius_min_m).max(0.0);
             (x, y, r)
         })
-        .collect();
+        .collect()
+}
+
+/// The layered instance (see the module docs).
+fn layered_instance(cfg: &SynthConfig, l: &LayeredConfig) -> Instance {
+    let st = stations(cfg);
+    let cells = hex_cells(cfg.width_m, cfg.height_m, cfg.a_m);
+    let nc = cells.len();
+    let mut nodes = Vec::with_capacity(nc * l.layers);
+    for k in 0..l.layers {
+        let grow = 1.0 + l.radius_growth_per_layer * k as f64;
+        for (i, &(q, r)) in cells.iter().enumerate() {
+            let (x, y) = hex_centre_m(cfg.a_m, q, r);
+            let p = st
+                .iter()
+                .map(|&(sx, sy, sr)| {
+                    let dist = ((x - sx).powi(2) + (y - sy).powi(2)).sqrt();
+                    disc_loss(dist, sr * grow, cfg.ring_m * grow)
+                })
+                .fold(1.0, f64::min);
+            nodes.push(InstanceNode {
+                id: (k * nc + i) as u64,
+                q,
+                r,
+                x_m: x,
+                y_m: y,
+                p_loss: p,
+            });
+        }
+    }
+    let find = cell_finder(&cells);
+    let length_m = 3f64.sqrt() * cfg.a_m;
+    let mut moves = Vec::new();
+    let mut push = |from: usize, to: usize, t_s: f64, power_w: f64| {
+        moves.push(InstanceMove {
+            from: from as u64,
+            to: to as u64,
+            cost_s: t_s,
+            p_ij: (nodes[from].p_loss + nodes[to].p_loss) / 2.0,
+            messages: Some(t_s / l.message_period_s),
+            energy_j: Some(power_w * t_s),
+        });
+    };
+    let climb_s = l.layer_height_m / l.climb_speed_m_s;
+    for k in 0..l.layers {
+        for (i, &(q, r)) in cells.iter().enumerate() {
+            let a = k * nc + i;
+            for (dq, dr) in HEX_DIRECTIONS {
+                if let Some(j) = find((q + dq, r + dr)) {
+                    for &v in &l.speeds_m_s {
+                        push(a, k * nc + j, length_m / v, rotary_power_w(v));
+                    }
+                }
+            }
+            if k + 1 < l.layers {
+                push(a, a + nc, climb_s, vertical_power_w(l.climb_speed_m_s));
+            }
+            if k > 0 {
+                push(a, a - nc, climb_s, vertical_power_w(-l.climb_speed_m_s));
+            }
+        }
+    }
+    let o = nearest(&nodes[..nc], 0.0, 0.0);
+    let d = nearest(&nodes[..nc], cfg.width_m, cfg.height_m);
+    let mut inst = Instance {
+        nodes,
+        moves,
+        o,
+        d,
+        delta: cfg.delta,
+        seed: Some(cfg.seed),
+        energy_budget_j: None,
+        gap: None,
+    };
+    let (g, o_n, d_n) = inst.graph().expect("a valid synthetic instance");
+    let least_j = distances_to(&g, &[d_n.index()], |e| g.internal(e).energy_j)[o_n.index()];
+    inst.energy_budget_j = Some(l.energy_budget_factor * least_j);
+    inst
+}
+
+/// Index of a cell `(q, r)` in `cells`, by binary search.
+fn cell_finder(cells: &[(i32, i32)]) -> impl Fn((i32, i32)) -> Option<usize> {
+    let mut sorted: Vec<((i32, i32), usize)> =
+        cells.iter().enumerate().map(|(i, &c)| (c, i)).collect();
+    sorted.sort_unstable();
+    move |c: (i32, i32)| {
+        sorted
+            .binary_search_by_key(&c, |x| x.0)
+            .ok()
+            .map(|k| sorted[k].1)
+    }
+}
+
+/// Id of the node of `nodes` nearest `(px, py)` (the first on ties).
+fn nearest(nodes: &[InstanceNode], px: f64, py: f64) -> u64 {
+    let mut best = (f64::INFINITY, 0u64);
+    for n in nodes {
+        let dd = (n.x_m - px).powi(2) + (n.y_m - py).powi(2);
+        if dd < best.0 {
+            best = (dd, n.id);
+        }
+    }
+    best.1
+}
+
+/// The flat single-speed instance.
+fn flat_instance(cfg: &SynthConfig) -> Instance {
+    let stations = stations(cfg);
     let cells = hex_cells(cfg.width_m, cfg.height_m, cfg.a_m);
     let nodes: Vec<InstanceNode> = cells
         .iter()
@@ -131,15 +326,7 @@ pub fn synth_instance(cfg: &SynthConfig) -> Instance {
             }
         })
         .collect();
-    let mut sorted: Vec<((i32, i32), usize)> =
-        cells.iter().enumerate().map(|(i, &c)| (c, i)).collect();
-    sorted.sort_unstable();
-    let find = |c: (i32, i32)| {
-        sorted
-            .binary_search_by_key(&c, |x| x.0)
-            .ok()
-            .map(|k| sorted[k].1)
-    };
+    let find = cell_finder(&cells);
     let cost_s = 3f64.sqrt() * cfg.a_m / cfg.speed_m_s;
     let mut moves = Vec::new();
     for (i, &(q, r)) in cells.iter().enumerate() {
@@ -151,22 +338,14 @@ pub fn synth_instance(cfg: &SynthConfig) -> Instance {
                     to: j as u64,
                     cost_s,
                     p_ij,
+                    messages: None,
+                    energy_j: None,
                 });
             }
         }
     }
-    let nearest = |px: f64, py: f64| {
-        let mut best = (f64::INFINITY, 0usize);
-        for (i, n) in nodes.iter().enumerate() {
-            let dd = (n.x_m - px).powi(2) + (n.y_m - py).powi(2);
-            if dd < best.0 {
-                best = (dd, i);
-            }
-        }
-        best.1 as u64
-    };
-    let o = nearest(0.0, 0.0);
-    let d = nearest(cfg.width_m, cfg.height_m);
+    let o = nearest(&nodes, 0.0, 0.0);
+    let d = nearest(&nodes, cfg.width_m, cfg.height_m);
     Instance {
         nodes,
         moves,
@@ -174,6 +353,8 @@ pub fn synth_instance(cfg: &SynthConfig) -> Instance {
         d,
         delta: cfg.delta,
         seed: Some(cfg.seed),
+        energy_budget_j: None,
+        gap: None,
     }
 }
 
@@ -206,5 +387,38 @@ mod tests {
         assert_eq!(disc_loss(5.0, 10.0, 4.0), 0.0);
         assert_eq!(disc_loss(12.0, 10.0, 4.0), 0.5);
         assert_eq!(disc_loss(20.0, 10.0, 4.0), 1.0);
+    }
+
+    #[test]
+    fn rotary_power_matches_the_published_model() {
+        // hovering: P0 + Pi (Zeng, Xu and Zhang 2019, Table I)
+        assert!((rotary_power_w(0.0) - 168.4842).abs() < 1e-3);
+        // V = 10 m/s, computed by hand from eq. 12: 79.8563 (1 + 300 / 14400)
+        // + 88.6279 sqrt(sqrt(1 + 10^4 / (4 4.03^4)) - 100 / (2 4.03^2)) + 0.5 0.6 1.225 0.05
+        // 0.503 1000 = 81.5200 + 34.7413 + 9.2426
+        assert!((rotary_power_w(10.0) - 125.504).abs() < 0.01, "{}", rotary_power_w(10.0));
+        assert!(vertical_power_w(3.0) > vertical_power_w(-3.0));
+    }
+
+    #[test]
+    fn layered_instance_has_layers_speeds_and_a_budget() {
+        let cfg = SynthConfig {
+            width_m: 40.0,
+            height_m: 40.0,
+            n_stations: 2,
+            layered: Some(LayeredConfig::default()),
+            ..SynthConfig::default()
+        };
+        let inst = synth_instance(&cfg);
+        inst.validate().unwrap();
+        let nc = hex_cells(40.0, 40.0, 5.0).len();
+        assert_eq!(inst.nodes.len(), 4 * nc);
+        let (g, o, d) = inst.graph().unwrap();
+        // three parallel moves per horizontal neighbour pair, one per vertical step
+        let first = inst.moves.iter().filter(|m| m.from == 0).count();
+        assert_eq!(first, 3 * 2 + 1, "corner cell: 2 neighbours x 3 speeds + 1 climb");
+        let least = distances_to(&g, &[d.index()], |e| g.internal(e).energy_j)[o.index()];
+        assert!((inst.energy_budget_j.unwrap() - 1.2 * least).abs() < 1e-9 * least);
+        assert_eq!(inst, synth_instance(&cfg));
     }
 }

@@ -1,0 +1,394 @@
+//! The exact search: one level of depth-first branch and bound over elementary paths with a
+//! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
+//! `bounds`), and the context it prunes with. `solve` runs the levels.
+
+use crate::bounds::{ClusterBound, HopTable, Lagrange};
+use crate::graph::Graph;
+use crate::heur::dive;
+use crate::path::Path;
+use crate::problem::{within, Problem, FEAS_TOL};
+use std::time::Instant;
+
+/// A bound prunes only when it is below `-PRUNE_TOL` (conservative against rounding).
+pub(crate) const PRUNE_TOL: f64 = 1e-7;
+/// Labels between two clock reads.
+const CLOCK_EVERY: u64 = 1024;
+
+/// The energy resource: budget, backward least-energy distances, energy per internal move.
+pub(crate) struct EnergyCtx {
+    pub(crate) budget_j: f64,
+    pub(crate) dist_j: Vec<f64>,
+    pub(crate) move_j: Vec<f64>,
+}
+
+/// The gap resource: limit, completion need ([`crate::bounds::gap_need`]), outage flags.
+pub(crate) struct GapCtx {
+    pub(crate) limit_s: f64,
+    pub(crate) need_s: Vec<f64>,
+    pub(crate) outage: Vec<bool>,
+}
+
+/// Everything a level prunes with.
+pub(crate) struct Ctx<'a> {
+    pub(crate) problem: Problem<'a>,
+    pub(crate) g: &'a Graph,
+    pub(crate) o: usize,
+    pub(crate) d: usize,
+    /// `w_e = (n_e / n_min) (s_e - delta)`, per internal move
+    pub(crate) w: Vec<f64>,
+    pub(crate) relevant: Vec<bool>,
+    pub(crate) costdist: Vec<f64>,
+    pub(crate) hopdist: Vec<usize>,
+    pub(crate) cmin: f64,
+    pub(crate) cmax: f64,
+    pub(crate) n_rel: usize,
+    pub(crate) table: HopTable,
+    pub(crate) lag: Lagrange,
+    pub(crate) clusters: ClusterBound,
+    pub(crate) energy: Option<EnergyCtx>,
+    pub(crate) gap: Option<GapCtx>,
+}
+
+impl Ctx<'_> {
+    /// Upper bound on the w-sum of any walk from v to d with at most h moves.
+    #[inline]
+    pub(crate) fn bound(&self, v: usize, h: usize) -> f64 {
+        if h < self.hopdist[v] {
+            f64::NEG_INFINITY
+        } else if h <= self.table.height() {
+            self.table.get(h, v)
+        } else {
+            self.lag.bound(v, h)
+        }
+    }
+
+    /// Smallest h > `after` (or >= 0 when `after` is None) with `s + bound(v, h) >= -PRUNE_TOL`.
+    pub(crate) fn first_h(&self, v: usize, s: f64, after: Option<usize>) -> usize {
+        let lo = after.map_or(0, |a| a + 1).max(self.hopdist[v]);
+        let need = -PRUNE_TOL - s;
+        if lo <= self.table.height() {
+            if let Some(h) = self.table.first_at_least(v, lo, need) {
+                return h;
+            }
+            let h = self.lag.first_at_least(v, need);
+            return h.max(self.table.height() + 1);
+        }
+        self.lag.first_at_least(v, need).max(lo)
+    }
+
+    /// Hops allowed for a remainder with `rem` seconds left.
+    #[inline]
+    pub(crate) fn hops_allowed(&self, rem: f64) -> usize {
+        if rem < 0.0 {
+            return 0;
+        }
+        let h = (rem / self.cmin + 1e-9).floor();
+        if h >= self.g.n_nodes() as f64 {
+            self.g.n_nodes()
+        } else {
+            h as usize
+        }
+    }
+
+    /// Grows the hop table to `h` layers (at most its maximum).
+    pub(crate) fn grow_table(&mut self, h: usize) {
+        self.table.ensure(self.g, &self.w, &self.relevant, h);
+    }
+
+    /// Resources after entering `u` by move `e` from a state `(energy, run)`, or `None` when
+    /// no completion from `u` can respect the energy budget or the gap limit.
+    #[inline]
+    fn resources(&self, e: usize, u: usize, energy_j: f64, run_s: f64) -> Option<(f64, f64)> {
+        let mut e2 = energy_j;
+        if let Some(en) = &self.energy {
+            e2 += en.move_j[e];
+            if !within(e2 + en.dist_j[u], en.budget_j) {
+                return None;
+            }
+        }
+        let mut r2 = run_s;
+        if let Some(gp) = &self.gap {
+            r2 = if gp.outage[e] {
+                run_s + self.g.move_cost(e)
+            } else {
+                0.0
+            };
+            if !within(r2 + gp.need_s[u], gp.limit_s) {
+                return None;
+            }
+        }
+        Some((e2, r2))
+    }
+}
+
+/// The search budget as it is spent.
+pub(crate) struct Meter {
+    pub(crate) start: Instant,
+    pub(crate) labels: u64,
+    pub(crate) time_ms: Option<u64>,
+    pub(crate) max_labels: Option<u64>,
+    pub(crate) exhausted: bool,
+}
+
+impl Meter {
+    #[inline]
+    fn tick(&mut self) -> bool {
+        self.labels += 1;
+        if let Some(m) = self.max_labels {
+            if self.labels > m {
+                self.exhausted = true;
+            }
+        }
+        if self.labels % CLOCK_EVERY == 0 {
+            self.check_clock();
+        }
+        self.exhausted
+    }
+
+    /// Reads the clock; true (and exhausted) once the time budget is spent.
+    pub(crate) fn check_clock(&mut self) -> bool {
+        if let Some(t) = self.time_ms {
+            if self.start.elapsed().as_secs_f64() * 1000.0 >= t as f64 {
+                self.exhausted = true;
+            }
+        }
+        self.exhausted
+    }
+}
+
+/// One node of the current partial path.
+pub(crate) struct Frame {
+    pub(crate) v: usize,
+    /// move entering v (usize::MAX at o)
+    pub(crate) e: usize,
+    pub(crate) cost: f64,
+    pub(crate) s: f64,
+    pub(crate) energy_j: f64,
+    pub(crate) run_s: f64,
+    pub(crate) touched: u32,
+    pub(crate) r_pre: f64,
+    pub(crate) cap_t: f64,
+    cand_start: usize,
+    next: usize,
+}
+
+#[derive(Clone, Copy)]
+struct Cand {
+    u: usize,
+    e: usize,
+    key: f64,
+    deg: u32,
+}
+
+/// How a level orders and admits its branches.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Mode {
+    /// The exact branch and bound: best bound first.
+    Exact,
+    /// The heuristic dive of `heur::dive`: stops at its first path.
+    Dive,
+    /// The exact order, stopping at the first path (the tie-breaking passes).
+    First,
+}
+
+/// Depth-first branch and bound over elementary paths with cost <= `cap` (and < incumbent);
+/// returns the least cost a feasible path not enumerated may have (`INFINITY` when none).
+pub(crate) fn run_level(
+    ctx: &Ctx,
+    cap: f64,
+    best: &mut Option<Path>,
+    meter: &mut Meter,
+    visited: &mut [bool],
+    mode: Mode,
+) -> f64 {
+    let g = ctx.g;
+    let is_dive = mode == Mode::Dive;
+    let mut need = f64::INFINITY;
+    let mut walls = if is_dive {
+        Some(dive::Walls::new(g.n_nodes()))
+    } else {
+        None
+    };
+    let eff = |best: &Option<Path>| match best {
+        Some(p) => cap.min(p.cost_s - 1e-9 * p.cost_s.max(1.0)),
+        None => cap,
+    };
+    let ctol = 1e-9 * cap.max(1.0);
+    let cb = &ctx.clusters;
+    let mut frames: Vec<Frame> = Vec::new();
+    let mut cands: Vec<Cand> = Vec::new();
+    let t0 = cb.bit(ctx.o);
+    visited[ctx.o] = true;
+    frames.push(Frame {
+        v: ctx.o,
+        e: usize::MAX,
+        cost: 0.0,
+        s: 0.0,
+        energy_j: 0.0,
+        run_s: 0.0,
+        touched: t0,
+        r_pre: 0.0,
+        cap_t: cb.cap_of(t0),
+        cand_start: 0,
+        next: 0,
+    });
+    let mut fresh = true;
+    loop {
+        let depth = frames.len();
+        let Some(top) = frames.last_mut() else { break };
+        if fresh {
+            // generate and order the candidates of the new top frame
+            fresh = false;
+            top.cand_start = cands.len();
+            top.next = top.cand_start;
+            let limit = eff(best);
+            for sc in g.successors(top.v) {
+                let u = sc.to;
+                if visited[u] || !ctx.relevant[u] {
+                    continue;
+                }
+                let c2 = top.cost + sc.cost_s;
+                let s2 = top.s + ctx.w[sc.id];
+                if u == ctx.d {
+                    if s2 >= -FEAS_TOL && ctx.resources(sc.id, u, top.energy_j, top.run_s).is_some()
+                    {
+                        if c2 <= limit + ctol {
+                            cands.push(Cand {
+                                u,
+                                e: sc.id,
+                                key: f64::INFINITY,
+                                deg: 0,
+                            });
+                        } else {
+                            need = need.min(c2);
+                        }
+                    }
+                    continue;
+                }
+                let hrem = ctx
+                    .hops_allowed(limit - c2)
+                    .min(ctx.n_rel.saturating_sub(depth + 1));
+                let key = s2 + ctx.bound(u, hrem);
+                let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
+                let (key, deg) = if is_dive {
+                    dive::order(ctx, top, sc.id, u, s2, deg)
+                } else {
+                    (key, deg)
+                };
+                cands.push(Cand {
+                    u,
+                    e: sc.id,
+                    key,
+                    deg,
+                });
+            }
+            let slice = &mut cands[top.cand_start..];
+            slice.sort_by(|a, b| {
+                b.key
+                    .total_cmp(&a.key)
+                    .then(a.deg.cmp(&b.deg))
+                    .then(a.u.cmp(&b.u))
+            });
+        }
+        let top = frames.last_mut().expect("non-empty");
+        if top.next >= cands.len() {
+            // backtrack
+            cands.truncate(top.cand_start);
+            visited[top.v] = false;
+            frames.pop();
+            continue;
+        }
+        let c = cands[top.next];
+        top.next += 1;
+        let limit = eff(best);
+        let c2 = top.cost + g.move_cost(c.e);
+        let s2 = top.s + ctx.w[c.e];
+        if c.u == ctx.d {
+            // resources were checked when the candidate was made
+            if c2 <= limit + ctol && s2 >= -FEAS_TOL {
+                let mut moves: Vec<usize> = frames.iter().skip(1).map(|f| f.e).collect();
+                moves.push(c.e);
+                let p = Path::from_internal(&ctx.problem, &moves);
+                if p.feasible(&ctx.problem) && best.as_ref().is_none_or(|b| p.cost_s < b.cost_s) {
+                    *best = Some(p);
+                    if mode != Mode::Exact {
+                        break;
+                    }
+                }
+            } else if c2 > limit + ctol && s2 >= -FEAS_TOL {
+                need = need.min(c2);
+            }
+            continue;
+        }
+        // energy and gap completion bounds (independent of the cost cap)
+        let Some((energy_j, run_s)) = ctx.resources(c.e, c.u, top.energy_j, top.run_s) else {
+            continue;
+        };
+        // elementary cluster bound (independent of the cost cap)
+        let bit = cb.bit(c.u);
+        let touched = top.touched | bit;
+        let cap_t = if touched != top.touched {
+            top.cap_t + cb.cap_of(bit)
+        } else {
+            top.cap_t
+        };
+        let r_pre = top.r_pre + cb.r[c.e];
+        if cap_t - r_pre + cb.rest(c.u, touched) < -PRUNE_TOL {
+            continue;
+        }
+        // cost bound
+        let lb_cost = c2 + ctx.costdist[c.u];
+        if lb_cost > limit + ctol {
+            need = need.min(lb_cost);
+            continue;
+        }
+        // hop-layered completion bound
+        let h_cap = ctx.hops_allowed(limit - c2);
+        let h_elem = ctx.n_rel.saturating_sub(depth + 1);
+        let hrem = h_cap.min(h_elem);
+        if s2 + ctx.bound(c.u, hrem) < -PRUNE_TOL {
+            if h_cap < h_elem {
+                let h = ctx.first_h(c.u, s2, Some(hrem));
+                if h <= h_elem {
+                    need = need.min((c2 + h as f64 * ctx.cmin).max(lb_cost));
+                }
+            }
+            continue;
+        }
+        if meter.tick() {
+            break;
+        }
+        visited[c.u] = true;
+        if let Some(walls) = walls.as_mut() {
+            match walls.admit(ctx, c.u, top.v, visited, meter) {
+                dive::Admit::Yes => {}
+                dive::Admit::No => {
+                    visited[c.u] = false;
+                    continue;
+                }
+                dive::Admit::OutOfTime => {
+                    visited[c.u] = false;
+                    break;
+                }
+            }
+        }
+        frames.push(Frame {
+            v: c.u,
+            e: c.e,
+            cost: c2,
+            s: s2,
+            energy_j,
+            run_s,
+            touched,
+            r_pre,
+            cap_t,
+            cand_start: 0,
+            next: 0,
+        });
+        fresh = true;
+    }
+    for f in &frames {
+        visited[f.v] = false;
+    }
+    need
+}
