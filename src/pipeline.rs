@@ -6,8 +6,7 @@
 
 use serde::Serialize;
 use trackplan_planner::{
-    shortest_path, solve, Budget, Instance, InstanceMove, InstanceNode, Path, Problem, Solution,
-    Status,
+    shortest_path, solve, Budget, Instance, InstanceMove, InstanceNode, Path, Solution, Status,
 };
 use trackplan_radio::{move_loss, n_max};
 
@@ -83,6 +82,8 @@ impl Prepared {
                     to: to as u64,
                     cost_s,
                     p_ij: move_loss(n_half, p_i, n_half, p_j),
+                    messages: None,
+                    energy_j: None,
                 });
             }
         }
@@ -93,6 +94,8 @@ impl Prepared {
             d: self.d as u64,
             delta: s.mission.delta,
             seed: Some(s.seed),
+            energy_budget_j: None,
+            gap: None,
         }
     }
 }
@@ -173,15 +176,12 @@ pub enum PlanningError {
 
 /// Plans on an instance: the shortest path and the exact constrained search.
 pub fn plan(instance: &Instance, budget: &Budget) -> Result<(PlanReport, Solution), PlanningError> {
-    let (graph, o, d) = instance.graph()?;
-    let problem = Problem {
-        graph: &graph,
-        o,
-        d,
-        delta: instance.delta,
-    };
+    let (graph, _, _) = instance.graph()?;
+    let problem = instance
+        .problem(&graph)
+        .map_err(|e| PlanningError::Problem(e.to_string()))?;
     let solution = solve(&problem, budget);
-    let shortest = shortest_path(&graph, o, d).map(|p| path_report(instance, &p));
+    let shortest = shortest_path(&problem).map(|p| path_report(instance, &p));
     let (status, reason) = match &solution.status {
         Status::Optimal => ("optimal", None),
         Status::Infeasible(why) => ("infeasible", Some(why.to_string())),
@@ -189,7 +189,6 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<(PlanReport, Solutio
             "budget",
             Some("the search budget ran out before optimality was proven".to_string()),
         ),
-        Status::Invalid(e) => return Err(PlanningError::Problem(e.to_string())),
     };
     let planned = solution.path.as_ref().map(|p| path_report(instance, p));
     let report = PlanReport {
@@ -219,7 +218,7 @@ pub fn path_report(instance: &Instance, path: &Path) -> PathReport {
         .nodes
         .iter()
         .map(|&k| {
-            let n = &instance.nodes[k];
+            let n = &instance.nodes[k.index()];
             PathPoint {
                 id: n.id,
                 q: n.q,

@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 use trackplan_planner::synth::{synth_instance, SynthConfig};
-use trackplan_planner::{check_path, solve, Budget, Problem, Status};
+use trackplan_planner::{check_path, solve, Budget, Status};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -40,13 +40,8 @@ fn main() {
                     ..SynthConfig::default()
                 };
                 let inst = synth_instance(&cfg);
-                let (g, o, d) = inst.graph().expect("valid");
-                let problem = Problem {
-                    graph: &g,
-                    o,
-                    d,
-                    delta,
-                };
+                let (g, _, _) = inst.graph().expect("valid");
+                let problem = inst.problem(&g).expect("valid");
                 let t = Instant::now();
                 let sol = solve(&problem, &budget);
                 let ms = t.elapsed().as_secs_f64() * 1000.0;

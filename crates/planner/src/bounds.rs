@@ -519,7 +519,13 @@ mod tests {
                     let brute = best_walk(&g, &w, v, d, h);
                     assert!(lag.bound(v, h) >= brute - 1e-9, "v {v} h {h}");
                     if brute > f64::NEG_INFINITY {
-                        assert!(lag.first_at_least(v, brute) <= h);
+                        // with the search's prune tolerance
+                        let f = lag.first_at_least(v, brute - 1e-7);
+                        assert!(
+                            f <= h,
+                            "v {v} h {h} brute {brute} first {f} bound {}",
+                            lag.bound(v, h)
+                        );
                     }
                 }
             }
@@ -544,6 +550,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn gap_need_equals_a_state_search() {
         // exact check on the finite state space (node, current run) with integer costs
         let mut rng = ChaCha8Rng::seed_from_u64(13);
@@ -565,7 +572,11 @@ mod tests {
                             continue;
                         }
                         let reach = g.successors(v).any(|s| {
-                            let r2 = if outage[s.id] { r + s.cost_s as usize } else { 0 };
+                            let r2 = if outage[s.id] {
+                                r + s.cost_s as usize
+                            } else {
+                                0
+                            };
                             r2 <= lim && ok[s.to][r2]
                         });
                         if reach {

@@ -190,7 +190,13 @@ pub(crate) fn distances_to(
 pub fn shortest_path(problem: &Problem) -> Option<Path> {
     let g = problem.graph();
     let d = problem.d_index();
-    let moves = path_moves_by(g, problem.o_index(), |v| v == d, |e| g.move_cost(e), &Opts::ALL)?;
+    let moves = path_moves_by(
+        g,
+        problem.o_index(),
+        |v| v == d,
+        |e| g.move_cost(e),
+        &Opts::ALL,
+    )?;
     Some(Path::from_internal(problem, &moves))
 }
 
@@ -270,7 +276,10 @@ mod tests {
             allowed: Some(&no1),
             ..Opts::ALL
         };
-        assert_eq!(path_nodes_by(&g, 0, |v| v == 3, by_cost, &o1), Some(vec![0, 2, 3]));
+        assert_eq!(
+            path_nodes_by(&g, 0, |v| v == 3, by_cost, &o1),
+            Some(vec![0, 2, 3])
+        );
         let e03 = g.find_move(0, 3).unwrap().id;
         let only03 = [true, false, false, true];
         let o2 = Opts {
@@ -287,11 +296,8 @@ mod tests {
 
     #[test]
     fn parallel_moves_take_the_cheaper() {
-        let g = Graph::from_moves(
-            2,
-            &[Move::flat(0, 1, 2.0, 1.0), Move::flat(0, 1, 1.0, 0.0)],
-        )
-        .unwrap();
+        let g = Graph::from_moves(2, &[Move::flat(0, 1, 2.0, 1.0), Move::flat(0, 1, 1.0, 0.0)])
+            .unwrap();
         let p = Problem::new(&g, NodeId(0), NodeId(1), 0.5).unwrap();
         let sp = shortest_path(&p).unwrap();
         assert_eq!(sp.moves, vec![crate::MoveId(1)]);

@@ -415,15 +415,46 @@ mod tests {
                 "{e}"
             );
         };
-        bad(Move { cost_s: 0.0, ..mv(0, 1) }, "cost_s");
-        bad(Move { score: f64::NAN, ..mv(0, 1) }, "score");
-        bad(Move { messages: 0.0, ..mv(0, 1) }, "messages");
-        bad(Move { energy_j: -1.0, ..mv(0, 1) }, "energy_j");
+        bad(
+            Move {
+                cost_s: 0.0,
+                ..mv(0, 1)
+            },
+            "cost_s",
+        );
+        bad(
+            Move {
+                score: f64::NAN,
+                ..mv(0, 1)
+            },
+            "score",
+        );
+        bad(
+            Move {
+                messages: 0.0,
+                ..mv(0, 1)
+            },
+            "messages",
+        );
+        bad(
+            Move {
+                energy_j: -1.0,
+                ..mv(0, 1)
+            },
+            "energy_j",
+        );
         assert!(matches!(
             Graph::from_moves(2, &[mv(1, 1)]),
             Err(PlanError::SelfLoop { .. })
         ));
-        let e = Graph::from_moves(2, &[Move { cost_s: -2.0, ..mv(0, 1) }]).unwrap_err();
+        let e = Graph::from_moves(
+            2,
+            &[Move {
+                cost_s: -2.0,
+                ..mv(0, 1)
+            }],
+        )
+        .unwrap_err();
         assert_eq!(e.to_string(), "moves[0].cost_s = -2 must be finite and > 0");
     }
 }

@@ -365,7 +365,10 @@ mod tests {
         let back = Instance::from_json(&inst.to_json()).unwrap();
         assert_eq!(back, inst);
         let (g, o, d) = inst.graph().unwrap();
-        assert_eq!((g.n_nodes(), g.n_moves(), o, d), (3, 4, NodeId(0), NodeId(2)));
+        assert_eq!(
+            (g.n_nodes(), g.n_moves(), o, d),
+            (3, 4, NodeId(0), NodeId(2))
+        );
         assert_eq!(g.get(crate::MoveId(0)).score, 0.75);
         assert_eq!(g.get(crate::MoveId(0)).messages, 1.0);
         let p = inst.problem(&g).unwrap();

@@ -24,7 +24,10 @@ fn var_names(inst: &Instance) -> Vec<String> {
     while i < order.len() {
         let m = &inst.moves[order[i]];
         let mut j = i;
-        while j < order.len() && inst.moves[order[j]].from == m.from && inst.moves[order[j]].to == m.to {
+        while j < order.len()
+            && inst.moves[order[j]].from == m.from
+            && inst.moves[order[j]].to == m.to
+        {
             j += 1;
         }
         for (rank, &k) in order[i..j].iter().enumerate() {
@@ -220,7 +223,13 @@ pub fn write_lp(instance: &Instance) -> String {
             (-1.0, format!("u_{}", m.to)),
             (nn, v.clone()),
         ];
-        row(&mut out, &format!("mtz_{}", &v[2..]), &items, "<=", nn - 1.0);
+        row(
+            &mut out,
+            &format!("mtz_{}", &v[2..]),
+            &items,
+            "<=",
+            nn - 1.0,
+        );
     }
     out.push_str("Bounds\n");
     for &id in &adj.ids {
@@ -346,10 +355,17 @@ mod tests {
         });
         let lp = write_lp(&inst);
         let bin = lp.split("Binaries").nth(1).unwrap();
-        let vars: Vec<&str> = bin.split_whitespace().filter(|t| t.starts_with("x_")).collect();
+        let vars: Vec<&str> = bin
+            .split_whitespace()
+            .filter(|t| t.starts_with("x_"))
+            .collect();
         let distinct: std::collections::BTreeSet<&str> = vars.iter().copied().collect();
         assert_eq!(vars.len(), inst.moves.len());
-        assert_eq!(distinct.len(), vars.len(), "parallel moves get distinct names");
+        assert_eq!(
+            distinct.len(),
+            vars.len(),
+            "parallel moves get distinct names"
+        );
         assert_eq!(count(&lp, "energy:"), 1);
         assert!(lp.contains("gap limit is not modelled"));
         let m = &inst.moves[0];

@@ -325,7 +325,10 @@ mod tests {
         assert_eq!(ok.hops(), 2);
         assert_eq!(ok.cost_s, 4.0);
         assert_eq!(ok.delivery_ratio(), 0.75);
-        assert_eq!(ok.longest_gap_s, 2.0, "the 0.5-loss move is an outage at 0.5");
+        assert_eq!(
+            ok.longest_gap_s, 2.0,
+            "the 0.5-loss move is an outage at 0.5"
+        );
         assert_eq!(check_path(&p, &ok), Ok(()));
         let strict = Problem::new(&g, NodeId(0), NodeId(2), 0.76).unwrap();
         assert!(matches!(
@@ -338,7 +341,10 @@ mod tests {
         };
         assert!(matches!(
             check_path(&p, &bad),
-            Err(PathDefect::SumMismatch { field: "cost_s", .. })
+            Err(PathDefect::SumMismatch {
+                field: "cost_s",
+                ..
+            })
         ));
         let gap = Path {
             longest_gap_s: 0.0,
@@ -346,12 +352,23 @@ mod tests {
         };
         assert!(matches!(
             check_path(&p, &gap),
-            Err(PathDefect::SumMismatch { field: "longest_gap_s", .. })
+            Err(PathDefect::SumMismatch {
+                field: "longest_gap_s",
+                ..
+            })
         ));
-        let rep = Path::new(&p, NodeId(0), vec![MoveId(0), MoveId(3), MoveId(0), MoveId(1)]).unwrap();
+        let rep = Path::new(
+            &p,
+            NodeId(0),
+            vec![MoveId(0), MoveId(3), MoveId(0), MoveId(1)],
+        )
+        .unwrap();
         assert!(matches!(
             check_path(&p, &rep),
-            Err(PathDefect::Repeated { node: NodeId(0), .. })
+            Err(PathDefect::Repeated {
+                node: NodeId(0),
+                ..
+            })
         ));
         let jump = Path {
             moves: vec![MoveId(1)],

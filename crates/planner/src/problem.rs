@@ -200,7 +200,10 @@ mod tests {
         let g = Graph::from_moves(2, &[Move::flat(0, 1, 1.0, 1.0)]).unwrap();
         assert!(Problem::new(&g, NodeId(0), NodeId(1), 0.5).is_ok());
         let e = Problem::new(&g, NodeId(0), NodeId(9), 0.5).unwrap_err();
-        assert!(matches!(e, PlanError::EndpointOutOfRange { field: "d", .. }));
+        assert!(matches!(
+            e,
+            PlanError::EndpointOutOfRange { field: "d", .. }
+        ));
         let e = Problem::new(&g, NodeId(0), NodeId(1), 1.5).unwrap_err();
         assert_eq!(e.to_string(), "delta = 1.5 must be in (0, 1]");
         let p = Problem::new(&g, NodeId(0), NodeId(1), 0.5).unwrap();

@@ -431,7 +431,15 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
             let lb = (sc.hopdist[o], shortest.cost_s);
             return done(Status::BudgetExhausted, None, Some(lb), meter, 0);
         }
-        Some(false) => return done(Status::Infeasible(InfeasibleReason::NoWalk), None, None, meter, 0),
+        Some(false) => {
+            return done(
+                Status::Infeasible(InfeasibleReason::NoWalk),
+                None,
+                None,
+                meter,
+                0,
+            )
+        }
         Some(true) => {}
     }
     let mut ctx = context(*problem, sc, w);
@@ -472,7 +480,15 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
             let now = Instant::now();
             now + t.saturating_duration_since(now).mul_f64(share)
         });
-        heur::incumbent(problem, &ctx.w, &ctx.relevant, &ctx.clusters, lb, until, quick)
+        heur::incumbent(
+            problem,
+            &ctx.w,
+            &ctx.relevant,
+            &ctx.clusters,
+            lb,
+            until,
+            quick,
+        )
     };
     let mut best: Option<Path> = heuristic(probing, &ctx, lb, HEURISTIC_TIME_SHARE);
     let mut full_heuristic_done = false;
@@ -512,7 +528,8 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
                     let dive_labels = user_max.map_or(DIVE_LABELS, |m| {
                         (m.saturating_sub(meter.labels) / 10).min(DIVE_LABELS)
                     });
-                    meter.labels += dive::run(&mut ctx, &mut best, meter, dive_labels, &mut visited);
+                    meter.labels +=
+                        dive::run(&mut ctx, &mut best, meter, dive_labels, &mut visited);
                 }
                 continue;
             }
@@ -542,7 +559,13 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         }
     }
     let lbh = hops_lb(lb, &ctx);
-    done(Status::BudgetExhausted, best, Some((lbh, lb)), meter, iterations)
+    done(
+        Status::BudgetExhausted,
+        best,
+        Some((lbh, lb)),
+        meter,
+        iterations,
+    )
 }
 
 /// The root's hop lower bound: the least h at which the layered DP (grown until it answers) or

@@ -395,8 +395,12 @@ mod tests {
         assert!((rotary_power_w(0.0) - 168.4842).abs() < 1e-3);
         // V = 10 m/s, computed by hand from eq. 12: 79.8563 (1 + 300 / 14400)
         // + 88.6279 sqrt(sqrt(1 + 10^4 / (4 4.03^4)) - 100 / (2 4.03^2)) + 0.5 0.6 1.225 0.05
-        // 0.503 1000 = 81.5200 + 34.7413 + 9.2426
-        assert!((rotary_power_w(10.0) - 125.504).abs() < 0.01, "{}", rotary_power_w(10.0));
+        // 0.503 1000 = 81.5200 + 35.2665 + 9.2426
+        assert!(
+            (rotary_power_w(10.0) - 126.029).abs() < 0.01,
+            "{}",
+            rotary_power_w(10.0)
+        );
         assert!(vertical_power_w(3.0) > vertical_power_w(-3.0));
     }
 
@@ -416,7 +420,11 @@ mod tests {
         let (g, o, d) = inst.graph().unwrap();
         // three parallel moves per horizontal neighbour pair, one per vertical step
         let first = inst.moves.iter().filter(|m| m.from == 0).count();
-        assert_eq!(first, 3 * 2 + 1, "corner cell: 2 neighbours x 3 speeds + 1 climb");
+        assert_eq!(
+            first,
+            3 * 2 + 1,
+            "corner cell: 2 neighbours x 3 speeds + 1 climb"
+        );
         let least = distances_to(&g, &[d.index()], |e| g.internal(e).energy_j)[o.index()];
         assert!((inst.energy_budget_j.unwrap() - 1.2 * least).abs() < 1e-9 * least);
         assert_eq!(inst, synth_instance(&cfg));

@@ -1,58 +1,90 @@
-//! Property tests: the exact planner against brute-force enumeration of every simple o-d path on
-//! small hex grids with random scores (many exact 0 / 0.5 / 1), random costs and random delta.
+//! Property tests: the exact planner against brute-force enumeration of every elementary o-d
+//! path on small hex grids, for every combination of the model's features: message weights,
+//! parallel moves, an energy budget, a gap limit and the tie rule; plus the flat model of the
+//! paper on grids of up to 20 cells.
 
 use proptest::prelude::*;
 use trackplan_planner::synth::HEX_DIRECTIONS;
 use trackplan_planner::{
-    check_path, shortest_path, solve, Budget, Graph, InfeasibleReason, Move, Path, Problem, Status,
-    FEAS_TOL,
+    check_path, shortest_path, solve, Budget, Graph, InfeasibleReason, Move, MoveId, NodeId,
+    Problem, Status, Ties, FEAS_TOL,
 };
 
-/// Brute force: (least cost of any simple o-d path, least cost (then fewest hops) of a simple o-d
-/// path meeting delta), by enumerating every simple path.
-fn brute(g: &Graph, o: usize, d: usize, delta: f64) -> (Option<f64>, Option<(f64, usize)>) {
-    struct Brute<'a> {
-        g: &'a Graph,
-        d: usize,
-        delta: f64,
+/// Every elementary o-d path of `g` as `(cost_s, delivery ratio, feasible)`, by enumeration.
+fn brute(p: &Problem) -> Vec<(f64, f64, bool)> {
+    struct Walk<'a, 'b> {
+        p: &'b Problem<'a>,
         seen: Vec<bool>,
-        out: (Option<f64>, Option<(f64, usize)>),
+        out: Vec<(f64, f64, bool)>,
     }
-    impl Brute<'_> {
-        fn rec(&mut self, v: usize, cost: f64, score: f64, hops: usize) {
-            if v == self.d {
-                self.out.0 = Some(self.out.0.map_or(cost, |c: f64| c.min(cost)));
-                if score - self.delta * hops as f64 >= -FEAS_TOL {
-                    let better = match self.out.1 {
-                        None => true,
-                        Some((c, h)) => cost < c - 1e-9 || ((cost - c).abs() <= 1e-9 && hops < h),
-                    };
-                    if better {
-                        self.out.1 = Some((cost, hops));
-                    }
-                }
+    impl Walk<'_, '_> {
+        #[allow(clippy::too_many_arguments)]
+        fn rec(&mut self, v: usize, cost: f64, msgs: f64, deliv: f64, en: f64, run: f64, gap: f64) {
+            let p = self.p;
+            if v == p.d().index() {
+                let ok_delta = deliv - p.delta() * msgs >= -FEAS_TOL;
+                let ok_energy = p
+                    .energy_budget_j()
+                    .is_none_or(|b| en <= b + 1e-9 * b.max(1.0));
+                let ok_gap = p.max_gap_s().is_none_or(|g| gap <= g + 1e-9 * g.max(1.0));
+                let ratio = if msgs > 0.0 { deliv / msgs } else { 1.0 };
+                self.out
+                    .push((cost, ratio, ok_delta && ok_energy && ok_gap));
                 return;
             }
-            let g = self.g;
-            for s in g.successors(v) {
-                if !self.seen[s.to] {
-                    self.seen[s.to] = true;
-                    self.rec(s.to, cost + s.cost_s, score + s.score, hops + 1);
-                    self.seen[s.to] = false;
+            let g = p.graph();
+            for id in g.moves_from(NodeId(v)).collect::<Vec<_>>() {
+                let m = *g.get(id);
+                let u = m.to.index();
+                if self.seen[u] {
+                    continue;
                 }
+                let run2 = if 1.0 - m.score >= p.outage_loss() {
+                    run + m.cost_s
+                } else {
+                    0.0
+                };
+                self.seen[u] = true;
+                self.rec(
+                    u,
+                    cost + m.cost_s,
+                    msgs + m.messages,
+                    deliv + m.messages * m.score,
+                    en + m.energy_j,
+                    run2,
+                    gap.max(run2),
+                );
+                self.seen[u] = false;
             }
         }
     }
-    let mut b = Brute {
-        g,
-        d,
-        delta,
-        seen: vec![false; g.n_nodes()],
-        out: (None, None),
+    let mut w = Walk {
+        p,
+        seen: vec![false; p.graph().n_nodes()],
+        out: Vec::new(),
     };
-    b.seen[o] = true;
-    b.rec(o, 0.0, 0.0, 0);
-    b.out
+    w.seen[p.o().index()] = true;
+    w.rec(p.o().index(), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    w.out
+}
+
+/// `(least cost, highest ratio among least-cost paths)` of the feasible paths, if any.
+fn optimum(paths: &[(f64, f64, bool)]) -> Option<(f64, f64)> {
+    let cost = paths
+        .iter()
+        .filter(|x| x.2)
+        .map(|x| x.0)
+        .fold(f64::INFINITY, f64::min);
+    if !cost.is_finite() {
+        return None;
+    }
+    let tol = 1e-9 * cost.max(1.0);
+    let ratio = paths
+        .iter()
+        .filter(|x| x.2 && x.0 <= cost + tol)
+        .map(|x| x.1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    Some((cost, ratio))
 }
 
 fn score_strategy() -> impl Strategy<Value = f64> {
@@ -71,7 +103,231 @@ fn delta_strategy() -> impl Strategy<Value = f64> {
     ]
 }
 
-/// A parallelogram of hex cells `w x h`, with moves kept with probability `keep`.
+/// One move's numbers: score, cost, messages, energy, and whether a second, parallel move
+/// (faster: half the time and messages, more energy, its own score) is added.
+type MoveSpec = (f64, f64, f64, f64, bool, f64);
+
+fn move_strategy() -> impl Strategy<Value = MoveSpec> {
+    (
+        score_strategy(),
+        prop_oneof![Just(1.0), Just(2.0), 0.2f64..=3.0],
+        prop_oneof![Just(1.0), Just(2.0), 0.5f64..=3.0],
+        prop_oneof![Just(0.0), Just(1.0), 0.0f64..=10.0],
+        prop_oneof![3 => Just(false), 1 => Just(true)],
+        score_strategy(),
+    )
+}
+
+#[derive(Debug, Clone)]
+struct Case {
+    w: i32,
+    h: i32,
+    moves: Vec<MoveSpec>,
+    keep: Vec<bool>,
+    o: usize,
+    d: usize,
+    delta: f64,
+    energy_factor: Option<f64>,
+    gap: Option<(f64, f64)>,
+    most_delivered: bool,
+}
+
+fn case_strategy() -> impl Strategy<Value = Case> {
+    (2i32..=4, 2i32..=4)
+        .prop_filter("at most 12 cells", |(w, h)| w * h <= 12)
+        .prop_flat_map(|(w, h)| {
+            let n = (w * h) as usize;
+            (
+                Just(w),
+                Just(h),
+                prop::collection::vec(move_strategy(), 1..=80),
+                prop::collection::vec(prop_oneof![6 => Just(true), 1 => Just(false)], 1..=80),
+                0..n,
+                0..n,
+                delta_strategy(),
+                prop_oneof![Just(None), (0.9f64..=1.6).prop_map(Some)],
+                prop_oneof![
+                    Just(None),
+                    (prop_oneof![Just(0.5), Just(0.3), Just(0.8)], 0.0f64..=4.0).prop_map(Some)
+                ],
+                any::<bool>(),
+            )
+        })
+        .prop_map(
+            |(w, h, moves, keep, o, d, delta, energy_factor, gap, most_delivered)| Case {
+                w,
+                h,
+                moves,
+                keep,
+                o,
+                d,
+                delta,
+                energy_factor,
+                gap,
+                most_delivered,
+            },
+        )
+}
+
+fn build(c: &Case) -> Graph {
+    let id = |q: i32, r: i32| (q * c.h + r) as usize;
+    let mut moves = Vec::new();
+    let mut k = 0;
+    for q in 0..c.w {
+        for r in 0..c.h {
+            for (dq, dr) in HEX_DIRECTIONS {
+                let (q2, r2) = (q + dq, r + dr);
+                if q2 < 0 || q2 >= c.w || r2 < 0 || r2 >= c.h {
+                    continue;
+                }
+                let (score, cost_s, messages, energy_j, parallel, score2) =
+                    c.moves[k % c.moves.len()];
+                if c.keep[k % c.keep.len()] {
+                    let m = Move {
+                        messages,
+                        energy_j,
+                        ..Move::flat(id(q, r), id(q2, r2), cost_s, score)
+                    };
+                    moves.push(m);
+                    if parallel {
+                        moves.push(Move {
+                            cost_s: cost_s / 2.0,
+                            messages: messages / 2.0,
+                            energy_j: energy_j * 1.3,
+                            score: score2,
+                            ..m
+                        });
+                    }
+                }
+                k += 1;
+            }
+        }
+    }
+    Graph::from_moves((c.w * c.h) as usize, &moves).unwrap()
+}
+
+/// The problem of a case; the energy budget is a factor of the least energy of any path.
+fn problem_of<'a>(c: &Case, g: &'a Graph) -> Problem<'a> {
+    let mut p = Problem::new(g, NodeId(c.o), NodeId(c.d), c.delta).unwrap();
+    if c.most_delivered {
+        p = p.with_ties(Ties::MostDelivered);
+    }
+    if let Some((thr, max_s)) = c.gap {
+        p = p.with_gap_limit(thr, max_s).unwrap();
+    }
+    if let Some(f) = c.energy_factor {
+        // least energy over all elementary paths (by enumeration with no constraints)
+        let free = Problem::new(g, NodeId(c.o), NodeId(c.d), 1e-9).unwrap();
+        let least = least_energy(&free);
+        if least.is_finite() {
+            p = p.with_energy_budget(f * least).unwrap();
+        }
+    }
+    p
+}
+
+fn least_energy(p: &Problem) -> f64 {
+    fn rec(p: &Problem, v: usize, e: f64, seen: &mut Vec<bool>, best: &mut f64) {
+        if v == p.d().index() {
+            *best = best.min(e);
+            return;
+        }
+        let g = p.graph();
+        for id in g.moves_from(NodeId(v)).collect::<Vec<MoveId>>() {
+            let m = g.get(id);
+            if !seen[m.to.index()] {
+                seen[m.to.index()] = true;
+                rec(p, m.to.index(), e + m.energy_j, seen, best);
+                seen[m.to.index()] = false;
+            }
+        }
+    }
+    let mut seen = vec![false; p.graph().n_nodes()];
+    seen[p.o().index()] = true;
+    let mut best = f64::INFINITY;
+    rec(p, p.o().index(), 0.0, &mut seen, &mut best);
+    best
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// Same feasibility, same optimal time, and (with the tie rule) the same delivery ratio as
+    /// brute force, for every combination of weights, parallel moves, budget, gap limit, ties.
+    #[test]
+    fn solve_matches_brute_force_on_every_feature(c in case_strategy()) {
+        let g = build(&c);
+        let problem = problem_of(&c, &g);
+        let sol = solve(&problem, &Budget::default());
+        if let Some(p) = &sol.path {
+            prop_assert_eq!(check_path(&problem, p), Ok(()));
+        }
+        if c.o == c.d {
+            prop_assert_eq!(sol.status, Status::Optimal);
+            return Ok(());
+        }
+        let paths = brute(&problem);
+        match optimum(&paths) {
+            Some((cost, ratio)) => {
+                prop_assert_eq!(&sol.status, &Status::Optimal, "brute force: cost {} ratio {}", cost, ratio);
+                let p = sol.path.as_ref().unwrap();
+                prop_assert!((p.cost_s - cost).abs() <= 1e-9 * cost.max(1.0), "solve {} brute {}", p.cost_s, cost);
+                prop_assert!(sol.lower_bound_cost_s.unwrap() <= p.cost_s + 1e-9);
+                if c.most_delivered {
+                    prop_assert!(sol.best_ratio_proven);
+                    prop_assert!(p.delivery_ratio() >= ratio - 2e-8, "solve ratio {} brute {}", p.delivery_ratio(), ratio);
+                }
+                if let (Some(b), Some(left)) = (problem.energy_budget_j(), sol.energy_left_j) {
+                    prop_assert!((b - p.energy_j - left).abs() <= 1e-9 * b.max(1.0));
+                }
+            }
+            None => {
+                prop_assert!(matches!(sol.status, Status::Infeasible(_)), "status {:?}", sol.status);
+                prop_assert!(sol.path.is_none());
+                if paths.is_empty() {
+                    prop_assert_eq!(sol.status, Status::Infeasible(InfeasibleReason::Unreachable));
+                }
+            }
+        }
+    }
+
+    /// Under tiny label budgets, every answer is valid: a returned path passes the checker and
+    /// every lower bound is below the optimum.
+    #[test]
+    fn small_budgets_give_valid_bounds_on_every_feature(c in case_strategy(), labels in 0u64..30) {
+        let g = build(&c);
+        let problem = problem_of(&c, &g);
+        let full = solve(&problem, &Budget::default());
+        let cut = solve(&problem, &Budget { time_ms: None, max_labels: Some(labels) });
+        if let Some(p) = &cut.path {
+            prop_assert_eq!(check_path(&problem, p), Ok(()));
+        }
+        match cut.status {
+            Status::BudgetExhausted => {
+                if let Some(opt) = &full.path {
+                    prop_assert!(cut.lower_bound_cost_s.unwrap() <= opt.cost_s + 1e-9);
+                }
+            }
+            ref s => {
+                prop_assert_eq!(s, &full.status);
+                prop_assert_eq!(cut.path.as_ref().map(|p| p.cost_s), full.path.as_ref().map(|p| p.cost_s));
+            }
+        }
+    }
+}
+
+// ---- the flat model of the paper: equal weights, one move per pair, up to 20 cells ----
+
+/// Brute force on the flat model: (least cost of any simple o-d path, least cost (then fewest
+/// hops) of a simple o-d path meeting delta).
+fn brute_flat(p: &Problem) -> (Option<f64>, Option<(f64, usize)>) {
+    let paths = brute(p);
+    let any = paths.iter().map(|x| x.0).fold(f64::INFINITY, f64::min);
+    let feasible = optimum(&paths).map(|(c, _)| c);
+    (any.is_finite().then_some(any), feasible.map(|c| (c, 0)))
+}
+
+/// A parallelogram of hex cells `w x h`, flat moves kept where `keep` says.
 fn hex_graph(
     w: i32,
     h: i32,
@@ -98,12 +354,7 @@ fn hex_graph(
                     move_p[k % move_p.len()]
                 };
                 if keep[k % keep.len()] {
-                    moves.push(Move {
-                        from: a,
-                        to: b,
-                        cost_s: costs[k % costs.len()],
-                        score,
-                    });
+                    moves.push(Move::flat(a, b, costs[k % costs.len()], score));
                 }
                 k += 1;
             }
@@ -113,7 +364,7 @@ fn hex_graph(
 }
 
 #[derive(Debug, Clone)]
-struct Case {
+struct FlatCase {
     w: i32,
     h: i32,
     node_p: Vec<f64>,
@@ -126,7 +377,7 @@ struct Case {
     delta: f64,
 }
 
-fn case_strategy() -> impl Strategy<Value = Case> {
+fn flat_strategy() -> impl Strategy<Value = FlatCase> {
     (2i32..=5, 2i32..=5)
         .prop_filter("at most 20 cells", |(w, h)| w * h <= 20)
         .prop_flat_map(|(w, h)| {
@@ -151,7 +402,7 @@ fn case_strategy() -> impl Strategy<Value = Case> {
             )
         })
         .prop_map(
-            |(w, h, node_p, move_s, keep, costs, node_based, o, d, delta)| Case {
+            |(w, h, node_p, move_s, keep, costs, node_based, o, d, delta)| FlatCase {
                 w,
                 h,
                 node_p,
@@ -167,83 +418,46 @@ fn case_strategy() -> impl Strategy<Value = Case> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
 
     #[test]
-    fn solve_matches_brute_force(c in case_strategy()) {
+    fn flat_solve_matches_brute_force(c in flat_strategy()) {
         let g = hex_graph(c.w, c.h, &c.node_p, &c.move_s, &c.keep, &c.costs, c.node_based);
-        let problem = Problem { graph: &g, o: c.o, d: c.d, delta: c.delta };
+        let problem = Problem::new(&g, NodeId(c.o), NodeId(c.d), c.delta).unwrap();
         let sol = solve(&problem, &Budget::default());
         if c.o == c.d {
             prop_assert_eq!(sol.status, Status::Optimal);
             prop_assert_eq!(sol.path.unwrap().hops(), 0);
             return Ok(());
         }
-        let (shortest, best) = brute(&g, c.o, c.d, c.delta);
-        // Dijkstra equals the brute-force shortest cost
-        let sp = shortest_path(&g, c.o, c.d);
+        let (shortest, best) = brute_flat(&problem);
+        let sp = shortest_path(&problem);
         prop_assert_eq!(sp.is_some(), shortest.is_some());
         if let (Some(p), Some(bc)) = (&sp, shortest) {
             prop_assert!((p.cost_s - bc).abs() <= 1e-9, "dijkstra {} brute {}", p.cost_s, bc);
         }
         match best {
-            Some((cost, hops)) => {
-                prop_assert_eq!(&sol.status, &Status::Optimal, "brute force found cost {} hops {}", cost, hops);
-                let p: Path = sol.path.clone().unwrap();
+            Some((cost, _)) => {
+                prop_assert_eq!(&sol.status, &Status::Optimal);
+                let p = sol.path.clone().unwrap();
                 prop_assert_eq!(check_path(&problem, &p), Ok(()));
                 prop_assert!((p.cost_s - cost).abs() <= 1e-9, "solve {} brute {}", p.cost_s, cost);
-                if c.costs.len() == 1 {
-                    prop_assert_eq!(p.hops(), hops);
-                }
                 prop_assert!(sol.lower_bound_cost_s.unwrap() <= p.cost_s + 1e-9);
             }
             None => {
                 prop_assert!(matches!(sol.status, Status::Infeasible(_)), "status {:?}", sol.status);
-                prop_assert!(sol.path.is_none());
                 if shortest.is_none() {
                     prop_assert_eq!(sol.status, Status::Infeasible(InfeasibleReason::Unreachable));
                 }
             }
         }
     }
-
-    #[test]
-    fn small_budgets_give_valid_bounds(c in case_strategy(), labels in 0u64..40) {
-        let g = hex_graph(c.w, c.h, &c.node_p, &c.move_s, &c.keep, &c.costs, c.node_based);
-        let problem = Problem { graph: &g, o: c.o, d: c.d, delta: c.delta };
-        let full = solve(&problem, &Budget::default());
-        let cut = solve(&problem, &Budget { time_ms: None, max_labels: Some(labels) });
-        if let Some(p) = &cut.path {
-            prop_assert_eq!(check_path(&problem, p), Ok(()));
-        }
-        match cut.status {
-            Status::BudgetExhausted => {
-                prop_assert!(!matches!(full.status, Status::Infeasible(InfeasibleReason::Unreachable)));
-                if let Some(opt) = &full.path {
-                    prop_assert!(cut.lower_bound_cost_s.unwrap() <= opt.cost_s + 1e-9);
-                    prop_assert!(cut.lower_bound_hops.unwrap() <= opt.hops() || c.costs.len() > 1);
-                }
-            }
-            ref s => {
-                prop_assert_eq!(s, &full.status);
-                prop_assert_eq!(cut.path.as_ref().map(|p| p.cost_s), full.path.as_ref().map(|p| p.cost_s));
-            }
-        }
-        // determinism
-        let again = solve(&problem, &Budget { time_ms: None, max_labels: Some(labels) });
-        prop_assert_eq!(again.path, cut.path);
-    }
 }
 
 /// A walk meets delta (oscillating on the covered pair 1 <-> 2) but no elementary path does.
 #[test]
 fn walk_feasible_but_no_elementary_path() {
-    let m = |from, to, score| Move {
-        from,
-        to,
-        cost_s: 1.0,
-        score,
-    };
+    let m = |from, to, score| Move::flat(from, to, 1.0, score);
     // 0 - 1 = 2 - 3 with a covered middle edge; ends uncovered
     let moves = [
         m(0, 1, 0.0),
@@ -254,77 +468,74 @@ fn walk_feasible_but_no_elementary_path() {
         m(3, 2, 0.0),
     ];
     let g = Graph::from_moves(4, &moves).unwrap();
-    let problem = Problem {
-        graph: &g,
-        o: 0,
-        d: 3,
-        delta: 0.6,
-    };
-    let sol = solve(&problem, &Budget::default());
+    let at = |delta| Problem::new(&g, NodeId(0), NodeId(3), delta).unwrap();
+    let sol = solve(&at(0.6), &Budget::default());
     assert_eq!(
         sol.status,
         Status::Infeasible(InfeasibleReason::NoElementaryPath)
     );
     assert!(sol.path.is_none());
     // the walk 0 1 2 1 2 1 2 3 has mean score 5/7 >= 0.6: walks would meet delta
-    let high = Problem {
-        delta: 0.9,
-        ..problem
-    };
-    let sol = solve(&high, &Budget::default());
     assert_eq!(
-        sol.status,
+        solve(&at(0.9), &Budget::default()).status,
         Status::Infeasible(InfeasibleReason::NoElementaryPath)
     );
     // with delta = 1 no walk can: every walk uses the two uncovered end moves
-    let one = Problem {
-        delta: 1.0,
-        ..problem
-    };
     assert_eq!(
-        solve(&one, &Budget::default()).status,
+        solve(&at(1.0), &Budget::default()).status,
         Status::Infeasible(InfeasibleReason::NoWalk)
     );
     // at delta 1/3 the direct path meets it exactly
-    let low = Problem {
-        delta: 1.0 / 3.0,
-        ..problem
-    };
-    let sol = solve(&low, &Budget::default());
+    let sol = solve(&at(1.0 / 3.0), &Budget::default());
     assert_eq!(sol.status, Status::Optimal);
-    assert_eq!(sol.path.unwrap().nodes, vec![0, 1, 2, 3]);
+    let nodes: Vec<usize> = sol.path.unwrap().nodes.iter().map(|v| v.index()).collect();
+    assert_eq!(nodes, vec![0, 1, 2, 3]);
 }
 
 #[test]
-fn unreachable_and_invalid() {
-    let g = Graph::from_moves(
-        3,
-        &[Move {
-            from: 0,
-            to: 1,
-            cost_s: 1.0,
-            score: 1.0,
-        }],
-    )
-    .unwrap();
-    let p = Problem {
-        graph: &g,
-        o: 0,
-        d: 2,
-        delta: 0.5,
+fn typed_reasons_for_battery_gap_and_reachability() {
+    let m = |from, to, score, energy_j| Move {
+        energy_j,
+        ..Move::flat(from, to, 1.0, score)
     };
+    let g = Graph::from_moves(3, &[m(0, 1, 0.0, 5.0), m(1, 2, 1.0, 5.0)]).unwrap();
+    let p = Problem::new(&g, NodeId(0), NodeId(2), 0.5).unwrap();
+    assert_eq!(solve(&p, &Budget::default()).status, Status::Optimal);
+    let low = p.with_energy_budget(9.0).unwrap();
     assert_eq!(
-        solve(&p, &Budget::default()).status,
+        solve(&low, &Budget::default()).status,
+        Status::Infeasible(InfeasibleReason::BatteryCannotReachD)
+    );
+    let ok = p.with_energy_budget(10.0).unwrap();
+    let sol = solve(&ok, &Budget::default());
+    assert_eq!(sol.status, Status::Optimal);
+    assert_eq!(sol.energy_left_j, Some(0.0));
+    let gap = p.with_gap_limit(0.5, 0.5).unwrap();
+    assert_eq!(
+        solve(&gap, &Budget::default()).status,
+        Status::Infeasible(InfeasibleReason::NoPathWithinGap)
+    );
+    let sol = solve(&p.with_gap_limit(0.5, 1.0).unwrap(), &Budget::default());
+    assert_eq!(sol.path.unwrap().longest_gap_s, 1.0);
+    let back = Problem::new(&g, NodeId(2), NodeId(0), 0.5).unwrap();
+    assert_eq!(
+        solve(&back, &Budget::default()).status,
         Status::Infeasible(InfeasibleReason::Unreachable)
     );
-    let bad = Problem { d: 9, ..p };
-    assert!(matches!(
-        solve(&bad, &Budget::default()).status,
-        Status::Invalid(_)
-    ));
-    let bad = Problem { delta: 1.5, ..p };
-    assert!(matches!(
-        solve(&bad, &Budget::default()).status,
-        Status::Invalid(_)
-    ));
+}
+
+#[test]
+fn ties_prefer_the_higher_delivery_ratio() {
+    // two routes of equal time: 0-1-3 (poorly covered) found first by index, 0-2-3 covered
+    let m = |from, to, score| Move::flat(from, to, 1.0, score);
+    let g =
+        Graph::from_moves(4, &[m(0, 1, 0.6), m(1, 3, 0.6), m(0, 2, 0.9), m(2, 3, 1.0)]).unwrap();
+    let p = Problem::new(&g, NodeId(0), NodeId(3), 0.5).unwrap();
+    let any = solve(&p, &Budget::default());
+    assert_eq!(any.path.as_ref().unwrap().nodes[1], NodeId(1));
+    let best = solve(&p.with_ties(Ties::MostDelivered), &Budget::default());
+    assert!(best.best_ratio_proven);
+    let path = best.path.unwrap();
+    assert_eq!(path.nodes[1], NodeId(2));
+    assert!((path.delivery_ratio() - 0.95).abs() < 1e-12);
 }

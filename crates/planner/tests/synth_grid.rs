@@ -2,10 +2,10 @@
 
 use trackplan_planner::synth::{synth_instance, SynthConfig};
 use trackplan_planner::{
-    check_path, shortest_path, solve, Budget, Graph, Instance, Problem, Solution, Status,
+    check_path, shortest_path, solve, Budget, Graph, Instance, NodeId, Problem, Solution, Status,
 };
 
-fn problem_of(inst: &Instance) -> (Graph, usize, usize) {
+fn problem_of(inst: &Instance) -> (Graph, NodeId, NodeId) {
     inst.graph().expect("synthetic instances are valid")
 }
 
@@ -19,8 +19,8 @@ fn paper_instance(n_stations: usize, delta: f64, seed: u64) -> Instance {
     })
 }
 
-fn problem(graph: &Graph, o: usize, d: usize, delta: f64) -> Problem<'_> {
-    Problem { graph, o, d, delta }
+fn problem(graph: &Graph, o: NodeId, d: NodeId, delta: f64) -> Problem<'_> {
+    Problem::new(graph, o, d, delta).expect("a valid problem")
 }
 
 /// A deterministic budget: at most `max_labels` labels, no time limit.
@@ -50,7 +50,7 @@ fn paper_grid_low_delta_keeps_the_shortest_length() {
         assert_eq!(sol.status, Status::Optimal);
         let path = sol.path.unwrap();
         check_path(&p, &path).unwrap();
-        assert_eq!(path.hops(), shortest_path(&g, o, d).unwrap().hops());
+        assert_eq!(path.hops(), shortest_path(&p).unwrap().hops());
     }
 }
 
@@ -64,7 +64,7 @@ fn paper_grid_answers_are_checked_and_deterministic() {
             let (g, o, d) = problem_of(&inst);
             let p = problem(&g, o, d, delta);
             let sol = solve(&p, &budget);
-            let shortest = shortest_path(&g, o, d).unwrap();
+            let shortest = shortest_path(&p).unwrap();
             if let Some(path) = &sol.path {
                 check_path(&p, path).unwrap();
                 assert!(path.hops() >= shortest.hops());
@@ -80,7 +80,6 @@ fn paper_grid_answers_are_checked_and_deterministic() {
                     assert!(sol.lower_bound_hops.unwrap() >= shortest.hops())
                 }
                 Status::Infeasible(_) => assert!(sol.path.is_none()),
-                Status::Invalid(e) => panic!("{e}"),
             }
             let again = solve(&p, &budget);
             assert_eq!(
@@ -104,10 +103,10 @@ fn label_budget_returns_a_checked_path_and_a_valid_bound() {
     assert_eq!(sol.status, Status::BudgetExhausted);
     assert!(sol.stats.labels <= 30_001);
     let lb = sol.lower_bound_hops.unwrap();
-    assert!(lb > shortest_path(&g, o, d).unwrap().hops());
+    assert!(lb > shortest_path(&p).unwrap().hops());
     assert!(
         sol.lower_bound_cost_s.unwrap()
-            >= lb as f64 * g.successors(o).next().unwrap().cost_s - 1e-9
+            >= lb as f64 * g.get(g.moves_from(o).next().unwrap()).cost_s - 1e-9
     );
     let path = sol.path.as_ref().expect("the heuristic finds a path");
     check_path(&p, path).unwrap();

@@ -48,7 +48,6 @@
 //! removal O(L deg), a window re-route O(L deg^5), a shortcut sweep O(L) bounded local searches.
 //! The caller's deadline is checked between steps.
 
-
 pub(crate) mod dive;
 mod repair;
 
@@ -182,12 +181,11 @@ pub(crate) fn incumbent(
     let parallel = (0..g.n_nodes()).any(|v| {
         let mut heads = g.successors(v).map(|s| s.to);
         let mut prev = heads.next();
-        heads.any(|h| std::mem::replace(&mut prev, Some(h)) == Some(h))
+        heads.any(|h| prev.replace(h) == Some(h))
     });
     if !parallel {
-        let accept = |nodes: &[usize]| {
-            Path::from_nodes(problem, nodes).filter(|p| p.feasible(problem))
-        };
+        let accept =
+            |nodes: &[usize]| Path::from_nodes(problem, nodes).filter(|p| p.feasible(problem));
         return search_on(g, o, d, w, allowed, cb, lb_cost_s, deadline, quick, &accept);
     }
     let (pg, pick) = project(g, w, allowed)?;
@@ -199,7 +197,9 @@ pub(crate) fn incumbent(
             .collect();
         Some(Path::from_internal(problem, &moves?)).filter(|p| p.feasible(problem))
     };
-    search_on(&pg, o, d, &pw, allowed, cb, lb_cost_s, deadline, quick, &accept)
+    search_on(
+        &pg, o, d, &pw, allowed, cb, lb_cost_s, deadline, quick, &accept,
+    )
 }
 
 /// The projection of a multigraph on one move per node pair (see the module docs): the simple

@@ -686,4 +686,3 @@ fn consider(mode: usize, best: &mut Option<Change>, c: Change) -> bool {
     }
     better
 }
-
