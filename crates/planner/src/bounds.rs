@@ -158,6 +158,75 @@ impl Lagrange {
     }
 }
 
+/// Lagrangian bounds on a resource (time or energy): for a resource `r_e > 0` per move and
+/// `mu >= max_e w_e / r_e`, `pen_mu(v)` = least `sum (mu r_e - w_e)` over walks `v -> d`
+/// (Dijkstra), so every walk from `v` to `d` spending at most `R` has
+/// `sum w = mu sum r - sum (mu r - w) <= mu R - pen_mu(v)`. With several speeds this is much
+/// tighter than a bound by hop count, since a slow move's larger weight comes with its larger
+/// time; with an energy budget it bounds what the remaining energy can still collect, for
+/// paths of any length.
+pub(crate) struct ResourceLagrange {
+    mus: Vec<f64>,
+    pens: Vec<Vec<f64>>,
+}
+
+/// Multiplier factors of [`ResourceLagrange`] above the smallest admissible one.
+const RESOURCE_MU_FACTORS: [f64; 7] = [1.0, 1.02, 1.1, 1.3, 1.7, 2.5, 4.0];
+
+impl ResourceLagrange {
+    /// The bound for resource `r` (per internal move); `None` if a move between relevant nodes
+    /// has `r_e = 0` and `w_e > 0` (the bound would be void).
+    pub(crate) fn new(
+        g: &Graph,
+        d: usize,
+        w: &[f64],
+        r: &[f64],
+        relevant: &[bool],
+    ) -> Option<ResourceLagrange> {
+        let (mut ratio, mut scale) = (0.0f64, 0.0f64);
+        for v in (0..g.n_nodes()).filter(|&v| relevant[v]) {
+            for s in g.successors(v).filter(|s| relevant[s.to]) {
+                if r[s.id] <= 0.0 {
+                    if w[s.id] > 0.0 {
+                        return None;
+                    }
+                    continue;
+                }
+                ratio = ratio.max(w[s.id] / r[s.id]);
+                scale = scale.max(w[s.id].abs() / r[s.id]);
+            }
+        }
+        // a floor keeps `least_resource` well conditioned when no move has w > 0
+        let base = ratio.max(1e-3 * scale) * (1.0 + 1e-9) + 1e-12;
+        let mus: Vec<f64> = RESOURCE_MU_FACTORS.iter().map(|f| base * f).collect();
+        let pens = mus
+            .iter()
+            .map(|&mu| distances_to(g, &[d], |e| mu * r[e] - w[e]))
+            .collect();
+        Some(ResourceLagrange { mus, pens })
+    }
+
+    /// Upper bound on the w-sum of any walk from `v` to `d` spending at most `rem`.
+    #[inline]
+    pub(crate) fn bound(&self, v: usize, rem: f64) -> f64 {
+        let mut b = f64::INFINITY;
+        for (mu, pen) in self.mus.iter().zip(&self.pens) {
+            b = b.min(mu * rem - pen[v]);
+        }
+        b
+    }
+
+    /// Least `rem` with `bound(v, rem) >= need` (`INFINITY` if `v` cannot reach `d`).
+    pub(crate) fn least_resource(&self, v: usize, need: f64) -> f64 {
+        let mut rem = 0.0f64;
+        for (mu, pen) in self.mus.iter().zip(&self.pens) {
+            rem = rem.max((need + pen[v]) / mu);
+        }
+        // a relative cushion against rounding: a lower bound may only err low
+        (rem - 1e-9 * rem.max(1.0)).max(0.0)
+    }
+}
+
 /// Gap completion bound: `need[v]` = least time of consecutive outage moves a walk from `v` to
 /// `d` must fly first (before its first non-outage move, or until `d`), over walks whose every
 /// later run stays within `limit`; `INFINITY` if no such walk exists. A partial path arriving at
@@ -525,6 +594,45 @@ mod tests {
                             f <= h,
                             "v {v} h {h} brute {brute} first {f} bound {}",
                             lag.bound(v, h)
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Max w-sum of a walk `v -> d` spending at most `rem` of resource `r` (brute force).
+    fn best_walk_within(g: &Graph, w: &[f64], r: &[f64], v: usize, d: usize, rem: f64) -> f64 {
+        let mut best = if v == d { 0.0 } else { f64::NEG_INFINITY };
+        for s in g.successors(v) {
+            if r[s.id] <= rem + 1e-12 {
+                let b = best_walk_within(g, w, r, s.to, d, rem - r[s.id]);
+                if b > f64::NEG_INFINITY {
+                    best = best.max(w[s.id] + b);
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn resource_lagrange_bounds_every_walk_within_the_resource() {
+        let mut rng = ChaCha8Rng::seed_from_u64(14);
+        for _ in 0..40 {
+            let g = random_graph(&mut rng, 5);
+            let d = 4;
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let r: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
+            let lag = ResourceLagrange::new(&g, d, &w, &r, &[true; 5]).unwrap();
+            for v in 0..5 {
+                for rem in 0..=6 {
+                    let brute = best_walk_within(&g, &w, &r, v, d, rem as f64);
+                    assert!(lag.bound(v, rem as f64) >= brute - 1e-9, "v {v} rem {rem}");
+                    if brute > f64::NEG_INFINITY {
+                        let least = lag.least_resource(v, brute);
+                        assert!(
+                            least <= rem as f64 + 1e-9,
+                            "v {v} rem {rem} brute {brute} least {least}"
                         );
                     }
                 }

@@ -2,7 +2,7 @@
 //! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
 //! `bounds`), and the context it prunes with. `solve` runs the levels.
 
-use crate::bounds::{ClusterBound, HopTable, Lagrange};
+use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange};
 use crate::graph::Graph;
 use crate::heur::dive;
 use crate::path::Path;
@@ -47,6 +47,11 @@ pub(crate) struct Ctx<'a> {
     pub(crate) clusters: ClusterBound,
     pub(crate) energy: Option<EnergyCtx>,
     pub(crate) gap: Option<GapCtx>,
+    /// Lagrangian bound on time (outside the flat model, where the hop bounds are exact
+    /// enough and the original search is kept)
+    pub(crate) time_lag: Option<ResourceLagrange>,
+    /// Lagrangian bound on energy (with an energy budget)
+    pub(crate) energy_lag: Option<ResourceLagrange>,
 }
 
 impl Ctx<'_> {
@@ -324,6 +329,11 @@ pub(crate) fn run_level(
         let Some((energy_j, run_s)) = ctx.resources(c.e, c.u, top.energy_j, top.run_s) else {
             continue;
         };
+        if let (Some(el), Some(en)) = (&ctx.energy_lag, &ctx.energy) {
+            if s2 + el.bound(c.u, en.budget_j - energy_j) < -PRUNE_TOL {
+                continue;
+            }
+        }
         // elementary cluster bound (independent of the cost cap)
         let bit = cb.bit(c.u);
         let touched = top.touched | bit;
@@ -341,6 +351,15 @@ pub(crate) fn run_level(
         if lb_cost > limit + ctol {
             need = need.min(lb_cost);
             continue;
+        }
+        // time Lagrangian completion bound
+        if let Some(tl) = &ctx.time_lag {
+            if s2 + tl.bound(c.u, limit - c2) < -PRUNE_TOL {
+                // a feasible completion collects >= -FEAS_TOL - s2 (> the prune's threshold)
+                let rem = tl.least_resource(c.u, -FEAS_TOL - s2);
+                need = need.min((c2 + rem).max(lb_cost));
+                continue;
+            }
         }
         // hop-layered completion bound
         let h_cap = ctx.hops_allowed(limit - c2);

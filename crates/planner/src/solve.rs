@@ -1,7 +1,7 @@
 //! The solver: screens, the root bound, the deepening levels with the primal heuristic, and the
 //! tie-breaking passes (see the crate docs for the method and its proof).
 
-use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange};
+use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange};
 use crate::dijkstra::{dijkstra, distances_to, hops_to, reachable_from, shortest_path, Dir, Opts};
 use crate::graph::Graph;
 use crate::heur::{self, dive};
@@ -314,6 +314,19 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
     let lag = Lagrange::new(g, d, &w, w_max);
     let clusters = ClusterBound::new(g, o, d, &w, &relevant);
     let n_rel = relevant.iter().filter(|&&r| r).count();
+    let n0 = g.moves().first().map(|m| m.messages);
+    let flat =
+        g.moves().iter().all(|m| Some(m.messages) == n0) && sc.energy.is_none() && sc.gap.is_none();
+    let time_lag = if flat {
+        None
+    } else {
+        let r: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
+        ResourceLagrange::new(g, d, &w, &r, &relevant)
+    };
+    let energy_lag = sc
+        .energy
+        .as_ref()
+        .and_then(|en| ResourceLagrange::new(g, d, &w, &en.move_j, &relevant));
     Ctx {
         problem,
         g,
@@ -331,6 +344,8 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
         clusters,
         energy: sc.energy,
         gap: sc.gap,
+        time_lag,
+        energy_lag,
     }
 }
 
@@ -452,6 +467,13 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         let why = Status::Infeasible(InfeasibleReason::NoElementaryPath);
         return done(why, None, None, meter, 0);
     }
+    if let (Some(el), Some(en)) = (&ctx.energy_lag, &ctx.energy) {
+        if el.bound(o, en.budget_j) < -PRUNE_TOL {
+            // no walk within the energy budget collects enough
+            let why = Status::Infeasible(InfeasibleReason::NoElementaryPath);
+            return done(why, None, None, meter, 0);
+        }
+    }
     // root lower bound from the layered DP (grown until it answers) or the Lagrangian bound
     let h0 = match root_hops(&mut ctx, meter) {
         Some(h) => h,
@@ -466,6 +488,9 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         return done(why, None, None, meter, 0);
     }
     let mut lb = ctx.costdist[o].max(h0 as f64 * ctx.cmin);
+    if let Some(tl) = &ctx.time_lag {
+        lb = lb.max(tl.least_resource(o, -FEAS_TOL));
+    }
     let mut cap = lb;
     // primal heuristic: an incumbent before the exact search (prunes, and is returned if the
     // budget runs out): a quick pass first (one base path), the full one only if the probing

@@ -539,3 +539,41 @@ fn ties_prefer_the_higher_delivery_ratio() {
     assert_eq!(path.nodes[1], NodeId(2));
     assert!((path.delivery_ratio() - 0.95).abs() < 1e-12);
 }
+
+/// A budget that runs out before any path is found still answers with a proven lower bound
+/// (checked against the optimum on cases drawn deterministically).
+#[test]
+fn exhausted_budget_without_a_path_still_bounds_the_optimum() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut seen = 0;
+    for _ in 0..3000 {
+        let c = case_strategy().new_tree(&mut runner).unwrap().current();
+        let g = build(&c);
+        let problem = problem_of(&c, &g);
+        let cut = solve(
+            &problem,
+            &Budget {
+                time_ms: None,
+                max_labels: Some(0),
+            },
+        );
+        if cut.status != Status::BudgetExhausted || cut.path.is_some() {
+            continue;
+        }
+        let full = solve(&problem, &Budget::default());
+        let lb = cut.lower_bound_cost_s.expect("a bound without a path");
+        if let Some(opt) = &full.path {
+            assert!(
+                lb <= opt.cost_s + 1e-9,
+                "bound {lb} above the optimum {}",
+                opt.cost_s
+            );
+            seen += 1;
+        }
+    }
+    assert!(
+        seen > 0,
+        "some drawn case exhausts the budget before finding a feasible path"
+    );
+}
