@@ -623,6 +623,11 @@ fn plan_json_on_the_demo_preset_detours_to_meet_a_high_delta() {
 /// A planning instance on a row of cells `0 - 1 - 2` (D = 2) with a lossless side cell 3 beside O:
 /// every route to D crosses cell 1, whose moves lose half of the messages.
 fn row_instance(delta: f64) -> String {
+    row_instance_with(delta, true)
+}
+
+/// [`row_instance`], with or without the lossless side cell's moves.
+fn row_instance_with(delta: f64, side_cell: bool) -> String {
     let node = |id: u64, x: f64, p: f64| {
         format!(r#"{{"id":{id},"q":{id},"r":0,"x_m":{x},"y_m":0.0,"p_loss":{p}}}"#)
     };
@@ -631,15 +636,17 @@ fn row_instance(delta: f64) -> String {
             r#"{{"from":{a},"to":{b},"cost_s":1.0,"p_ij":{p}}},{{"from":{b},"to":{a},"cost_s":1.0,"p_ij":{p}}}"#
         )
     };
+    let mut moves = vec![mv(0, 1, 0.5), mv(1, 2, 0.5)];
+    if side_cell {
+        moves.push(mv(0, 3, 0.0));
+    }
     format!(
-        r#"{{"nodes":[{},{},{},{}],"moves":[{},{},{}],"o":0,"d":2,"delta":{delta}}}"#,
+        r#"{{"nodes":[{},{},{},{}],"moves":[{}],"o":0,"d":2,"delta":{delta}}}"#,
         node(0, 0.0, 0.0),
         node(1, 1.0, 1.0),
         node(2, 2.0, 0.0),
         node(3, -1.0, 0.0),
-        mv(0, 1, 0.5),
-        mv(1, 2, 0.5),
-        mv(0, 3, 0.0),
+        moves.join(","),
     )
 }
 
@@ -669,10 +676,7 @@ fn plan_infeasible_answers_have_no_path_and_say_why() {
         assert!((f(&v["shortest"], "delivery_ratio") - 0.5).abs() < 1e-12);
     }
     // Without the lossless side cell no walk can do better than 0.5.
-    let text = row_instance(0.6).replace(
-        r#",{"from":0,"to":3,"cost_s":1.0,"p_ij":0.0},{"from":3,"to":0,"cost_s":1.0,"p_ij":0.0}"#,
-        "",
-    );
+    let text = row_instance_with(0.6, false);
     std::fs::write(dir.path().join("row.json"), text).unwrap();
     ok_in(
         dir.path(),
@@ -681,7 +685,7 @@ fn plan_infeasible_answers_have_no_path_and_say_why() {
     let v = read_json(&dir.path().join("p.json"));
     assert_eq!(v["status"], "infeasible", "{v}");
     let reason = v["reason"].as_str().unwrap_or_default();
-    assert!(!reason.is_empty(), "{v}");
+    assert!(reason.contains("no route of any length"), "{reason}");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid};
 use trackplan_planner::{
     shortest_path, solve, Budget, InfeasibleReason, Instance, InstanceMove, InstanceNode, Path,
-    Problem, Status,
+    Status,
 };
 use trackplan_radio::{move_loss, n_max};
 
@@ -118,6 +118,8 @@ impl Prepared {
                     to: to.index() as u64,
                     cost_s,
                     p_ij: move_loss(n_half, p_i, n_half, p_j),
+                    messages: None,
+                    energy_j: None,
                 });
             }
         }
@@ -128,6 +130,8 @@ impl Prepared {
             d: self.d.index() as u64,
             delta: self.scenario.mission().delta,
             seed: Some(self.scenario.seed()),
+            energy_budget_j: None,
+            gap: None,
         }
     }
 }
@@ -296,19 +300,13 @@ pub enum PlanningError {
 
 /// Plans on an instance: the shortest path and the exact constrained search.
 pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError> {
-    let (graph, o, d) = instance.graph()?;
-    let problem = Problem {
-        graph: &graph,
-        o,
-        d,
-        delta: instance.delta,
-    };
+    let (graph, _, _) = instance.graph()?;
+    let problem = instance.problem(&graph)?;
     let solution = solve(&problem, budget);
     let (status, reason) = match solution.status {
         Status::Optimal => (PlanStatus::Optimal, None),
         Status::Infeasible(why) => (PlanStatus::Infeasible, Some(PlanReason::Infeasible(why))),
         Status::BudgetExhausted => (PlanStatus::Budget, Some(PlanReason::BudgetExhausted)),
-        Status::Invalid(e) => return Err(e.into()),
     };
     Ok(Plan {
         status,
@@ -316,7 +314,7 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError>
         delta: instance.delta,
         planned: solution.path.as_ref().map(|p| path_report(instance, p)),
         lower_bound_hops: solution.lower_bound_hops,
-        shortest: shortest_path(&graph, o, d).map(|p| path_report(instance, &p)),
+        shortest: shortest_path(&problem).map(|p| path_report(instance, &p)),
         stats: SolveStats {
             solve_ms: solution.stats.solve_ms,
             labels: solution.stats.labels,
@@ -332,7 +330,7 @@ pub fn path_report(instance: &Instance, path: &Path) -> PathReport {
         .nodes
         .iter()
         .map(|&k| {
-            let n = &instance.nodes[k];
+            let n = &instance.nodes[k.index()];
             PathPoint {
                 id: n.id,
                 q: n.q,
