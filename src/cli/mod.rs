@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod files;
 pub mod maps;
+pub mod serve;
 pub mod stations;
 pub mod sweep;
 
@@ -50,6 +51,8 @@ pub enum Command {
     Merge(sweep::MergeArgs),
     /// Measure the speed targets (coverage maps, planner, sweep) and print the figures.
     Bench(bench::BenchArgs),
+    /// Plan interactively in the browser: a local web page and a JSON API (127.0.0.1 by default).
+    Serve(serve::ServeArgs),
 }
 
 /// Where a scenario comes from: a TOML file or a built-in preset.
@@ -268,6 +271,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sweep(a) => sweep::sweep(&a),
         Command::Merge(a) => sweep::merge(&a),
         Command::Bench(a) => bench::bench(&a),
+        Command::Serve(a) => serve::serve(&a),
     }
 }
 

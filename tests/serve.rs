@@ -1,0 +1,711 @@
+//! `trackplan serve` through the real binary: the JSON API over HTTP (answers, the CLI's messages on
+//! bad requests, the size limit), then the page in headless Chromium (load, drag D, press Plan, read
+//! the statistics from the page and compare them with `trackplan plan` on the same scenario).
+//!
+//! Without Chromium the browser test prints "skipped: chromium not installed" and passes (Debian:
+//! `apt-get install chromium`). `TRACKPLAN_SCREENSHOTS=DIR` saves the page's screenshots there;
+//! `TRACKPLAN_MEASURE=N` repeats N drags and prints the timings (never asserted).
+
+#[path = "serve/cdp.rs"]
+mod cdp;
+mod common;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use common::{run_in, BIN};
+use serde_json::{json, Value};
+
+// ---------------------------------------------------------------------------------------------
+// The server and a plain HTTP client
+
+/// A running `trackplan serve --port 0`, stopped on drop; its [`Client`] through `Deref`.
+struct Server {
+    child: Child,
+    client: Client,
+}
+
+impl std::ops::Deref for Server {
+    type Target = Client;
+    fn deref(&self) -> &Client {
+        &self.client
+    }
+}
+
+impl Server {
+    fn start(args: &[&str]) -> Server {
+        let mut child = Command::new(BIN)
+            .arg("serve")
+            .args(["--port", "0"])
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start trackplan serve");
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .expect("the server's first line");
+        // "trackplan serve: http://127.0.0.1:PORT/ (...)"
+        let port = line
+            .split("http://127.0.0.1:")
+            .nth(1)
+            .and_then(|rest| rest.split('/').next())
+            .and_then(|p| p.parse().ok())
+            .unwrap_or_else(|| panic!("no URL in {line:?}"));
+        Server {
+            child,
+            client: Client { port },
+        }
+    }
+}
+
+/// Plain HTTP/1.1 requests to the server, one connection each.
+#[derive(Clone, Copy)]
+struct Client {
+    port: u16,
+}
+
+impl Client {
+    fn url(&self, path: &str) -> String {
+        format!("http://127.0.0.1:{}{path}", self.port)
+    }
+
+    /// One request; returns the status and the body.
+    fn request(
+        &self,
+        method: &str,
+        path: &str,
+        content_type: Option<&str>,
+        body: &[u8],
+    ) -> (u16, Vec<u8>) {
+        self.request_with_host(method, path, content_type, body, None)
+    }
+
+    fn request_with_host(
+        &self,
+        method: &str,
+        path: &str,
+        content_type: Option<&str>,
+        body: &[u8],
+        host: Option<&str>,
+    ) -> (u16, Vec<u8>) {
+        let mut s = TcpStream::connect(("127.0.0.1", self.port)).expect("connect to the server");
+        s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
+        let host = host
+            .map(str::to_string)
+            .unwrap_or(format!("127.0.0.1:{}", self.port));
+        let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n");
+        if let Some(ct) = content_type {
+            head.push_str(&format!("Content-Type: {ct}\r\n"));
+        }
+        head.push_str(&format!("Content-Length: {}\r\n\r\n", body.len()));
+        s.write_all(head.as_bytes()).unwrap();
+        // The server may answer (413) before it has read the whole body.
+        let _ = s.write_all(body);
+        let mut raw = Vec::new();
+        let _ = s.read_to_end(&mut raw);
+        let split = raw
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .expect("an HTTP answer");
+        let head = String::from_utf8_lossy(&raw[..split]).to_ascii_lowercase();
+        let status = head[9..12].parse().expect("a status code");
+        let mut body = raw[split + 4..].to_vec();
+        if head.contains("transfer-encoding: chunked") {
+            body = dechunk(&body);
+        }
+        (status, body)
+    }
+
+    fn get(&self, path: &str) -> (u16, Vec<u8>) {
+        self.request("GET", path, None, b"")
+    }
+
+    fn get_json(&self, path: &str) -> Value {
+        let (status, body) = self.get(path);
+        assert_eq!(
+            status,
+            200,
+            "GET {path}: {}",
+            String::from_utf8_lossy(&body)
+        );
+        serde_json::from_slice(&body).expect("JSON")
+    }
+
+    fn post_json(&self, path: &str, body: &Value) -> (u16, Value) {
+        let (status, body) = self.request(
+            "POST",
+            path,
+            Some("application/json"),
+            body.to_string().as_bytes(),
+        );
+        (status, serde_json::from_slice(&body).expect("JSON answer"))
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn dechunk(mut body: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    loop {
+        let eol = body.windows(2).position(|w| w == b"\r\n").unwrap();
+        let size = usize::from_str_radix(std::str::from_utf8(&body[..eol]).unwrap().trim(), 16)
+            .expect("a chunk size");
+        if size == 0 {
+            return out;
+        }
+        out.extend_from_slice(&body[eol + 2..eol + 2 + size]);
+        body = &body[eol + 4 + size..];
+    }
+}
+
+/// `trackplan plan SCENARIO --out plan.json --no-timing` in `dir`: the plan file's text.
+fn cli_plan(dir: &Path, scenario_toml: &[u8]) -> String {
+    std::fs::write(dir.join("scenario.toml"), scenario_toml).unwrap();
+    let (code, _, stderr) = run_in(
+        dir,
+        &["plan", "scenario.toml", "--out", "plan.json", "--no-timing"],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    std::fs::read_to_string(dir.join("plan.json")).unwrap()
+}
+
+fn error_of(v: &Value) -> &str {
+    v["error"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no error in {v}"))
+}
+
+// ---------------------------------------------------------------------------------------------
+// The JSON API
+
+#[test]
+fn the_api_answers_as_the_cli_does() {
+    let server = Server::start(&["--preset", "demo", "--bs", "5", "--seed", "7"]);
+    let dir = tempfile::tempdir().unwrap();
+
+    let (status, page) = server.get("/");
+    assert_eq!(status, 200);
+    assert!(String::from_utf8_lossy(&page).contains("<canvas id=\"map\""));
+    assert_eq!(server.get("/app.js").0, 200);
+    assert_eq!(server.get("/style.css").0, 200);
+
+    let sc = server.get_json("/api/scenario");
+    assert_eq!(sc["summary"]["aus"], 986);
+    assert_eq!(sc["summary"]["stations"].as_array().unwrap().len(), 5);
+    assert_eq!(sc["summary"]["name"], "demo");
+
+    // The loss map is `trackplan coverage`'s, AU by AU.
+    let cov = server.get_json("/api/coverage");
+    let (code, _, stderr) = run_in(
+        dir.path(),
+        &[
+            "coverage", "--preset", "demo", "--bs", "5", "--seed", "7", "--out", "c.json",
+        ],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let cli: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("c.json")).unwrap()).unwrap();
+    let cli = cli.as_array().unwrap();
+    assert_eq!(cov["x_m"].as_array().unwrap().len(), cli.len());
+    for (k, row) in cli.iter().enumerate() {
+        assert_eq!(cov["x_m"][k], row["x_m"]);
+        assert_eq!(cov["y_m"][k], row["y_m"]);
+        assert_eq!(cov["sinr_db"][k], row["sinr_db"]);
+        assert_eq!(cov["p_loss"][k], row["p_loss"]);
+        assert_eq!(cov["mcs"][k], row["mcs"]);
+        assert_eq!(cov["serving_bs"][k], row["serving_bs"]);
+    }
+    assert_eq!(cov["colours"]["palette"].as_array().unwrap().len(), 256);
+
+    // A plan with a new D and delta; the plan file is `trackplan plan --out`'s on the scenario file
+    // the server gives.
+    let (status, plan) = server.post_json(
+        "/api/plan",
+        &json!({"origin_m": [20.0, 30.0], "destination_m": [230.0, 200.0], "delta": 0.8}),
+    );
+    assert_eq!(status, 200, "{plan}");
+    assert_eq!(plan["destination_m"], json!([230.0, 200.0]));
+    let (status, toml) = server.get("/api/download/scenario.toml");
+    assert_eq!(status, 200);
+    let toml_text = String::from_utf8(toml.clone()).unwrap();
+    assert!(toml_text.contains("destination_m = [230.0, 200.0]"));
+    assert!(toml_text.contains("delta = 0.8"));
+    let cli_file = cli_plan(dir.path(), &toml);
+    let (status, ours) = server.get("/api/download/plan.json?timing=0");
+    assert_eq!(status, 200);
+    assert_eq!(String::from_utf8(ours).unwrap(), cli_file);
+    let cli_json: Value = serde_json::from_str(&cli_file).unwrap();
+    assert_eq!(plan["status"], cli_json["status"]);
+    assert_eq!(plan["planned"]["length_m"], cli_json["length_m"]);
+    assert_eq!(
+        plan["planned"]["delivery_ratio"],
+        cli_json["delivery_ratio"]
+    );
+    assert_eq!(plan["shortest"], cli_json["shortest"]);
+    // With timing, as `trackplan plan --out` writes it.
+    let timed: Value = serde_json::from_slice(&server.get("/api/download/plan.json").1).unwrap();
+    assert!(timed["stats"]["solve_ms"].is_f64());
+
+    // The AU read-out is the coverage row of the AU under the point.
+    let au = server.get_json("/api/au?x_m=125&y_m=125");
+    let id = au["id"].as_u64().unwrap() as usize;
+    assert_eq!(au["sinr_db"], cli[id]["sinr_db"]);
+    assert_eq!(au["serving"]["index"], cli[id]["serving_bs"]);
+
+    // Stations: added, moved, removed; the map is recomputed.
+    let (status, added) = server.post_json(
+        "/api/stations",
+        &json!({"action": "add", "x_m": 60.0, "y_m": 200.0}),
+    );
+    assert_eq!(status, 200, "{added}");
+    assert_eq!(added["summary"]["stations"].as_array().unwrap().len(), 6);
+    assert_eq!(added["version"], 2);
+    let (status, moved) = server.post_json(
+        "/api/stations",
+        &json!({"action": "move", "index": 5, "x_m": 70.0, "y_m": 190.0}),
+    );
+    assert_eq!(status, 200);
+    assert_eq!(moved["summary"]["stations"][5]["x_m"], 70.0);
+    // O, D and delta of the plan are kept through the edits.
+    assert_eq!(
+        moved["summary"]["mission"]["destination_m"],
+        json!([230.0, 200.0])
+    );
+    let (status, removed) =
+        server.post_json("/api/stations", &json!({"action": "remove", "index": 0}));
+    assert_eq!(status, 200);
+    assert_eq!(removed["summary"]["stations"].as_array().unwrap().len(), 5);
+    // The edited scenario plans as its file does.
+    let (status, plan) = server.post_json("/api/plan", &json!({}));
+    assert_eq!(status, 200, "{plan}");
+    let (_, toml) = server.get("/api/download/scenario.toml");
+    let cli_file = cli_plan(dir.path(), &toml);
+    assert_eq!(
+        String::from_utf8(server.get("/api/download/plan.json?timing=0").1).unwrap(),
+        cli_file
+    );
+
+    // A new scenario as TOML, then as a preset.
+    let (status, body) = server.request(
+        "POST",
+        "/api/scenario",
+        Some("application/toml"),
+        b"name = \"small\"\n[area]\nwidth_m = 100.0\nheight_m = 80.0\n[stations]\nrandom = { count = 3 }\n",
+    );
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
+    let v: Value = serde_json::from_slice(&body).unwrap();
+    assert_eq!(v["summary"]["name"], "small");
+    assert_eq!(
+        server.get("/api/download/plan.json").0,
+        404,
+        "a new scenario has no plan yet"
+    );
+    let (status, v) = server.post_json(
+        "/api/scenario",
+        &json!({"preset": "paper", "bs": 7, "seed": 3}),
+    );
+    assert_eq!(status, 200, "{v}");
+    assert_eq!(v["summary"]["stations"].as_array().unwrap().len(), 7);
+    let cancel = server.post_json("/api/plan/cancel", &json!({}));
+    assert_eq!(cancel.0, 200);
+}
+
+#[test]
+fn bad_requests_get_4xx_with_the_cli_messages() {
+    let server = Server::start(&["--preset", "demo", "--bs", "5"]);
+    let dir = tempfile::tempdir().unwrap();
+
+    // delta out of range: the scenario file's message, word for word.
+    let (status, v) = server.post_json("/api/plan", &json!({"delta": 1.5}));
+    assert_eq!(status, 400);
+    assert_eq!(error_of(&v), "mission.delta: must be in (0, 1], got 1.5");
+    let bad_toml = "[mission]\ndelta = 1.5\n[stations]\nrandom = { count = 3 }\n";
+    std::fs::write(dir.path().join("bad.toml"), bad_toml).unwrap();
+    let (code, _, stderr) = run_in(dir.path(), &["plan", "bad.toml"]);
+    assert_eq!(code, 2);
+    assert_eq!(
+        stderr.trim(),
+        "trackplan: error: bad.toml: mission.delta: must be in (0, 1], got 1.5"
+    );
+    let (status, body) = server.request(
+        "POST",
+        "/api/scenario",
+        Some("application/toml"),
+        bad_toml.as_bytes(),
+    );
+    assert_eq!(status, 400);
+    let v: Value = serde_json::from_slice(&body).unwrap();
+    assert_eq!(
+        error_of(&v),
+        "scenario: mission.delta: must be in (0, 1], got 1.5"
+    );
+
+    // O outside the area, unknown fields, a bad preset, a bad index.
+    let (status, v) = server.post_json("/api/plan", &json!({"origin_m": [-5.0, 0.0]}));
+    assert_eq!(status, 400);
+    assert!(error_of(&v).starts_with("mission.origin_m (O)"), "{v}");
+    let (status, v) = server.post_json("/api/plan", &json!({"delta": 0.5, "speed": 3}));
+    assert_eq!(status, 400);
+    assert!(error_of(&v).contains("unknown field `speed`"), "{v}");
+    let (status, v) = server.post_json("/api/plan", &json!({"budget_ms": 0}));
+    assert_eq!(status, 400);
+    assert!(
+        error_of(&v).starts_with("budget_ms: give 1 to 600000 ms"),
+        "{v}"
+    );
+    let (status, v) = server.post_json("/api/scenario", &json!({"preset": "moon"}));
+    assert_eq!(status, 400);
+    assert_eq!(
+        error_of(&v),
+        "unknown preset `moon`: use one of paper, demo"
+    );
+    let (status, v) = server.post_json("/api/scenario", &json!({"preset": "demo", "bs": 0}));
+    assert_eq!(status, 400);
+    assert_eq!(
+        error_of(&v),
+        "preset demo: stations.random.count: must be at least 1"
+    );
+    let (status, v) = server.post_json("/api/stations", &json!({"action": "remove", "index": 9}));
+    assert_eq!(status, 400);
+    assert_eq!(
+        error_of(&v),
+        "index: no station 9; the scenario has 5 stations (0 to 4)"
+    );
+    let (status, v) = server.post_json(
+        "/api/stations",
+        &json!({"action": "add", "x_m": 900.0, "y_m": 1.0}),
+    );
+    assert_eq!(status, 400);
+    assert!(error_of(&v).starts_with("stations.list[5]"), "{v}");
+    let (status, v) = server.post_json("/api/stations", &json!({"action": "teleport"}));
+    assert_eq!(status, 400);
+    assert!(error_of(&v).contains("teleport"), "{v}");
+
+    // Not JSON, not the media type, over the size limit.
+    let (status, _) = server.request("POST", "/api/plan", Some("application/json"), b"{delta");
+    assert_eq!(status, 400);
+    let (status, _) = server.request("POST", "/api/plan", Some("text/plain"), b"{}");
+    assert_eq!(status, 415);
+    let (status, _) = server.request("POST", "/api/plan", None, b"{}");
+    assert_eq!(status, 415);
+    let huge = vec![b'#'; 2 * 1024 * 1024 + 1];
+    let (status, body) = server.request("POST", "/api/scenario", Some("application/toml"), &huge);
+    assert_eq!(status, 413, "{}", String::from_utf8_lossy(&body));
+    let v: Value = serde_json::from_slice(&body).unwrap();
+    assert!(error_of(&v).contains("over the limit"), "{v}");
+    // The scenario is unchanged after every refusal.
+    let sc = server.get_json("/api/scenario");
+    assert_eq!(sc["version"], 1);
+    assert_eq!(sc["summary"]["stations"].as_array().unwrap().len(), 5);
+
+    // The read-out: outside the area, not a number, missing.
+    let (status, body) = server.get("/api/au?x_m=900&y_m=1");
+    assert_eq!(status, 400);
+    assert!(String::from_utf8_lossy(&body).contains("outside the area"));
+    assert_eq!(server.get("/api/au?x_m=abc&y_m=1").0, 400);
+    assert_eq!(server.get("/api/au?x_m=1").0, 400);
+
+    // Downloads: only the named files; missions need [geo] and a plan.
+    assert_eq!(server.get("/api/download/plan.json").0, 404);
+    assert_eq!(server.get("/api/download/..%2F..%2Fetc%2Fpasswd").0, 404);
+    assert_eq!(server.get("/api/download/mission.exe").0, 404);
+    assert_eq!(server.get("/api/download/plan.json?timing=2").0, 400);
+    assert_eq!(server.get("/etc/passwd").0, 404);
+    let (status, _) = server.post_json("/api/plan", &json!({}));
+    assert_eq!(status, 200);
+    let (status, body) = server.get("/api/download/mission.kml");
+    assert_eq!(status, 400);
+    assert!(String::from_utf8_lossy(&body).contains("[geo]"));
+
+    // A page served from another name (DNS rebinding) is refused.
+    let (status, _) =
+        server.request_with_host("GET", "/api/scenario", None, b"", Some("evil.example"));
+    assert_eq!(status, 403);
+}
+
+#[test]
+fn missions_download_with_a_geo_origin() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = "name = \"geo\"\n[geo]\norigin_lat_deg = 48.85\norigin_lon_deg = 2.35\n[stations]\nrandom = { count = 25 }\n";
+    std::fs::write(dir.path().join("geo.toml"), scenario).unwrap();
+    let path = dir.path().join("geo.toml");
+    let server = Server::start(&[path.to_str().unwrap()]);
+    let sc = server.get_json("/api/scenario");
+    assert!(sc["summary"]["geo"]["m_per_deg_lat"].as_f64().unwrap() > 111_000.0);
+    let (status, _) = server.post_json("/api/plan", &json!({"delta": 0.5}));
+    assert_eq!(status, 200);
+    // The same files as `trackplan plan --export`.
+    let (_, toml) = server.get("/api/download/scenario.toml");
+    std::fs::write(dir.path().join("s.toml"), &toml).unwrap();
+    for ext in ["plan", "waypoints", "kml", "geojson"] {
+        let (status, body) = server.get(&format!("/api/download/mission.{ext}"));
+        assert_eq!(status, 200, "{ext}");
+        let out = format!("m.{ext}");
+        let (code, _, stderr) = run_in(dir.path(), &["plan", "s.toml", "--export", &out]);
+        assert_eq!(code, 0, "{stderr}");
+        assert_eq!(body, std::fs::read(dir.path().join(&out)).unwrap(), "{ext}");
+    }
+}
+
+#[test]
+fn a_newer_plan_request_supersedes_an_older_one() {
+    // A large map, so that the first plan is still running when the second one comes in; if the
+    // machine is fast enough to finish it first, both are answered and the check below is moot
+    // (said in the output).
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = "[area]\nwidth_m = 2000.0\nheight_m = 2000.0\nau_radius_m = 2.0\n[mission]\ndelta = 0.95\n[stations]\nrandom = { count = 400 }\n";
+    std::fs::write(dir.path().join("big.toml"), scenario).unwrap();
+    let server = Server::start(&[dir.path().join("big.toml").to_str().unwrap()]);
+    let client = server.client;
+    let first =
+        std::thread::spawn(move || client.post_json("/api/plan", &json!({"budget_ms": 3000})));
+    std::thread::sleep(Duration::from_millis(300));
+    let (status, second) =
+        server.post_json("/api/plan", &json!({"delta": 0.1, "budget_ms": 20000}));
+    assert_eq!(status, 200, "{second}");
+    let (status, first) = first.join().unwrap();
+    match status {
+        409 => {
+            assert_eq!(first["superseded"], true);
+            assert!(error_of(&first).starts_with("superseded"));
+        }
+        200 => println!("the first plan finished before the second came in"),
+        other => panic!("first plan: {other} {first}"),
+    }
+    // The plan kept is the second one.
+    let kept: Value = serde_json::from_slice(&server.get("/api/download/plan.json").1).unwrap();
+    assert_eq!(kept["delta"], 0.1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The page in headless Chromium
+
+/// The statistics the page shows, read from the DOM (`data-value`, the full-precision numbers).
+fn page_stats(page: &mut cdp::Page) -> Value {
+    page.eval(
+        "(() => { const o = {}; for (const el of document.querySelectorAll('#stats td')) { o[el.id] = el.dataset.value ?? null; } o.seq = document.getElementById('plan-state').dataset.seq; return o; })()",
+    )
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_str()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// The page's figures equal those of the plan file.
+fn assert_page_matches(stats: &Value, plan: &Value) {
+    assert_eq!(stats["stat-planned-status"], plan["status"]);
+    for field in ["length_m", "delay_s", "delivery_ratio"] {
+        assert_eq!(
+            num(&stats[format!("stat-planned-{field}")]),
+            plan[field].as_f64().unwrap(),
+            "planned {field}"
+        );
+        assert_eq!(
+            num(&stats[format!("stat-shortest-{field}")]),
+            plan["shortest"][field].as_f64().unwrap(),
+            "shortest {field}"
+        );
+    }
+    assert_eq!(
+        num(&stats["stat-planned-hops"]) as u64,
+        plan["hops"].as_u64().unwrap()
+    );
+}
+
+fn wait_plan_after(page: &mut cdp::Page, seq: u64) -> u64 {
+    page.wait_for(
+        &format!(
+            "document.getElementById('plan-state').dataset.state === 'done' && Number(document.getElementById('plan-state').dataset.seq) > {seq}"
+        ),
+        Duration::from_secs(60),
+    );
+    page.eval("Number(document.getElementById('plan-state').dataset.seq)")
+        .as_u64()
+        .unwrap()
+}
+
+fn save_screenshot(page: &mut cdp::Page, name: &str) {
+    if let Some(dir) = std::env::var_os("TRACKPLAN_SCREENSHOTS") {
+        let png = page.screenshot();
+        assert!(png.starts_with(b"\x89PNG"));
+        std::fs::write(Path::new(&dir).join(name), png).unwrap();
+    }
+}
+
+#[test]
+fn the_page_plans_in_a_real_browser_as_the_cli_does() {
+    let Some(chromium) = cdp::chromium_path() else {
+        println!("skipped: chromium not installed");
+        return;
+    };
+    let server = Server::start(&["--preset", "demo", "--bs", "25", "--seed", "11"]);
+    let dir = tempfile::tempdir().unwrap();
+    let browser = cdp::Browser::start(&chromium, 1280, 860);
+    let mut page = browser.page();
+    page.goto(&server.url("/"));
+    page.wait_for(
+        "document.body.dataset.ready === '1'",
+        Duration::from_secs(60),
+    );
+    let mut seq = wait_plan_after(&mut page, 0);
+    save_screenshot(&mut page, "serve-load.png");
+
+    // Drag D from its corner to a point in the area; the page plans on release.
+    let d = page.eval("trackplan.state.d");
+    let from = page.eval(&format!("trackplan.toClient({}, {})", d[0], d[1]));
+    let to = page.eval("trackplan.toClient(150, 210)");
+    page.drag(
+        (from[0].as_f64().unwrap(), from[1].as_f64().unwrap()),
+        (to[0].as_f64().unwrap(), to[1].as_f64().unwrap()),
+        12,
+    );
+    seq = wait_plan_after(&mut page, seq);
+    let d_after = page.eval("trackplan.state.d");
+    assert!(
+        (d_after[0].as_f64().unwrap() - 150.0).abs() < 1.0,
+        "{d_after}"
+    );
+    assert!(
+        (d_after[1].as_f64().unwrap() - 210.0).abs() < 1.0,
+        "{d_after}"
+    );
+    let stats = page_stats(&mut page);
+    let (_, toml) = server.get("/api/download/scenario.toml");
+    let cli: Value = serde_json::from_str(&cli_plan(dir.path(), &toml)).unwrap();
+    assert_page_matches(&stats, &cli);
+
+    // A higher delta, typed in, then the Plan button.
+    page.eval("(() => { const e = document.getElementById('delta-value'); e.value = '0.95'; e.dispatchEvent(new Event('change')); })()");
+    seq = wait_plan_after(&mut page, seq);
+    let (bx, by) = page.centre_of("#plan-button");
+    page.click(bx, by);
+    seq = wait_plan_after(&mut page, seq);
+    let stats = page_stats(&mut page);
+    let (_, toml) = server.get("/api/download/scenario.toml");
+    assert!(String::from_utf8_lossy(&toml).contains("delta = 0.95"));
+    let cli_text = cli_plan(dir.path(), &toml);
+    let cli: Value = serde_json::from_str(&cli_text).unwrap();
+    assert_page_matches(&stats, &cli);
+    assert_eq!(
+        String::from_utf8(server.get("/api/download/plan.json?timing=0").1).unwrap(),
+        cli_text
+    );
+
+    // The hover read-out shows the AU under the pointer.
+    let p = page.eval("trackplan.toClient(60, 60)");
+    page.hover(p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    page.wait_for(
+        "document.getElementById('readout').textContent.includes('SINR')",
+        Duration::from_secs(30),
+    );
+    let au = server.get_json("/api/au?x_m=60&y_m=60");
+    let shown = page
+        .eval("document.getElementById('readout').textContent")
+        .to_string();
+    assert!(
+        shown.contains(&format!("{} (q {}, r {})", au["id"], au["q"], au["r"])),
+        "{shown}"
+    );
+    save_screenshot(&mut page, "serve-plan.png");
+
+    // A station added by a click: the map is recomputed and the page plans again.
+    page.eval("document.querySelector('input[name=tool][value=add]').click()");
+    let p = page.eval("trackplan.toClient(200, 60)");
+    page.click(p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    seq = wait_plan_after(&mut page, seq);
+    assert_eq!(page.eval("trackplan.state.summary.stations.length"), 26);
+    let stats = page_stats(&mut page);
+    let (_, toml) = server.get("/api/download/scenario.toml");
+    let cli: Value = serde_json::from_str(&cli_plan(dir.path(), &toml)).unwrap();
+    assert_page_matches(&stats, &cli);
+
+    // A bad value typed in: the server's message is shown, nothing planned.
+    page.eval("(() => { const e = document.getElementById('delta-value'); e.value = '1.5'; e.dispatchEvent(new Event('change')); })()");
+    page.wait_for(
+        "document.getElementById('plan-state').dataset.state === 'error'",
+        Duration::from_secs(30),
+    );
+    let msg = page.eval("document.getElementById('message').textContent");
+    assert_eq!(msg, "mission.delta: must be in (0, 1], got 1.5");
+
+    // The loss view.
+    page.eval("(() => { const e = document.getElementById('delta-value'); e.value = '0.9'; e.dispatchEvent(new Event('change')); })()");
+    seq = wait_plan_after(&mut page, seq);
+    page.eval("(() => { const e = document.getElementById('value'); e.value = 'loss'; e.dispatchEvent(new Event('change')); })()");
+    page.eval("document.querySelector('input[name=tool][value=od]').click()");
+    save_screenshot(&mut page, "serve-loss.png");
+
+    measure(&mut page, seq);
+}
+
+/// `TRACKPLAN_MEASURE=N`: N drags of D, the page's and the server's times printed (not asserted).
+fn measure(page: &mut cdp::Page, mut seq: u64) {
+    let Some(n) = std::env::var("TRACKPLAN_MEASURE")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    else {
+        return;
+    };
+    let first_load = page.eval("(() => { const e = performance.getEntriesByType('navigation')[0]; return [e.domContentLoadedEventEnd, e.loadEventEnd, trackplan.readyMs]; })()");
+    page.eval("trackplan.timings.length = 0");
+    for k in 0..n {
+        let d = page.eval("trackplan.state.d");
+        let from = page.eval(&format!("trackplan.toClient({}, {})", d[0], d[1]));
+        let (x, y) = (
+            40.0 + f64::from(k % 8) * 25.0,
+            120.0 + f64::from(k % 5) * 25.0,
+        );
+        let to = page.eval(&format!("trackplan.toClient({x}, {y})"));
+        page.drag(
+            (from[0].as_f64().unwrap(), from[1].as_f64().unwrap()),
+            (to[0].as_f64().unwrap(), to[1].as_f64().unwrap()),
+            4,
+        );
+        seq = wait_plan_after(page, seq);
+    }
+    let t = page.eval("trackplan.timings");
+    let col = |name: &str| -> Vec<f64> {
+        let mut v: Vec<f64> = t
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e[name].as_f64().unwrap())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    for name in [
+        "server_ms",
+        "solve_ms",
+        "round_trip_ms",
+        "page_ms",
+        "release_to_drawn_ms",
+    ] {
+        let v = col(name);
+        println!(
+            "measured {name}: median {:.1} ms, max {:.1} ms over {} drags",
+            v[v.len() / 2],
+            v[v.len() - 1],
+            v.len()
+        );
+    }
+    println!(
+        "measured first load: DOMContentLoaded {:.0} ms, load {:.0} ms, ready (map and first plan drawn) {:.0} ms",
+        first_load[0].as_f64().unwrap(),
+        first_load[1].as_f64().unwrap(),
+        first_load[2].as_f64().unwrap()
+    );
+}
