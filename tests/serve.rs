@@ -537,6 +537,13 @@ fn wait_plan_after(page: &mut cdp::Page, seq: u64) -> u64 {
         .unwrap()
 }
 
+/// Types a delta into its box (the page plans on change).
+fn set_delta(page: &mut cdp::Page, value: &str) {
+    page.eval(&format!(
+        "(() => {{ const e = document.getElementById('delta-value'); e.value = '{value}'; e.dispatchEvent(new Event('change')); }})()"
+    ));
+}
+
 fn save_screenshot(page: &mut cdp::Page, name: &str) {
     if let Some(dir) = std::env::var_os("TRACKPLAN_SCREENSHOTS") {
         let png = page.screenshot();
@@ -553,15 +560,34 @@ fn the_page_plans_in_a_real_browser_as_the_cli_does() {
     };
     let server = Server::start(&["--preset", "demo", "--bs", "25", "--seed", "11"]);
     let dir = tempfile::tempdir().unwrap();
-    let browser = cdp::Browser::start(&chromium, 1280, 860);
-    let mut page = browser.page();
+    let browser = cdp::Browser::start(&chromium, 1280, 900);
+    let mut page = browser.page(1280, 900);
     page.goto(&server.url("/"));
     page.wait_for(
         "document.body.dataset.ready === '1'",
         Duration::from_secs(60),
     );
     let mut seq = wait_plan_after(&mut page, 0);
-    save_screenshot(&mut page, "serve-load.png");
+
+    // The paper's Fig. 4 case: delta 0.9 from corner to corner, around the coverage hole; the
+    // pointer over a hexagon of the hole.
+    set_delta(&mut page, "0.9");
+    seq = wait_plan_after(&mut page, seq);
+    let stats = page_stats(&mut page);
+    let (_, toml) = server.get("/api/download/scenario.toml");
+    let cli: Value = serde_json::from_str(&cli_plan(dir.path(), &toml)).unwrap();
+    assert_page_matches(&stats, &cli);
+    assert_ne!(
+        cli["hops"], cli["shortest"]["hops"],
+        "a detour at delta 0.9"
+    );
+    let p = page.eval("trackplan.toClient(215, 200)");
+    page.hover(p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    page.wait_for(
+        "document.getElementById('readout').textContent.includes('no link')",
+        Duration::from_secs(30),
+    );
+    save_screenshot(&mut page, "serve-plan.png");
 
     // Drag D from its corner to a point in the area; the page plans on release.
     let d = page.eval("trackplan.state.d");
@@ -588,7 +614,7 @@ fn the_page_plans_in_a_real_browser_as_the_cli_does() {
     assert_page_matches(&stats, &cli);
 
     // A higher delta, typed in, then the Plan button.
-    page.eval("(() => { const e = document.getElementById('delta-value'); e.value = '0.95'; e.dispatchEvent(new Event('change')); })()");
+    set_delta(&mut page, "0.95");
     seq = wait_plan_after(&mut page, seq);
     let (bx, by) = page.centre_of("#plan-button");
     page.click(bx, by);
@@ -619,7 +645,6 @@ fn the_page_plans_in_a_real_browser_as_the_cli_does() {
         shown.contains(&format!("{} (q {}, r {})", au["id"], au["q"], au["r"])),
         "{shown}"
     );
-    save_screenshot(&mut page, "serve-plan.png");
 
     // A station added by a click: the map is recomputed and the page plans again.
     page.eval("document.querySelector('input[name=tool][value=add]').click()");
@@ -633,7 +658,7 @@ fn the_page_plans_in_a_real_browser_as_the_cli_does() {
     assert_page_matches(&stats, &cli);
 
     // A bad value typed in: the server's message is shown, nothing planned.
-    page.eval("(() => { const e = document.getElementById('delta-value'); e.value = '1.5'; e.dispatchEvent(new Event('change')); })()");
+    set_delta(&mut page, "1.5");
     page.wait_for(
         "document.getElementById('plan-state').dataset.state === 'error'",
         Duration::from_secs(30),
@@ -642,7 +667,7 @@ fn the_page_plans_in_a_real_browser_as_the_cli_does() {
     assert_eq!(msg, "mission.delta: must be in (0, 1], got 1.5");
 
     // The loss view.
-    page.eval("(() => { const e = document.getElementById('delta-value'); e.value = '0.9'; e.dispatchEvent(new Event('change')); })()");
+    set_delta(&mut page, "0.9");
     seq = wait_plan_after(&mut page, seq);
     page.eval("(() => { const e = document.getElementById('value'); e.value = 'loss'; e.dispatchEvent(new Event('change')); })()");
     page.eval("document.querySelector('input[name=tool][value=od]').click()");

@@ -79,8 +79,8 @@ impl Browser {
         }
     }
 
-    /// A connection to the first page (tab) of the browser.
-    pub fn page(&self) -> Page {
+    /// A connection to the first page (tab) of the browser, with a viewport of `width` x `height`.
+    pub fn page(&self, width: u32, height: u32) -> Page {
         let start = Instant::now();
         let url = loop {
             let list = http_get_json(self.port, "/json/list");
@@ -103,6 +103,10 @@ impl Browser {
             s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
         }
         let mut page = Page { ws, next_id: 1 };
+        page.call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": width, "height": height, "deviceScaleFactor": 1, "mobile": false}),
+        );
         page.call("Page.enable", json!({}));
         page.call("Runtime.enable", json!({}));
         page

@@ -366,9 +366,14 @@ function renderStats() {
   setStat('shortest', 'proof', 'fastest path, ignores delta');
   const note = [];
   if (p.reason) note.push(p.reason + '.');
+  if (p.planned && p.shortest && samePath(p.planned, p.shortest)) note.push('The planned path is the shortest path.');
   note.push(`delta ${p.delta}; solved in ${fmt(p.stats.solve_ms, 1)} ms (${p.stats.labels} labels, ${p.stats.iterations} iterations); server ${fmt(p.server_ms, 1)} ms.`);
   $('plan-note').textContent = note.join(' ');
   $('plan-note').dataset.seq = String(p.seq);
+}
+
+function samePath(a, b) {
+  return a.path.length === b.path.length && a.path.every((p, i) => p.id === b.path[i].id);
 }
 
 function renderReadout(r) {
@@ -409,6 +414,11 @@ function renderSummary() {
       return e;
     }),
   );
+  if (['paper', 'demo'].includes(s.name)) {
+    $('preset').value = s.name;
+    $('bs').value = s.stations.length;
+    $('seed').value = s.seed;
+  }
   const geo = !!s.geo;
   $('basemap').disabled = !geo;
   $('tiles').disabled = !geo;
@@ -509,7 +519,7 @@ async function plan(trigger = 'button', releasedAt = performance.now()) {
     });
     stateEl.dataset.state = 'done';
     stateEl.dataset.seq = String(result.seq);
-    stateEl.textContent = `${result.status} in ${fmt(drawn - releasedAt, 0)} ms`;
+    stateEl.textContent = trigger === 'load' ? result.status : `${result.status}, drawn ${fmt(drawn - releasedAt, 0)} ms after the ${trigger === 'drag' ? 'release' : 'request'}`;
     message('');
   } catch (e) {
     if (planning !== mine) return; // superseded by a newer request of this page
