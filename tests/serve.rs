@@ -464,13 +464,13 @@ fn a_newer_plan_request_supersedes_an_older_one() {
     // machine is fast enough to finish it first, both are answered and the check below is moot
     // (said in the output).
     let dir = tempfile::tempdir().unwrap();
-    let scenario = "[area]\nwidth_m = 2000.0\nheight_m = 2000.0\nau_radius_m = 2.0\n[mission]\ndelta = 0.95\n[stations]\nrandom = { count = 400 }\n";
+    let scenario = "[area]\nwidth_m = 1000.0\nheight_m = 1000.0\nau_radius_m = 1.5\n[mission]\ndelta = 0.95\n[stations]\nrandom = { count = 200 }\n";
     std::fs::write(dir.path().join("big.toml"), scenario).unwrap();
     let server = Server::start(&[dir.path().join("big.toml").to_str().unwrap()]);
     let client = server.client;
     let first =
         std::thread::spawn(move || client.post_json("/api/plan", &json!({"budget_ms": 3000})));
-    std::thread::sleep(Duration::from_millis(300));
+    std::thread::sleep(Duration::from_millis(200));
     let (status, second) =
         server.post_json("/api/plan", &json!({"delta": 0.1, "budget_ms": 20000}));
     assert_eq!(status, 200, "{second}");
@@ -671,7 +671,10 @@ fn the_page_plans_in_a_real_browser_as_the_cli_does() {
     seq = wait_plan_after(&mut page, seq);
     page.eval("(() => { const e = document.getElementById('value'); e.value = 'loss'; e.dispatchEvent(new Event('change')); })()");
     page.eval("document.querySelector('input[name=tool][value=od]').click()");
-    save_screenshot(&mut page, "serve-loss.png");
+    page.wait_for(
+        "document.getElementById('legend-label').textContent === 'loss P_i'",
+        Duration::from_secs(10),
+    );
 
     measure(&mut page, seq);
 }
