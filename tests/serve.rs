@@ -737,3 +737,68 @@ fn measure(page: &mut cdp::Page, mut seq: u64) {
         first_load[2].as_f64().unwrap()
     );
 }
+
+/// The Web Mercator tile (x, y) that holds a point at zoom `z` (the OpenStreetMap wiki's formula).
+fn tile_of(lat_deg: f64, lon_deg: f64, z: u32) -> (u64, u64) {
+    let n = f64::from(1u32 << z);
+    let lat = lat_deg.to_radians();
+    let x = ((lon_deg + 180.0) / 360.0 * n).floor() as u64;
+    let y = ((1.0 - (lat.tan() + 1.0 / lat.cos()).ln() / std::f64::consts::PI) / 2.0 * n).floor()
+        as u64;
+    (x, y)
+}
+
+#[test]
+fn the_base_map_is_off_until_asked_and_follows_the_template() {
+    let Some(chromium) = cdp::chromium_path() else {
+        println!("skipped: chromium not installed");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("geo.toml");
+    std::fs::write(
+        &path,
+        "name = \"geo\"\n[geo]\norigin_lat_deg = 48.85\norigin_lon_deg = 2.35\n[stations]\nrandom = { count = 25 }\n",
+    )
+    .unwrap();
+    let server = Server::start(&[path.to_str().unwrap()]);
+    let browser = cdp::Browser::start(&chromium, 1280, 900);
+    let mut page = browser.page(1280, 900);
+    page.goto(&server.url("/"));
+    page.wait_for(
+        "document.body.dataset.ready === '1'",
+        Duration::from_secs(60),
+    );
+    let tiles_asked = "performance.getEntriesByType('resource').map((e) => e.name).filter((n) => n.includes('/tiles/'))";
+    assert_eq!(page.eval(tiles_asked), json!([]));
+    // Tiles from this server's (missing) /tiles/ path: asked for, answered 404, drawn as nothing.
+    let template = server.url("/tiles/{z}/{x}/{y}.png");
+    page.eval(&format!(
+        "(() => {{ const t = document.getElementById('tiles'); t.value = {}; t.dispatchEvent(new Event('change')); const b = document.getElementById('basemap'); b.click(); }})()",
+        json!(template)
+    ));
+    page.wait_for(
+        &format!("{tiles_asked}.length > 0"),
+        Duration::from_secs(30),
+    );
+    let asked = page.eval(tiles_asked);
+    let z = page.eval("(() => { const v = trackplan.state.view; return Math.round(Math.log2(156543.03 * Math.cos(48.85 * Math.PI / 180) * v.s)); })()").as_u64().unwrap() as u32;
+    let (x, y) = tile_of(48.85, 2.35, z);
+    let corner = server.url(&format!("/tiles/{z}/{x}/{y}.png"));
+    assert!(
+        asked
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|u| u == &json!(corner)),
+        "{corner} not in {asked}"
+    );
+    // The page still plans with the base map on.
+    let seq = page
+        .eval("Number(document.getElementById('plan-state').dataset.seq)")
+        .as_u64()
+        .unwrap();
+    let (bx, by) = page.centre_of("#plan-button");
+    page.click(bx, by);
+    wait_plan_after(&mut page, seq);
+}
