@@ -38,7 +38,7 @@ const STYLE_CSS: &str = include_str!("web/style.css");
 /// The server's routes. When it listens on a loopback address, requests must name it in their
 /// `Host` header (a page elsewhere cannot reach the API through a DNS name that points here).
 pub fn router(state: Arc<AppState>, loopback: bool, port: u16) -> Router {
-    let api = Router::new()
+    let api: Router = Router::new()
         .route("/", get(|| asset("text/html; charset=utf-8", INDEX_HTML)))
         .route(
             "/app.js",
@@ -58,37 +58,54 @@ pub fn router(state: Arc<AppState>, loopback: bool, port: u16) -> Router {
         .fallback(|| async { ApiError::new(StatusCode::NOT_FOUND, "no such page or endpoint") })
         .layer(DefaultBodyLimit::max(MAX_BODY_BYTES))
         .with_state(state);
-    if loopback {
-        let allowed: Arc<Vec<String>> = Arc::new(
+    // On a loopback address only the names of this machine are served (a page elsewhere cannot
+    // reach the API through a DNS name that points here); anywhere, a browser request from a page of
+    // another origin is refused (it could not read the answers, but could change the state).
+    let allowed: Option<Arc<Vec<String>>> = loopback.then(|| {
+        Arc::new(
             ["127.0.0.1", "localhost", "[::1]"]
                 .iter()
                 .map(|h| format!("{h}:{port}"))
                 .collect(),
-        );
-        api.layer(middleware::from_fn(move |req: Request, next: Next| {
-            let allowed = allowed.clone();
-            async move {
-                let host = req
-                    .headers()
-                    .get(header::HOST)
-                    .and_then(|h| h.to_str().ok())
-                    .unwrap_or("");
-                if allowed.iter().any(|a| a == host) {
-                    next.run(req).await
-                } else {
-                    ApiError::new(
-                        StatusCode::FORBIDDEN,
-                        format!(
-                            "Host: {host:?} is not this server's address ({})",
-                            allowed[0]
-                        ),
-                    )
-                    .into_response()
-                }
+        )
+    });
+    api.layer(middleware::from_fn(move |req: Request, next: Next| {
+        let allowed = allowed.clone();
+        async move {
+            match check_origin(req.headers(), allowed.as_deref().map(Vec::as_slice)) {
+                Ok(()) => next.run(req).await,
+                Err(e) => e.into_response(),
             }
-        }))
-    } else {
-        api
+        }
+    }))
+}
+
+/// Refuses a request whose `Host` is not one of `allowed` (when given), or whose `Origin` (sent by
+/// browsers on cross-origin and POST requests) is not this server's own.
+fn check_origin(headers: &HeaderMap, allowed: Option<&[String]>) -> ApiResult<()> {
+    let text = |name| {
+        headers
+            .get(name)
+            .map(|h| h.to_str().unwrap_or("(not text)"))
+    };
+    let host = text(header::HOST).unwrap_or("");
+    if let Some(allowed) = allowed {
+        if !allowed.iter().any(|a| a == host) {
+            return Err(ApiError::new(
+                StatusCode::FORBIDDEN,
+                format!(
+                    "Host: {host:?} is not this server's address ({})",
+                    allowed[0]
+                ),
+            ));
+        }
+    }
+    match text(header::ORIGIN) {
+        Some(origin) if origin != format!("http://{host}") => Err(ApiError::new(
+            StatusCode::FORBIDDEN,
+            format!("Origin: {origin:?}: only this server's own page may call it"),
+        )),
+        _ => Ok(()),
     }
 }
 
@@ -809,6 +826,39 @@ async fn download(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hosts_and_origins_other_than_the_servers_are_refused() {
+        let allowed = vec!["127.0.0.1:8080".to_string(), "localhost:8080".to_string()];
+        let headers = |pairs: &[(header::HeaderName, &str)]| {
+            let mut h = HeaderMap::new();
+            for (k, v) in pairs {
+                h.insert(k, HeaderValue::from_str(v).unwrap());
+            }
+            h
+        };
+        let ok = headers(&[(header::HOST, "localhost:8080")]);
+        assert!(check_origin(&ok, Some(&allowed)).is_ok());
+        let same = headers(&[
+            (header::HOST, "127.0.0.1:8080"),
+            (header::ORIGIN, "http://127.0.0.1:8080"),
+        ]);
+        assert!(check_origin(&same, Some(&allowed)).is_ok());
+        let rebound = headers(&[(header::HOST, "evil.example:8080")]);
+        assert_eq!(
+            check_origin(&rebound, Some(&allowed)).unwrap_err().status,
+            StatusCode::FORBIDDEN
+        );
+        let cross = headers(&[
+            (header::HOST, "127.0.0.1:8080"),
+            (header::ORIGIN, "https://evil.example"),
+        ]);
+        let err = check_origin(&cross, Some(&allowed)).unwrap_err();
+        assert!(err.message.starts_with("Origin: \"https://evil.example\""));
+        // Bound elsewhere: any Host, but still only the server's own origin.
+        assert!(check_origin(&cross, None).is_err());
+        assert!(check_origin(&rebound, None).is_ok());
+    }
 
     #[test]
     fn download_names_keep_only_safe_characters() {
