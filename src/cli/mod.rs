@@ -667,7 +667,11 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
         time_ms: deadline.remaining_ms(),
         ..budget
     };
-    let plan = pipeline::plan(&instance, &solver_budget).map_err(bad)?;
+    let plan = match &source {
+        Source::Scenario(p) => pipeline::plan_prepared(p, &instance, &solver_budget),
+        Source::Instance => pipeline::plan(&instance, &solver_budget),
+    }
+    .map_err(bad)?;
     let simulation = match (a.simulate, plan.planned()) {
         (Some(flights), Some(planned)) => {
             // An instance file records no message period: one message a second is assumed.
@@ -932,7 +936,8 @@ fn demo(a: &DemoArgs) -> Result<()> {
     let mut instance = prepared.instance();
     for delta in [0.1, 0.9] {
         instance.delta = delta;
-        let plan = pipeline::plan(&instance, &default_sweep_budget()).map_err(bad)?;
+        let plan =
+            pipeline::plan_prepared(&prepared, &instance, &default_sweep_budget()).map_err(bad)?;
         // Timings vary from run to run; the demo's files must not (the JSON leaves them out).
         let solve_ms = plan.stats().solve_ms;
         let name = format!("plan-{delta}");

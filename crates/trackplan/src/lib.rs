@@ -46,6 +46,7 @@ pub mod cellular;
 pub mod coverage;
 pub mod energy;
 pub mod formats;
+pub mod layered;
 pub mod maps;
 pub mod missions;
 pub mod pipeline;

@@ -10,7 +10,7 @@ use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid};
 use trackplan_planner::{
     shortest_path, solve, Budget, InfeasibleReason, Instance, InstanceMove, InstanceNode, Path,
-    Status,
+    Status, Ties,
 };
 use trackplan_radio::{move_loss, n_max};
 
@@ -23,7 +23,8 @@ use crate::scenario::Scenario;
 pub struct Prepared {
     scenario: Scenario,
     grid: HexGrid,
-    coverage: CoverageMap,
+    /// One loss map per altitude layer, lowest first.
+    layers: Vec<CoverageMap>,
     o: AuId,
     d: AuId,
 }
@@ -33,8 +34,13 @@ impl Prepared {
     pub fn new(scenario: Scenario) -> Prepared {
         let area = scenario.area();
         let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
-        let coverage = coverage::compute(&scenario, &grid);
-        Self::from_parts(scenario, grid, coverage)
+        let layers = scenario
+            .flight()
+            .altitudes_m
+            .iter()
+            .map(|&z| coverage::compute_at(&scenario, &grid, z))
+            .collect();
+        Self::from_parts(scenario, grid, layers)
     }
 
     /// [`Prepared::new`], given up (`None`) once `deadline` has passed (the loss map is computed
@@ -42,11 +48,16 @@ impl Prepared {
     pub fn new_until(scenario: Scenario, deadline: std::time::Instant) -> Option<Prepared> {
         let area = scenario.area();
         let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
-        let coverage = coverage::compute_until(&scenario, &grid, Some(deadline))?;
-        Some(Self::from_parts(scenario, grid, coverage))
+        let layers = scenario
+            .flight()
+            .altitudes_m
+            .iter()
+            .map(|&z| coverage::compute_until_at(&scenario, &grid, z, Some(deadline)))
+            .collect::<Option<Vec<_>>>()?;
+        Some(Self::from_parts(scenario, grid, layers))
     }
 
-    fn from_parts(scenario: Scenario, grid: HexGrid, coverage: CoverageMap) -> Prepared {
+    fn from_parts(scenario: Scenario, grid: HexGrid, layers: Vec<CoverageMap>) -> Prepared {
         let mission = scenario.mission();
         // The scenario guarantees O and D inside the area, so the grid is not empty.
         let snap = |p| grid.au_containing(p).unwrap_or(AuId::new(0));
@@ -54,7 +65,7 @@ impl Prepared {
         Prepared {
             scenario,
             grid,
-            coverage,
+            layers,
             o,
             d,
         }
@@ -70,9 +81,19 @@ impl Prepared {
         &self.grid
     }
 
-    /// The loss map, in AU order.
+    /// The loss map of the lowest layer (the only one of a flight at one altitude), in AU order.
     pub fn coverage(&self) -> &CoverageMap {
-        &self.coverage
+        &self.layers[0]
+    }
+
+    /// The loss maps of every altitude layer, lowest first, with their altitudes.
+    pub fn layers(&self) -> impl Iterator<Item = (f64, &CoverageMap)> {
+        self.scenario
+            .flight()
+            .altitudes_m
+            .iter()
+            .copied()
+            .zip(self.layers.iter())
     }
 
     /// The AU of O.
@@ -85,8 +106,30 @@ impl Prepared {
         self.d
     }
 
-    /// The planning instance: one node per AU (id = AU id), one move per neighbour pair and direction.
+    /// The planning instance. At one altitude and one speed without a battery or zones: one node
+    /// per AU (id = AU id), one move per neighbour pair and direction. Otherwise the layered graph
+    /// of a 3-D flight ([`crate::layered`]).
     pub fn instance(&self) -> Instance {
+        if self.scenario.flight().is_3d() {
+            return crate::layered::instance(self);
+        }
+        let mut instance = self.flat_instance();
+        instance.gap = self.gap();
+        instance
+    }
+
+    /// The gap limit of the scenario, as the planner takes it.
+    pub(crate) fn gap(&self) -> Option<trackplan_planner::instance::InstanceGap> {
+        self.scenario.flight().gap.map(|(loss_threshold, max_s)| {
+            trackplan_planner::instance::InstanceGap {
+                loss_threshold,
+                max_s,
+            }
+        })
+    }
+
+    /// The paper's instance: one layer, one speed.
+    fn flat_instance(&self) -> Instance {
         let uav = self.scenario.uav();
         let move_length_m = self.grid.layout().move_length_m();
         let cost_s = move_length_m / uav.speed_m_per_s;
@@ -96,7 +139,7 @@ impl Prepared {
             move_length_m / 2.0,
             uav.speed_m_per_s,
         );
-        let cells = self.coverage.cells();
+        let cells = self.coverage().cells();
         let nodes = cells
             .iter()
             .map(|c| InstanceNode {
@@ -149,6 +192,33 @@ pub struct PathPoint {
     pub x_m: f64,
     /// Centre, metres north.
     pub y_m: f64,
+    /// The flight at this point (3-D flights only).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub flight: Option<PointFlight>,
+}
+
+/// Where the drone is at a point of a 3-D flight.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PointFlight {
+    /// Altitude above ground, m (0 on the ground at O and D).
+    pub z_m: f64,
+    /// Speed of the move that reaches this point, m/s (a vertical move: its climb or descent
+    /// rate; 0 at O).
+    pub speed_m_per_s: f64,
+    /// Time since take-off, s.
+    pub t_s: f64,
+}
+
+/// The figures of a 3-D flight, beside the path's.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FlightFigures {
+    /// Propulsion and radio energy of the flight, J.
+    pub energy_j: f64,
+    /// Battery left at D, Wh (with a battery).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub battery_left_wh: Option<f64>,
+    /// Longest run of consecutive time in outage moves, s.
+    pub longest_gap_s: f64,
 }
 
 /// A path as reported: its AUs and its figures.
@@ -164,6 +234,18 @@ pub struct PathReport {
     pub delay_s: f64,
     /// Expected ratio of delivered position messages.
     pub delivery_ratio: f64,
+    /// Energy, battery and longest gap (3-D flights and flights with a gap limit).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub flight: Option<FlightFigures>,
+    /// The time of each move, s.
+    #[serde(skip)]
+    pub move_times_s: Vec<f64>,
+    /// Energy of the path's moves, J (0 where the instance has none).
+    #[serde(skip)]
+    pub energy_j: f64,
+    /// Longest run of consecutive time in outage moves (loss at least the outage threshold), s.
+    #[serde(skip)]
+    pub longest_gap_s: f64,
 }
 
 /// What the planner proved.
@@ -301,7 +383,8 @@ pub enum PlanningError {
 /// Plans on an instance: the shortest path and the exact constrained search.
 pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError> {
     let (graph, _, _) = instance.graph()?;
-    let problem = instance.problem(&graph)?;
+    // Among least-time paths, the one that delivers most (proven).
+    let problem = instance.problem(&graph)?.with_ties(Ties::MostDelivered);
     let solution = solve(&problem, budget);
     let (status, reason) = match solution.status {
         Status::Optimal => (PlanStatus::Optimal, None),
@@ -324,6 +407,36 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError>
     })
 }
 
+/// Plans `instance` (made by `prepared`, perhaps with another delta) and, for a 3-D flight or a
+/// flight with a gap limit, adds the flight's figures: altitude, speed and time at every point,
+/// energy, battery left, longest gap.
+pub fn plan_prepared(
+    prepared: &Prepared,
+    instance: &Instance,
+    budget: &Budget,
+) -> Result<Plan, PlanningError> {
+    let mut plan = plan(instance, budget)?;
+    let fl = prepared.scenario().flight();
+    if fl.is_3d() || fl.gap.is_some() {
+        let battery_wh = fl.battery_wh;
+        let three_d = fl.is_3d();
+        for report in [plan.planned.as_mut(), plan.shortest.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            if three_d {
+                crate::layered::decorate(prepared, report);
+            }
+            report.flight = Some(FlightFigures {
+                energy_j: report.energy_j,
+                battery_left_wh: battery_wh.map(|wh| wh - report.energy_j / 3600.0),
+                longest_gap_s: report.longest_gap_s,
+            });
+        }
+    }
+    Ok(plan)
+}
+
 /// A solver path in report form: node ids to AU points, length from the centres' coordinates.
 pub fn path_report(instance: &Instance, path: &Path) -> PathReport {
     let points: Vec<PathPoint> = path
@@ -337,6 +450,7 @@ pub fn path_report(instance: &Instance, path: &Path) -> PathReport {
                 r: n.r,
                 x_m: n.x_m,
                 y_m: n.y_m,
+                flight: None,
             }
         })
         .collect();
@@ -350,6 +464,14 @@ pub fn path_report(instance: &Instance, path: &Path) -> PathReport {
         length_m,
         delay_s: path.cost_s,
         delivery_ratio: path.delivery_ratio(),
+        flight: None,
+        move_times_s: path
+            .moves
+            .iter()
+            .map(|m| instance.moves[m.index()].cost_s)
+            .collect(),
+        energy_j: path.energy_j,
+        longest_gap_s: path.longest_gap_s,
     }
 }
 

@@ -13,6 +13,7 @@
 //! position message a second, the 802.11n MCS0-7 table, the `crossover` propagation rule.
 
 mod cellular;
+mod flight;
 mod preset;
 mod raw;
 mod strict;
@@ -23,6 +24,7 @@ use trackplan_hex::PointM;
 use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, PropagationRule};
 
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
+pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
 pub use preset::{Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
@@ -203,6 +205,7 @@ pub struct Scenario {
     pub(crate) station_source: StationSource,
     pub(crate) mission: Mission,
     pub(crate) geo: Option<GeoOrigin>,
+    pub(crate) flight: Flight,
 }
 
 impl Scenario {
@@ -227,6 +230,18 @@ impl Scenario {
     /// against the cellular model's validity range).
     pub fn with_altitude(mut self, altitude_m: f64) -> Result<Scenario, ScenarioError> {
         self.uav.altitude_m = validate::check_altitude("--altitude", altitude_m)?;
+        if altitude_m > self.flight.max_altitude_m {
+            return Err(field_error(
+                "--altitude",
+                format!(
+                    "{altitude_m} m is above airspace.max_altitude_m = {} m",
+                    self.flight.max_altitude_m
+                ),
+            ));
+        }
+        if self.flight.altitudes_m.len() == 1 {
+            self.flight.altitudes_m = vec![altitude_m];
+        }
         if let Some(c) = &self.radio.cellular {
             let h_bs = c.channel.scenario.nominal_station_height_m();
             cellular::check_height(c, "--altitude", h_bs, altitude_m)?;
@@ -283,6 +298,11 @@ impl Scenario {
     /// The geographic origin, if any.
     pub fn geo(&self) -> Option<GeoOrigin> {
         self.geo
+    }
+
+    /// The flight: altitude layers, speeds, energy, airspace and the gap limit.
+    pub fn flight(&self) -> &Flight {
+        &self.flight
     }
 }
 

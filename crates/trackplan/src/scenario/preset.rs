@@ -105,6 +105,7 @@ impl RawScenario {
             },
             mission: RawMission::default(),
             geo: None,
+            airspace: Default::default(),
         };
         match preset {
             Preset::Paper => {}

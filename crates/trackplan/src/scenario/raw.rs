@@ -7,6 +7,10 @@ use serde::{Deserialize, Serialize};
 use trackplan_radio::{Decoder, LinkDirection, LinkParams, Mcs, RangePolicy};
 
 use super::cellular::{PropagationModel, RawSectors};
+use super::flight::{
+    RawAirspace, DEFAULT_BATTERY_RESERVE, DEFAULT_CLIMB_RATE_M_PER_S, DEFAULT_DESCENT_RATE_M_PER_S,
+    DEFAULT_GAP_LOSS_THRESHOLD,
+};
 
 use super::preset::DEFAULT_SEED;
 use super::strict;
@@ -41,6 +45,13 @@ pub struct RawScenario {
     /// and for mission files.
     #[serde(default, deserialize_with = "strict::opt_table")]
     pub geo: Option<RawGeo>,
+    /// The maximum altitude and the no-fly zones.
+    #[serde(
+        default,
+        deserialize_with = "strict::table",
+        skip_serializing_if = "is_default"
+    )]
+    pub airspace: RawAirspace,
 }
 
 fn default_name() -> String {
@@ -87,6 +98,33 @@ pub struct RawUav {
     pub message_period_s: f64,
     /// Message (MPDU) size, bytes (default 200).
     pub message_bytes: u64,
+    /// Altitude layers above ground, ascending, m (replaces `altitude_m`; several: 3-D flight).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub altitudes_m: Option<Vec<f64>>,
+    /// Speeds of horizontal moves, ascending, m/s (replaces `speed_m_per_s`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speeds_m_per_s: Option<Vec<f64>>,
+    /// Climb rate of vertical moves, m/s (default 3).
+    #[serde(skip_serializing_if = "is_default_climb")]
+    pub climb_rate_m_per_s: f64,
+    /// Descent rate of vertical moves, m/s (default 2).
+    #[serde(skip_serializing_if = "is_default_descent")]
+    pub descent_rate_m_per_s: f64,
+    /// Mass of the drone without payload, kg (default 2.04: the paper's 20 N).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Payload, kg (default 0).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub payload_kg: f64,
+    /// Maximum take-off mass, kg (optional; a payload above it is refused).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_takeoff_mass_kg: Option<f64>,
+    /// Battery capacity, Wh (optional: an energy budget).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub battery_wh: Option<f64>,
+    /// Share of the battery kept in reserve (default 0.2).
+    #[serde(skip_serializing_if = "is_default_reserve")]
+    pub battery_reserve: f64,
 }
 impl Default for RawUav {
     fn default() -> Self {
@@ -97,6 +135,15 @@ impl Default for RawUav {
             speed_m_per_s: 10.0,
             message_period_s: 1.0,
             message_bytes: 200,
+            altitudes_m: None,
+            speeds_m_per_s: None,
+            climb_rate_m_per_s: DEFAULT_CLIMB_RATE_M_PER_S,
+            descent_rate_m_per_s: DEFAULT_DESCENT_RATE_M_PER_S,
+            mass_kg: None,
+            payload_kg: 0.0,
+            max_takeoff_mass_kg: None,
+            battery_wh: None,
+            battery_reserve: DEFAULT_BATTERY_RESERVE,
         }
     }
 }
@@ -240,6 +287,13 @@ pub struct RawMission {
     pub destination_latlon: Option<[f64; 2]>,
     /// Required expected ratio of delivered position messages, in (0, 1] (default 0.5).
     pub delta: f64,
+    /// Longest time the drone may fly in outage (moves losing at least `gap_loss_threshold` of
+    /// their messages), s (optional).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_gap_s: Option<f64>,
+    /// The loss at which a move counts as an outage for `max_gap_s` (default 0.5).
+    #[serde(skip_serializing_if = "is_default_gap_threshold")]
+    pub gap_loss_threshold: f64,
 }
 impl Default for RawMission {
     fn default() -> Self {
@@ -249,6 +303,8 @@ impl Default for RawMission {
             origin_latlon: None,
             destination_latlon: None,
             delta: 0.5,
+            max_gap_s: None,
+            gap_loss_threshold: DEFAULT_GAP_LOSS_THRESHOLD,
         }
     }
 }
@@ -291,4 +347,19 @@ fn is_default_uav_noise_figure(v: &f64) -> bool {
 }
 fn is_default_load(v: &f64) -> bool {
     *v == DEFAULT_LOAD
+}
+fn is_default_climb(v: &f64) -> bool {
+    *v == DEFAULT_CLIMB_RATE_M_PER_S
+}
+fn is_default_descent(v: &f64) -> bool {
+    *v == DEFAULT_DESCENT_RATE_M_PER_S
+}
+fn is_default_reserve(v: &f64) -> bool {
+    *v == DEFAULT_BATTERY_RESERVE
+}
+fn is_default_gap_threshold(v: &f64) -> bool {
+    *v == DEFAULT_GAP_LOSS_THRESHOLD
+}
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }

@@ -13,11 +13,13 @@ use trackplan_radio::{validate_amc_table_for_decoder, Db, Dbm, LinkParams};
 use super::cellular::{
     check_height, validate_cellular, validate_sectors, PropagationModel, RawCellular,
 };
+use super::flight::{polygon, validate_flight, RawAirspace, RawFlight};
 use super::raw::{RawArea, RawGeo, RawMission, RawRadio, RawStation, RawStations, RawUav};
 use super::{
     field_error, Area, GeoOrigin, Mission, Radio, RawScenario, Scenario, ScenarioError, Station,
     StationSource, Uav,
 };
+use crate::airspace::NoFlyZone;
 
 /// Largest side of the area, m (1000 km).
 const MAX_SIDE_M: f64 = 1.0e6;
@@ -94,6 +96,39 @@ impl RawScenario {
             }
         }
         let mission = validate_mission(&self.mission, &frame)?;
+        let zones = validate_zones(&self.airspace, &frame, &mission)?;
+        let flight = validate_flight(
+            &RawFlight {
+                altitude_m: uav.altitude_m,
+                speed_m_per_s: uav.speed_m_per_s,
+                altitudes_m: self.uav.altitudes_m.as_deref(),
+                speeds_m_per_s: self.uav.speeds_m_per_s.as_deref(),
+                climb_rate_m_per_s: self.uav.climb_rate_m_per_s,
+                descent_rate_m_per_s: self.uav.descent_rate_m_per_s,
+                mass_kg: self.uav.mass_kg,
+                payload_kg: self.uav.payload_kg,
+                max_takeoff_mass_kg: self.uav.max_takeoff_mass_kg,
+                battery_wh: self.uav.battery_wh,
+                battery_reserve: self.uav.battery_reserve,
+                max_gap_s: self.mission.max_gap_s,
+                gap_loss_threshold: self.mission.gap_loss_threshold,
+            },
+            &self.airspace,
+            zones,
+        )?;
+        // The lowest layer is the drone's altitude for everything that has one altitude.
+        let mut uav = uav;
+        uav.altitude_m = flight.altitudes_m[0];
+        if let Some(c) = &radio.cellular {
+            for (k, &z) in flight.altitudes_m.iter().enumerate() {
+                check_height(
+                    c,
+                    &format!("uav.altitudes_m[{k}]"),
+                    c.channel.scenario.nominal_station_height_m(),
+                    z,
+                )?;
+            }
+        }
         Ok(Scenario {
             name: self.name,
             seed: self.seed,
@@ -105,8 +140,64 @@ impl RawScenario {
             station_source,
             mission,
             geo,
+            flight,
         })
     }
+}
+
+/// The no-fly zones, each a validated polygon; O or D inside a zone (at any altitude the drone
+/// passes on its way up or down) is refused with the zone's name.
+fn validate_zones(
+    airspace: &RawAirspace,
+    frame: &Frame,
+    mission: &Mission,
+) -> Result<Vec<NoFlyZone>, ScenarioError> {
+    airspace
+        .no_fly
+        .iter()
+        .enumerate()
+        .map(|(k, z)| {
+            let field = format!("airspace.no_fly[{k}]");
+            let name = z.name.clone().unwrap_or_else(|| format!("zone {k}"));
+            check_name(&format!("{field}.name"), &name)?;
+            let points = match (&z.polygon_m, &z.polygon_latlon) {
+                (Some(p), None) => polygon(&format!("{field}.polygon_m"), p, |f, x, y| {
+                    Ok(PointM::new(finite(f, x)?, finite(f, y)?))
+                })?,
+                (None, Some(p)) => {
+                    polygon(&format!("{field}.polygon_latlon"), p, |f, lat, lon| {
+                        frame.to_local(f, (f, f), lat, lon)
+                    })?
+                }
+                _ => {
+                    return Err(field_error(
+                        field,
+                        "give either polygon_m or polygon_latlon",
+                    ))
+                }
+            };
+            let zone = NoFlyZone::new(
+                name.clone(),
+                &points,
+                z.floor_m.unwrap_or(0.0),
+                z.ceiling_m.unwrap_or(f64::INFINITY),
+            )
+            .map_err(|e| field_error(&field, format!("{name}: {e}")))?;
+            for (what, p) in [("O", mission.origin_m), ("D", mission.destination_m)] {
+                // The drone takes off and lands vertically: any zone above O or D is in the way.
+                if zone.contains_ground(p) {
+                    return Err(field_error(
+                        &field,
+                        format!(
+                            "{what} ({}, {}) lies inside the no-fly zone {name}",
+                            p.x_m, p.y_m
+                        ),
+                    ));
+                }
+            }
+            Ok(zone)
+        })
+        .collect()
 }
 
 fn validate_area(raw: &RawArea) -> Result<Area, ScenarioError> {

@@ -38,6 +38,7 @@ pub fn to_toml(s: &Scenario) -> String {
     line(&format!("message_period_s = {}", f(s.uav.message_period_s)));
     line("# Message (MPDU) size D.");
     line(&format!("message_bytes = {}", s.uav.message_bytes));
+    write_flight(&mut line, s);
     line("");
     line("[radio]");
     line(&format!("frequency_hz = {}", f(s.radio.frequency_hz)));
@@ -130,7 +131,13 @@ pub fn to_toml(s: &Scenario) -> String {
     ));
     line("# Required expected ratio of delivered position messages, in (0, 1].");
     line(&format!("delta = {}", f(s.mission.delta)));
+    if let Some((threshold, max_s)) = s.flight.gap {
+        line("# Longest time the drone may fly in outage (moves losing at least gap_loss_threshold).");
+        line(&format!("max_gap_s = {}", f(max_s)));
+        line(&format!("gap_loss_threshold = {}", f(threshold)));
+    }
     line("");
+    write_airspace(&mut line, s);
     line("[stations]");
     line("# Defaults for every station below. Each station entry has x_m and y_m (or, with");
     line("# [geo], lat_deg and lon_deg) and may set height_m, antenna_gain_dbi, power_dbm (the transmit");
@@ -186,6 +193,71 @@ pub fn to_toml(s: &Scenario) -> String {
         }
     }
     out
+}
+
+/// The flight fields of `[uav]` that differ from the paper's single layer and speed.
+fn write_flight(line: &mut impl FnMut(&str), s: &Scenario) {
+    let fl = &s.flight;
+    if fl.altitudes_m.len() > 1 {
+        line("# Altitude layers above ground (replace altitude_m): the planner picks the layer.");
+        line(&format!("altitudes_m = {}", f_list(&fl.altitudes_m)));
+    }
+    if fl.speeds_m_per_s.len() > 1 {
+        line("# Speeds of horizontal moves (replace speed_m_per_s): the planner picks the speed.");
+        line(&format!("speeds_m_per_s = {}", f_list(&fl.speeds_m_per_s)));
+    }
+    if !fl.is_3d() {
+        return;
+    }
+    line("# Vertical moves: take-off at O, landing at D, layer changes.");
+    line(&format!(
+        "climb_rate_m_per_s = {}",
+        f(fl.climb_rate_m_per_s)
+    ));
+    line(&format!(
+        "descent_rate_m_per_s = {}",
+        f(fl.descent_rate_m_per_s)
+    ));
+    line("# Rotary-wing propulsion (Zeng, Xu and Zhang 2019): the weight is (mass + payload) g.");
+    line(&format!("mass_kg = {}", f(fl.mass_kg)));
+    line(&format!("payload_kg = {}", f(fl.payload_kg)));
+    if let Some(m) = fl.max_takeoff_mass_kg {
+        line(&format!("max_takeoff_mass_kg = {}", f(m)));
+    }
+    if let Some(wh) = fl.battery_wh {
+        line("# The battery and the share kept in reserve: the energy budget of the plan.");
+        line(&format!("battery_wh = {}", f(wh)));
+        line(&format!("battery_reserve = {}", f(fl.battery_reserve)));
+    }
+}
+
+/// `[airspace]` when it differs from the default (120 m, no zone).
+fn write_airspace(line: &mut impl FnMut(&str), s: &Scenario) {
+    let fl = &s.flight;
+    if fl.zones.is_empty() && fl.max_altitude_m == super::flight::DEFAULT_MAX_ALTITUDE_M {
+        return;
+    }
+    line("# Restricted airspace: the highest layer allowed and the no-fly zones (metres).");
+    line("[airspace]");
+    line(&format!("max_altitude_m = {}", f(fl.max_altitude_m)));
+    for z in &fl.zones {
+        line("");
+        line("[[airspace.no_fly]]");
+        line(&format!("name = {}", toml_str(z.name())));
+        let pts: Vec<String> = z
+            .polygon()
+            .iter()
+            .map(|p| format!("[{}, {}]", f(p.x_m), f(p.y_m)))
+            .collect();
+        line(&format!("polygon_m = [{}]", pts.join(", ")));
+        if z.floor_m() > 0.0 {
+            line(&format!("floor_m = {}", f(z.floor_m())));
+        }
+        if z.ceiling_m().is_finite() {
+            line(&format!("ceiling_m = {}", f(z.ceiling_m())));
+        }
+    }
+    line("");
 }
 
 /// The 802.11n-style AMC table of the paper's models.
