@@ -382,6 +382,8 @@ pub enum PlanningError {
 
 /// Plans on an instance: the shortest path and the exact constrained search.
 pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError> {
+    let reduced = without_dominated_moves(instance);
+    let instance = reduced.as_ref().unwrap_or(instance);
     let (graph, _, _) = instance.graph()?;
     // Among least-time paths, the one that delivers most (proven).
     let problem = instance.problem(&graph)?.with_ties(Ties::MostDelivered);
@@ -405,6 +407,60 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError>
         },
         seed: instance.seed,
     })
+}
+
+/// The instance without the parallel moves that no optimal path takes, or `None` when every move
+/// may be taken.
+///
+/// A move `e` between two nodes is dominated by a parallel move `f` (another speed) when `f` takes no
+/// longer, spends no more energy, has no higher loss, and adds at least as much to the delivery
+/// constraint, `n_f (1 - P_f - delta) >= n_e (1 - P_e - delta)`, and is strictly better in one of
+/// them (or equal and listed first). Swapping `e` for `f` in any path keeps it feasible (the gap
+/// run only shortens) and no slower, and among least-time paths delivers no less, so dropping
+/// `e` changes no answer. For a move that loses more than `1 - delta`, the fastest speed usually
+/// dominates the slower ones.
+fn without_dominated_moves(instance: &Instance) -> Option<Instance> {
+    use std::collections::HashMap;
+    let mut groups: HashMap<(u64, u64), Vec<usize>> = HashMap::new();
+    for (k, m) in instance.moves.iter().enumerate() {
+        groups.entry((m.from, m.to)).or_default().push(k);
+    }
+    if groups.len() == instance.moves.len() {
+        return None;
+    }
+    let delta = instance.delta;
+    let key = |k: usize| {
+        let m = &instance.moves[k];
+        let n = m.messages.unwrap_or(1.0);
+        (m.cost_s, m.energy_j.unwrap_or(0.0), m.p_ij, n * (1.0 - m.p_ij - delta))
+    };
+    let dominates = |f: usize, e: usize| {
+        let (tf, ef, pf, wf) = key(f);
+        let (te, ee, pe, we) = key(e);
+        let no_worse = tf <= te && ef <= ee && pf <= pe && wf >= we;
+        let better = tf < te || ef < ee || pf < pe || wf > we;
+        no_worse && (better || f < e)
+    };
+    let mut keep = vec![true; instance.moves.len()];
+    for ks in groups.values().filter(|ks| ks.len() > 1) {
+        for &e in ks {
+            if ks.iter().any(|&f| f != e && keep[f] && dominates(f, e)) {
+                keep[e] = false;
+            }
+        }
+    }
+    if keep.iter().all(|&k| k) {
+        return None;
+    }
+    let mut reduced = instance.clone();
+    reduced.moves = instance
+        .moves
+        .iter()
+        .zip(&keep)
+        .filter(|(_, &k)| k)
+        .map(|(m, _)| m.clone())
+        .collect();
+    Some(reduced)
 }
 
 /// Plans `instance` (made by `prepared`, perhaps with another delta) and, for a 3-D flight or a
