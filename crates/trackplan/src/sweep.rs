@@ -242,6 +242,584 @@ impl RunRow {
     }
 }
 
+/// Why a row read back from a journal, a `runs.csv` or a shard cannot belong to the sweep.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RowError {
+    /// A field of the row is outside the sweep's grid.
+    #[error("{field} {value} is not in the sweep (allowed: {allowed})")]
+    NotInGrid {
+        /// `bs`, `run` or `delta`.
+        field: &'static str,
+        /// The row's value.
+        value: String,
+        /// The sweep's values.
+        allowed: String,
+    },
+    /// The row's layout belongs to another shard.
+    #[error("bs {bs} run {run} belongs to shard {owner}/{count}, not to shard {index}/{count}")]
+    OtherShard {
+        /// Station count.
+        bs: usize,
+        /// Run index.
+        run: usize,
+        /// The shard that owns the layout.
+        owner: usize,
+        /// The shard being read.
+        index: usize,
+        /// Shards in the sweep.
+        count: usize,
+    },
+    /// The row's seed is not the seed of its layout ([`layout_seed`]).
+    #[error("seed {found} is not the seed {expected} of layout bs {bs} run {run}")]
+    WrongSeed {
+        /// Station count.
+        bs: usize,
+        /// Run index.
+        run: usize,
+        /// The row's seed.
+        found: u64,
+        /// The layout's seed.
+        expected: u64,
+    },
+    /// The row contradicts itself (the message names the fields).
+    #[error("{0}")]
+    Inconsistent(String),
+}
+
+/// Absolute tolerance on lengths and delays read back at the 3 decimals of `runs.csv` (half a unit
+/// of the last digit, doubled), m or s.
+const READ_BACK_TOL: f64 = 1e-3;
+
+/// Tolerance on a delivery ratio read back at the 6 decimals of `runs.csv`.
+const RATIO_TOL: f64 = 1e-6;
+
+/// What every row of one sweep (or one shard of it) must satisfy: its layout, delta and seed come
+/// from the sweep's grid, and its figures agree with each other and with the grid's move length.
+#[derive(Clone, Debug)]
+pub struct RowCheck {
+    spec: SweepSpec,
+    shard: Option<[usize; 2]>,
+    move_length_m: f64,
+    speed_m_per_s: f64,
+}
+
+impl RowCheck {
+    /// The check of the rows of `spec` (of shard `[index, count]` of it, if given), whose moves are
+    /// `move_length_m` long (`sqrt(3) a`) and flown at `speed_m_per_s`.
+    pub fn new(
+        spec: &SweepSpec,
+        shard: Option<[usize; 2]>,
+        move_length_m: f64,
+        speed_m_per_s: f64,
+    ) -> RowCheck {
+        RowCheck {
+            spec: spec.clone(),
+            shard,
+            move_length_m,
+            speed_m_per_s,
+        }
+    }
+
+    /// The check of a sweep over `base` (its AU radius and speed; its stations are ignored).
+    pub fn for_base(
+        spec: &SweepSpec,
+        shard: Option<[usize; 2]>,
+        base: &RawScenario,
+    ) -> Result<RowCheck, ScenarioError> {
+        let scenario = probe(base).validate()?;
+        let layout = trackplan_hex::HexLayout::new(scenario.area().au_radius_m);
+        Ok(RowCheck::new(
+            spec,
+            shard,
+            layout.move_length_m(),
+            scenario.uav().speed_m_per_s,
+        ))
+    }
+
+    /// The layouts this check admits (the shard's, or all).
+    pub fn layouts(&self) -> Vec<LayoutKey> {
+        match self.shard {
+            Some([i, n]) => self.spec.shard(i, n),
+            None => self.spec.layouts(),
+        }
+    }
+
+    /// Instances this check admits: layouts x deltas.
+    pub fn instances(&self) -> usize {
+        self.layouts().len() * self.spec.deltas.len()
+    }
+
+    /// Checks one row: grid, shard, seed, then consistency:
+    /// - `optimal` has a path (hops, length, delay, ratio), `infeasible` none, `budget` all or none;
+    /// - a path has `length = hops sqrt(3) a` and `delay = length / S` (within the 3 decimals of the
+    ///   file), a delivery ratio in `[delta, 1]` (within 1e-6), and is no shorter than the shortest
+    ///   path, itself a whole number of moves;
+    /// - the lower bound is at most the hops, and equal to them when optimal;
+    /// - every number is finite and non-negative.
+    pub fn check(&self, row: &RunRow) -> Result<(), RowError> {
+        let spec = &self.spec;
+        let Some(pos) = spec.station_counts.iter().position(|&b| b == row.bs) else {
+            return Err(RowError::NotInGrid {
+                field: "bs",
+                value: row.bs.to_string(),
+                allowed: join(&spec.station_counts),
+            });
+        };
+        if row.run >= spec.runs {
+            return Err(RowError::NotInGrid {
+                field: "run",
+                value: row.run.to_string(),
+                allowed: format!("0 to {}", spec.runs - 1),
+            });
+        }
+        if !spec
+            .deltas
+            .iter()
+            .any(|&d| delta_key(d) == delta_key(row.delta))
+        {
+            return Err(RowError::NotInGrid {
+                field: "delta",
+                value: row.delta.to_string(),
+                allowed: join(&spec.deltas),
+            });
+        }
+        if let Some([index, count]) = self.shard {
+            let owner = (pos * spec.runs + row.run) % count;
+            if owner != index {
+                return Err(RowError::OtherShard {
+                    bs: row.bs,
+                    run: row.run,
+                    owner,
+                    index,
+                    count,
+                });
+            }
+        }
+        let key = LayoutKey {
+            bs: row.bs,
+            run: row.run,
+        };
+        let expected = layout_seed(spec.seed, key);
+        if row.seed != expected {
+            return Err(RowError::WrongSeed {
+                bs: row.bs,
+                run: row.run,
+                found: row.seed,
+                expected,
+            });
+        }
+        self.consistent(row).map_err(RowError::Inconsistent)
+    }
+
+    fn consistent(&self, row: &RunRow) -> Result<(), String> {
+        for (name, v) in [
+            ("length_m", row.length_m),
+            ("delay_s", row.delay_s),
+            ("delivery_ratio", row.delivery_ratio),
+            ("shortest_length_m", row.shortest_length_m),
+            ("solve_ms", row.solve_ms),
+        ] {
+            if let Some(v) = v {
+                if !v.is_finite() || v < 0.0 {
+                    return Err(format!("{name} {v} is not a finite number >= 0"));
+                }
+            }
+        }
+        let path = [
+            row.hops.is_some(),
+            row.length_m.is_some(),
+            row.delay_s.is_some(),
+            row.delivery_ratio.is_some(),
+        ];
+        let has_path = path.iter().all(|&p| p);
+        if !has_path && path.iter().any(|&p| p) {
+            return Err(
+                "hops, length_m, delay_s and delivery_ratio must be all given or all empty".into(),
+            );
+        }
+        match (row.status.as_str(), has_path) {
+            ("optimal", false) => return Err("status optimal without a path".into()),
+            ("infeasible", true) => return Err("status infeasible with a path".into()),
+            _ => {}
+        }
+        let tol = |x: f64| READ_BACK_TOL + 1e-12 * x.abs();
+        if let (Some(hops), Some(length), Some(delay), Some(ratio)) =
+            (row.hops, row.length_m, row.delay_s, row.delivery_ratio)
+        {
+            if hops == 0 {
+                return Err("a path of 0 hops".into());
+            }
+            let expected = hops as f64 * self.move_length_m;
+            if (length - expected).abs() > tol(expected) {
+                return Err(format!(
+                    "length_m {length} is not hops {hops} x the move length {:.6} m (= {expected:.3})",
+                    self.move_length_m
+                ));
+            }
+            let expected_s = expected / self.speed_m_per_s;
+            if (delay - expected_s).abs() > tol(expected_s) {
+                return Err(format!(
+                    "delay_s {delay} is not length_m / speed (= {expected_s:.3})"
+                ));
+            }
+            if ratio > 1.0 + RATIO_TOL || ratio < row.delta - RATIO_TOL {
+                return Err(format!(
+                    "delivery_ratio {ratio} is not in [delta {}, 1]",
+                    row.delta
+                ));
+            }
+            if let Some(shortest) = row.shortest_length_m {
+                if length < shortest - tol(shortest) {
+                    return Err(format!(
+                        "length_m {length} is below the shortest length {shortest}"
+                    ));
+                }
+            }
+            match row.lower_bound_hops {
+                Some(lb) if lb > hops => {
+                    return Err(format!("lower_bound_hops {lb} exceeds hops {hops}"))
+                }
+                Some(lb) if row.status == "optimal" && lb != hops => {
+                    return Err(format!(
+                        "status optimal with lower_bound_hops {lb} below hops {hops}"
+                    ))
+                }
+                None if row.status == "optimal" => {
+                    return Err("status optimal without lower_bound_hops".into())
+                }
+                _ => {}
+            }
+        }
+        if let Some(shortest) = row.shortest_length_m {
+            let moves = (shortest / self.move_length_m).round();
+            if (shortest - moves * self.move_length_m).abs() > tol(shortest) {
+                return Err(format!(
+                    "shortest_length_m {shortest} is not a whole number of moves of {:.6} m",
+                    self.move_length_m
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The key of a delta: nanounits, so that deltas read back from text compare exactly.
+fn delta_key(d: f64) -> u64 {
+    (d * 1e9).round() as u64
+}
+
+fn join<T: std::fmt::Display>(values: &[T]) -> String {
+    values
+        .iter()
+        .map(|v| v.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The base scenario with a placeholder layout of one station, to validate everything else.
+fn probe(base: &RawScenario) -> RawScenario {
+    let mut probe = base.clone();
+    probe.stations.list.clear();
+    probe.stations.random = Some(RawRandomLayout {
+        count: 1,
+        seed: Some(0),
+    });
+    probe
+}
+
+/// FNV-1a (64-bit) of `text`: the fingerprint that ties a journal to its sweep's settings. It
+/// identifies, it does not authenticate.
+pub fn fingerprint(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The first line of a journal, before its fingerprint.
+pub const JOURNAL_MAGIC: &str = "# trackplan sweep journal, settings ";
+
+/// The head of a journal: a line with the fingerprint of the sweep's settings, then [`RUNS_HEADER`].
+pub fn journal_header(fingerprint: u64) -> String {
+    format!("{JOURNAL_MAGIC}{fingerprint:016x}\n{RUNS_HEADER}\n")
+}
+
+/// Why a journal or a `runs.csv` cannot be resumed or merged. Line numbers count from 1.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum JournalError {
+    /// Bytes that are not UTF-8 text.
+    #[error("not text (invalid UTF-8 at byte {0})")]
+    NotText(usize),
+    /// A first line that is not a journal's.
+    #[error(
+        "line 1 is not `{JOURNAL_MAGIC}<fingerprint>`; not a journal of this version of trackplan"
+    )]
+    NoHeader,
+    /// A journal of other settings.
+    #[error("a journal of another sweep (settings {found}, this sweep's are {expected:016x})")]
+    Foreign {
+        /// The fingerprint in the file.
+        found: String,
+        /// This sweep's.
+        expected: u64,
+    },
+    /// A line that is not [`RUNS_HEADER`] where it must be.
+    #[error("line {0}: expected the header `{RUNS_HEADER}`")]
+    NoColumns(usize),
+    /// A line that is not a row.
+    #[error("line {line}: {why}")]
+    BadLine {
+        /// Line number.
+        line: usize,
+        /// What is wrong.
+        why: String,
+    },
+    /// A row that cannot belong to the sweep.
+    #[error("line {line}: {error}")]
+    BadRow {
+        /// Line number.
+        line: usize,
+        /// What is wrong.
+        error: RowError,
+    },
+    /// Two rows of one instance.
+    #[error("line {line}: bs {bs} run {run} delta {delta} appears twice{}", if *.differ { " with different results" } else { "" })]
+    Duplicate {
+        /// Line number of the second one.
+        line: usize,
+        /// Station count.
+        bs: usize,
+        /// Run index.
+        run: usize,
+        /// Delta.
+        delta: f64,
+        /// Whether the two rows differ.
+        differ: bool,
+    },
+    /// A file that does not end with a newline where a complete file is expected.
+    #[error("the last line has no newline (the file was cut)")]
+    Truncated,
+}
+
+/// The rows of a journal that can be resumed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JournalRows {
+    /// Rows in file order, each checked.
+    pub rows: Vec<RunRow>,
+    /// Bytes of the file to keep: the complete, checked lines. 0 when even the head is missing or
+    /// cut (the journal is then written anew).
+    pub keep_len: usize,
+}
+
+fn text_of(bytes: &[u8]) -> Result<&str, JournalError> {
+    std::str::from_utf8(bytes).map_err(|e| JournalError::NotText(e.valid_up_to()))
+}
+
+/// Parses and checks the rows of `lines` (numbered from `first_line`): each a row of `check`,
+/// none repeated. An identical repetition is dropped when `allow_same` (a journal appended to
+/// after a crash); any other is an error.
+fn parse_rows<'a>(
+    lines: impl Iterator<Item = &'a str>,
+    first_line: usize,
+    check: &RowCheck,
+    allow_same: bool,
+) -> Result<Vec<RunRow>, JournalError> {
+    let mut seen: std::collections::HashMap<(usize, usize, u64), String> = Default::default();
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let line_no = first_line + k;
+        let row =
+            RunRow::parse(line).map_err(|why| JournalError::BadLine { line: line_no, why })?;
+        check.check(&row).map_err(|error| JournalError::BadRow {
+            line: line_no,
+            error,
+        })?;
+        let text = row.to_csv();
+        if let Some(old) = seen.get(&row.key()) {
+            let differ = *old != text;
+            if differ || !allow_same {
+                return Err(JournalError::Duplicate {
+                    line: line_no,
+                    bs: row.bs,
+                    run: row.run,
+                    delta: row.delta,
+                    differ,
+                });
+            }
+            continue;
+        }
+        seen.insert(row.key(), text);
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Parses a journal written by a sweep whose settings have fingerprint `fingerprint`: the head
+/// ([`journal_header`]), then rows, each checked by `check`. A last line without its newline was
+/// being written when the sweep stopped and is dropped; so is a head cut short.
+pub fn parse_journal(
+    bytes: &[u8],
+    fingerprint: u64,
+    check: &RowCheck,
+) -> Result<JournalRows, JournalError> {
+    let text = text_of(bytes)?;
+    let complete = text.rfind('\n').map(|k| k + 1).unwrap_or(0);
+    let head = journal_header(fingerprint);
+    if complete < head.len() {
+        // Nothing but (part of) the head: the journal had just been created.
+        let written = &text[..];
+        if head.starts_with(written) {
+            return Ok(JournalRows {
+                rows: Vec::new(),
+                keep_len: 0,
+            });
+        }
+    }
+    let mut lines = text[..complete].lines();
+    let first = lines.next().unwrap_or(text);
+    let Some(found) = first.strip_prefix(JOURNAL_MAGIC) else {
+        return Err(JournalError::NoHeader);
+    };
+    if found != format!("{fingerprint:016x}") {
+        return Err(JournalError::Foreign {
+            found: found.chars().take(40).collect(),
+            expected: fingerprint,
+        });
+    }
+    if lines.next() != Some(RUNS_HEADER) {
+        return Err(JournalError::NoColumns(2));
+    }
+    let rows = parse_rows(lines, 3, check, true)?;
+    Ok(JournalRows {
+        rows,
+        keep_len: complete,
+    })
+}
+
+/// Parses and checks a `runs.csv` of the sweep (or shard) of `check`: [`RUNS_HEADER`], then one
+/// row per instance, none repeated, the file complete.
+pub fn parse_runs(bytes: &[u8], check: &RowCheck) -> Result<Vec<RunRow>, JournalError> {
+    let text = text_of(bytes)?;
+    if !text.ends_with('\n') {
+        return Err(JournalError::Truncated);
+    }
+    let mut lines = text.lines();
+    if lines.next() != Some(RUNS_HEADER) {
+        return Err(JournalError::NoColumns(1));
+    }
+    parse_rows(lines, 2, check, false)
+}
+
+/// Planning time per instance, quadratic in the AUs: `t = PLAN_S_PER_AU2 x AUs^2`, s. Measured
+/// with `--jobs 1` on this project's 2-core development machine (shared, load about 8 per core):
+/// mean 0.019 s at 986 AUs (250 m x 250 m, a = 5 m), 0.12 s at 3,900 AUs (500 m), 2.4 s at 15,500
+/// AUs (1 km), over deltas 0.1 to 0.9 and 5 or 25 stations, the default 20 M-label budget.
+pub const PLAN_S_PER_AU2: f64 = 1e-8;
+
+/// Work per instance outside the search (graph, shortest path, bounds): `t = PREP_S_PER_AU x AUs`,
+/// s; an upper bound of the easy instances above (0.3 ms at 986 AUs, 10 ms at 15,500 AUs).
+pub const PREP_S_PER_AU: f64 = 2e-6;
+
+/// Search time per label when an instance exhausts its label budget, s: 20 M labels took 9.6 to
+/// 19 s at 15,500 AUs on the same machine.
+pub const SEARCH_S_PER_LABEL: f64 = 1e-6;
+
+/// Coverage time per AU and station, once per layout, s: 50 stations over 15,500 AUs took 0.2 s.
+pub const COVERAGE_S_PER_AU_STATION: f64 = 3e-7;
+
+/// Peak memory per worker thread and AU, bytes: 7.3 to 9.7 kB/AU measured (9.6 MB at 986 AUs, 31 MB
+/// at 3,900, 114 MB at 15,500), doubled.
+pub const MEMORY_B_PER_AU: f64 = 16_384.0;
+
+/// The factor between the estimated work of a task and the time it asks for.
+pub const TIME_SAFETY: f64 = 3.0;
+
+/// The work a task should get when the task count is not given (before [`TIME_SAFETY`]), s.
+pub const TARGET_TASK_S: f64 = 600.0;
+
+/// What a sweep split over a job array needs per task, from its size ([`estimate_tasks`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TaskEstimate {
+    /// AUs of the area, `X Y / (3 sqrt(3) / 2 a^2)` (edges not counted).
+    pub aus: usize,
+    /// Estimated time of one instance, s.
+    pub instance_s: f64,
+    /// Estimated coverage time of one layout of the largest station count, s.
+    pub layout_s: f64,
+    /// Estimated time of the whole sweep on one thread, s.
+    pub total_s: f64,
+    /// Tasks of the array.
+    pub tasks: usize,
+    /// Layouts of the largest task.
+    pub layouts_per_task: usize,
+    /// Instances of the largest task.
+    pub instances_per_task: usize,
+    /// Time to ask for per task, s: whole minutes, at least 10.
+    pub task_time_s: u64,
+    /// Memory to ask for per task, MB: a multiple of 64, at least 256.
+    pub task_memory_mb: u64,
+}
+
+/// Estimates the time and memory of each task of `spec` split over `tasks` array tasks (or as many
+/// as give each about [`TARGET_TASK_S`] of work, at most one per layout and 1,000), each task with
+/// `threads` worker threads, on an area of `width_m` x `height_m` with AUs of radius `au_radius_m`,
+/// planned with `budget`:
+///
+/// - instance: `t_i = min(PLAN_S_PER_AU2 AUs^2, labels SEARCH_S_PER_LABEL, budget_ms / 1000)
+///   + PREP_S_PER_AU AUs`;
+/// - layout: `t_l = COVERAGE_S_PER_AU_STATION AUs max(bs)`;
+/// - task: `TIME_SAFETY (layouts t_l + instances t_i) / min(threads, layouts) + 120 s`, rounded up
+///   to minutes, at least 10 minutes;
+/// - memory: `64 MB + threads MEMORY_B_PER_AU AUs`, rounded up to 64 MB, at least 256 MB.
+///
+/// The constants were measured on one machine; a task that runs out of time is killed and resumes
+/// its shard when the array is submitted again, so the estimate errs on the long side.
+pub fn estimate_tasks(
+    spec: &SweepSpec,
+    (width_m, height_m, au_radius_m): (f64, f64, f64),
+    budget: &Budget,
+    threads: usize,
+    tasks: Option<usize>,
+) -> TaskEstimate {
+    let layout = trackplan_hex::HexLayout::new(au_radius_m);
+    let aus_f = (width_m * height_m / layout.area_m2()).ceil().max(1.0);
+    let aus = aus_f.min(usize::MAX as f64) as usize;
+    let mut search_s = PLAN_S_PER_AU2 * aus_f * aus_f;
+    if let Some(labels) = budget.max_labels {
+        search_s = search_s.min(labels as f64 * SEARCH_S_PER_LABEL);
+    }
+    if let Some(ms) = budget.time_ms {
+        search_s = search_s.min(ms as f64 / 1000.0);
+    }
+    let instance_s = search_s + PREP_S_PER_AU * aus_f;
+    let max_bs = spec.station_counts.iter().copied().max().unwrap_or(1) as f64;
+    let layout_s = COVERAGE_S_PER_AU_STATION * aus_f * max_bs;
+    let layouts = spec.layouts().len().max(1);
+    let per_layout_s = layout_s + spec.deltas.len() as f64 * instance_s;
+    let total_s = layouts as f64 * per_layout_s;
+    let threads = threads.max(1);
+    let tasks = tasks
+        .unwrap_or_else(|| (total_s / (TARGET_TASK_S * threads as f64)).ceil() as usize)
+        .clamp(1, layouts.min(1000));
+    let layouts_per_task = layouts.div_ceil(tasks);
+    let work_s = TIME_SAFETY * layouts_per_task as f64 * per_layout_s
+        / threads.min(layouts_per_task) as f64
+        + 120.0;
+    let minutes = (work_s / 60.0).ceil().clamp(10.0, 1e9) as u64;
+    let memory_mb = 64.0 + threads as f64 * MEMORY_B_PER_AU * aus_f / 1e6;
+    let task_memory_mb = ((memory_mb / 64.0).ceil() as u64 * 64).max(256);
+    TaskEstimate {
+        aus,
+        instance_s,
+        layout_s,
+        total_s,
+        tasks,
+        layouts_per_task,
+        instances_per_task: layouts_per_task * spec.deltas.len(),
+        task_time_s: minutes * 60,
+        task_memory_mb,
+    }
+}
+
 /// Computes the coverage of one layout once and plans every delta in `deltas` on it.
 pub fn run_layout(
     base: &RawScenario,
@@ -324,6 +902,8 @@ pub struct SummaryRow {
     pub ci95_high_m: Option<f64>,
     /// Mean of length / shortest length over feasible runs.
     pub mean_ratio_to_shortest: Option<f64>,
+    /// Runs of the cell that the sweep should have and the rows lack (an incomplete merge).
+    pub missing_runs: usize,
 }
 
 /// The header of `summary.csv`.
@@ -374,9 +954,44 @@ pub fn summarize(rows: &[RunRow]) -> Vec<SummaryRow> {
                 ci95_high_m: hi,
                 mean_ratio_to_shortest: (!ratios.is_empty())
                     .then(|| ratios.iter().sum::<f64>() / ratios.len() as f64),
+                missing_runs: 0,
             }
         })
         .collect()
+}
+
+/// Summarizes rows per cell of the grid of `spec`: [`summarize`], plus, for every cell, the runs
+/// it lacks, and a row with 0 runs for a cell that has none.
+pub fn summarize_grid(rows: &[RunRow], spec: &SweepSpec) -> Vec<SummaryRow> {
+    let mut out = summarize(rows);
+    let mut counts = spec.station_counts.clone();
+    counts.sort();
+    counts.dedup();
+    for &bs in &counts {
+        for &delta in &spec.deltas {
+            match out
+                .iter_mut()
+                .find(|r| r.bs == bs && delta_key(r.delta) == delta_key(delta))
+            {
+                Some(r) => r.missing_runs = spec.runs.saturating_sub(r.runs),
+                None => out.push(SummaryRow {
+                    bs,
+                    delta,
+                    runs: 0,
+                    feasible_share: 0.0,
+                    proven_share: 0.0,
+                    mean_length_m: None,
+                    median_length_m: None,
+                    ci95_low_m: None,
+                    ci95_high_m: None,
+                    mean_ratio_to_shortest: None,
+                    missing_runs: spec.runs,
+                }),
+            }
+        }
+    }
+    out.sort_by_key(|r| (r.bs, delta_key(r.delta)));
+    out
 }
 
 /// Resamples of the bootstrap interval.
@@ -407,25 +1022,42 @@ pub fn bootstrap_mean_interval(values: &[f64], seed: u64) -> Option<(f64, f64)> 
     Some((at(0.025), at(0.975)))
 }
 
-/// `summary.csv` from summary rows.
+/// `summary.csv` from summary rows. When a row lacks runs ([`SummaryRow::missing_runs`]), the file
+/// has a last column `missing_runs`, and the shares of a cell without runs are left empty; a
+/// complete sweep's file has neither.
 pub fn summary_csv(rows: &[SummaryRow]) -> String {
+    let incomplete = rows.iter().any(|r| r.missing_runs > 0);
     let mut out = String::from(SUMMARY_HEADER);
+    if incomplete {
+        out.push_str(",missing_runs");
+    }
     out.push('\n');
     let o = |v: Option<f64>, p: usize| opt(v, |x| format!("{x:.p$}"));
+    let share = |v: f64, runs: usize| {
+        if runs == 0 {
+            String::new()
+        } else {
+            format!("{v:.4}")
+        }
+    };
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}",
             r.bs,
             r.delta,
             r.runs,
-            r.feasible_share,
-            r.proven_share,
+            share(r.feasible_share, r.runs),
+            share(r.proven_share, r.runs),
             o(r.mean_length_m, 3),
             o(r.median_length_m, 3),
             o(r.ci95_low_m, 3),
             o(r.ci95_high_m, 3),
             o(r.mean_ratio_to_shortest, 4),
         ));
+        if incomplete {
+            out.push_str(&format!(",{}", r.missing_runs));
+        }
+        out.push('\n');
     }
     out
 }
@@ -615,5 +1247,284 @@ mod tests {
             (100.0..200.0).contains(&lo) && (200.0..=300.0).contains(&hi),
             "{lo} {hi}"
         );
+    }
+
+    /// A check of the demo's geometry (a = 5 m, 10 m/s) on a 2 x 2 x 3 grid.
+    fn demo_check(shard: Option<[usize; 2]>) -> (SweepSpec, RowCheck) {
+        let spec = SweepSpec {
+            station_counts: vec![5, 15],
+            deltas: vec![0.5, 0.9],
+            runs: 3,
+            seed: 4,
+        };
+        let check = RowCheck::new(&spec, shard, 5.0 * 3f64.sqrt(), 10.0);
+        (spec, check)
+    }
+
+    fn good_row(spec: &SweepSpec) -> RunRow {
+        let key = LayoutKey { bs: 5, run: 1 };
+        RunRow {
+            bs: 5,
+            run: 1,
+            seed: layout_seed(spec.seed, key),
+            delta: 0.5,
+            status: "optimal".into(),
+            hops: Some(45),
+            // 45 x 5 sqrt(3) = 389.7114317 m, / 10 m/s = 38.971 s.
+            length_m: Some(389.711),
+            delay_s: Some(38.971),
+            delivery_ratio: Some(0.655556),
+            shortest_length_m: Some(389.711),
+            lower_bound_hops: Some(45),
+            solve_ms: None,
+        }
+    }
+
+    #[test]
+    fn row_check_accepts_real_rows_and_names_what_is_wrong() {
+        let (spec, check) = demo_check(None);
+        let row = good_row(&spec);
+        assert_eq!(check.check(&row), Ok(()));
+        let infeasible = RunRow {
+            status: "infeasible".into(),
+            hops: None,
+            length_m: None,
+            delay_s: None,
+            delivery_ratio: None,
+            lower_bound_hops: None,
+            ..row.clone()
+        };
+        assert_eq!(check.check(&infeasible), Ok(()));
+        let bad = |r: RunRow, needle: &str| {
+            let e = check.check(&r).unwrap_err().to_string();
+            assert!(e.contains(needle), "{needle}: {e}");
+        };
+        bad(
+            RunRow {
+                delta: 0.15,
+                ..row.clone()
+            },
+            "delta 0.15",
+        );
+        bad(
+            RunRow {
+                bs: 7,
+                ..row.clone()
+            },
+            "bs 7",
+        );
+        bad(
+            RunRow {
+                run: 3,
+                ..row.clone()
+            },
+            "run 3",
+        );
+        bad(
+            RunRow {
+                seed: row.seed ^ 1,
+                ..row.clone()
+            },
+            "seed",
+        );
+        bad(
+            RunRow {
+                status: "infeasible".into(),
+                ..row.clone()
+            },
+            "infeasible with a path",
+        );
+        bad(
+            RunRow {
+                hops: Some(46),
+                lower_bound_hops: Some(46),
+                ..row.clone()
+            },
+            "hops 46",
+        );
+        bad(
+            RunRow {
+                delay_s: Some(40.0),
+                ..row.clone()
+            },
+            "delay_s",
+        );
+        bad(
+            RunRow {
+                delivery_ratio: Some(0.4),
+                ..row.clone()
+            },
+            "delivery_ratio",
+        );
+        bad(
+            RunRow {
+                delivery_ratio: Some(f64::NAN),
+                ..row.clone()
+            },
+            "finite",
+        );
+        bad(
+            RunRow {
+                lower_bound_hops: Some(44),
+                ..row.clone()
+            },
+            "lower_bound_hops",
+        );
+        bad(
+            RunRow {
+                hops: None,
+                ..row.clone()
+            },
+            "all given or all empty",
+        );
+        bad(
+            RunRow {
+                shortest_length_m: Some(380.0),
+                ..row.clone()
+            },
+            "whole number of moves",
+        );
+        // Layout (5, 1) is the 2nd of the canonical order: shard 1 of 2.
+        let (_, shard0) = demo_check(Some([0, 2]));
+        let (_, shard1) = demo_check(Some([1, 2]));
+        assert!(shard0
+            .check(&row)
+            .unwrap_err()
+            .to_string()
+            .contains("shard 1/2"));
+        assert_eq!(shard1.check(&row), Ok(()));
+        assert_eq!(shard1.instances() + shard0.instances(), spec.instances());
+    }
+
+    #[test]
+    fn journals_resume_only_their_own_sweep() {
+        let (spec, check) = demo_check(None);
+        let row = good_row(&spec);
+        let fp = fingerprint("settings");
+        let head = journal_header(fp);
+        let text = format!("{head}{}\n{}", row.to_csv(), &row.to_csv()[..9]);
+        let parsed = parse_journal(text.as_bytes(), fp, &check).unwrap();
+        assert_eq!(parsed.rows, vec![row.clone()]);
+        assert_eq!(parsed.keep_len, head.len() + row.to_csv().len() + 1);
+        // A head cut short is a new journal; another sweep's or none is refused.
+        let cut = parse_journal(&head.as_bytes()[..10], fp, &check).unwrap();
+        assert_eq!((cut.rows.len(), cut.keep_len), (0, 0));
+        assert!(matches!(
+            parse_journal(journal_header(fp + 1).as_bytes(), fp, &check),
+            Err(JournalError::Foreign { .. })
+        ));
+        let bare = format!("{RUNS_HEADER}\n{}\n", row.to_csv());
+        assert_eq!(
+            parse_journal(bare.as_bytes(), fp, &check),
+            Err(JournalError::NoHeader)
+        );
+        assert!(matches!(
+            parse_journal(b"\xff\xfe\n", fp, &check),
+            Err(JournalError::NotText(0))
+        ));
+        // The same row twice is kept once; two different rows of one instance are refused.
+        let twice = format!("{head}{0}\n{0}\n", row.to_csv());
+        assert_eq!(
+            parse_journal(twice.as_bytes(), fp, &check)
+                .unwrap()
+                .rows
+                .len(),
+            1
+        );
+        let other = RunRow {
+            delivery_ratio: Some(0.7),
+            ..row.clone()
+        };
+        let clash = format!("{head}{}\n{}\n", row.to_csv(), other.to_csv());
+        let e = parse_journal(clash.as_bytes(), fp, &check).unwrap_err();
+        assert!(
+            e.to_string().contains("line 4") && e.to_string().contains("different"),
+            "{e}"
+        );
+        // runs.csv: complete, no repeats.
+        let runs = format!("{RUNS_HEADER}\n{}\n", row.to_csv());
+        assert_eq!(
+            parse_runs(runs.as_bytes(), &check).unwrap(),
+            vec![row.clone()]
+        );
+        assert_eq!(
+            parse_runs(&runs.as_bytes()[..runs.len() - 1], &check),
+            Err(JournalError::Truncated)
+        );
+        let rep = format!("{RUNS_HEADER}\n{0}\n{0}\n", row.to_csv());
+        assert!(parse_runs(rep.as_bytes(), &check).is_err());
+    }
+
+    #[test]
+    fn fingerprint_is_fnv1a() {
+        // Published FNV-1a 64-bit test vectors (Fowler, Noll, Vo: "a" and "foobar").
+        assert_eq!(fingerprint(""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fingerprint("a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fingerprint("foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn a_grid_summary_counts_what_is_missing() {
+        let (spec, _) = demo_check(None);
+        let row = good_row(&spec);
+        let s = summarize_grid(&[row], &spec);
+        assert_eq!(s.len(), 4, "every cell of 2 counts x 2 deltas");
+        assert_eq!((s[0].bs, s[0].runs, s[0].missing_runs), (5, 1, 2));
+        assert!(s[1..].iter().all(|r| r.runs == 0 && r.missing_runs == 3));
+        let csv = summary_csv(&s);
+        assert!(csv.lines().next().unwrap().ends_with(",missing_runs"));
+        assert!(
+            csv.lines().nth(2).unwrap().starts_with("5,0.9,0,,,"),
+            "{csv}"
+        );
+        // A complete sweep's summary has no such column.
+        let full: Vec<SummaryRow> = summarize(&[good_row(&spec)]);
+        assert!(!summary_csv(&full).contains("missing"));
+    }
+
+    #[test]
+    fn task_estimates_follow_the_stated_rule() {
+        let spec = SweepSpec {
+            station_counts: vec![5, 10, 15, 20, 25, 30, 35],
+            deltas: (1..=9).map(|k| k as f64 / 10.0).collect(),
+            runs: 20,
+            seed: 1,
+        };
+        let budget = Budget {
+            time_ms: None,
+            max_labels: Some(20_000_000),
+        };
+        // The paper's area: 250 m x 250 m at a = 5 m, 62500 / 64.95 = 962.3 -> 963 AUs.
+        let e = estimate_tasks(&spec, (250.0, 250.0, 5.0), &budget, 1, Some(10));
+        assert_eq!(e.aus, 963);
+        let inst = 1e-8 * 963.0f64.powi(2) + 2e-6 * 963.0;
+        assert!((e.instance_s - inst).abs() < 1e-12);
+        assert_eq!(
+            (e.tasks, e.layouts_per_task, e.instances_per_task),
+            (10, 14, 126)
+        );
+        let per_layout = 3e-7 * 963.0 * 35.0 + 9.0 * inst;
+        assert!((e.total_s - 140.0 * per_layout).abs() < 1e-9);
+        // 3 x 14 x 0.11 s + 120 s = 125 s: the 10-minute floor; 64 + 16 MB: the 256 MB floor.
+        assert_eq!((e.task_time_s, e.task_memory_mb), (600, 256));
+        // A 2 km square: 61,584 AUs, the search capped by 20 M labels x 1 us = 20 s.
+        let big = estimate_tasks(&spec, (2000.0, 2000.0, 5.0), &budget, 2, None);
+        assert!((big.instance_s - (20.0 + 2e-6 * big.aus as f64)).abs() < 1e-9);
+        let per_layout = 3e-7 * big.aus as f64 * 35.0 + 9.0 * big.instance_s;
+        let tasks = (140.0 * per_layout / 1200.0).ceil() as usize;
+        assert_eq!(big.tasks, tasks);
+        let minutes =
+            ((3.0 * big.layouts_per_task as f64 * per_layout / 2.0 + 120.0) / 60.0).ceil();
+        assert_eq!(big.task_time_s, minutes as u64 * 60);
+        let mb = 64.0 + 2.0 * 16384.0 * big.aus as f64 / 1e6;
+        assert_eq!(big.task_memory_mb, (mb / 64.0).ceil() as u64 * 64);
+        // A time budget caps the instance; the task count never exceeds the layouts.
+        let timed = Budget {
+            time_ms: Some(1000),
+            max_labels: None,
+        };
+        let t = estimate_tasks(&spec, (2000.0, 2000.0, 5.0), &timed, 1, Some(5000));
+        assert!((t.instance_s - (1.0 + 2e-6 * t.aus as f64)).abs() < 1e-9);
+        assert_eq!((t.tasks, t.layouts_per_task), (140, 1));
     }
 }
