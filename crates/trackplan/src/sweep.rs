@@ -666,8 +666,7 @@ pub fn parse_journal(
     let head = journal_header(fingerprint);
     if complete < head.len() {
         // Nothing but (part of) the head: the journal had just been created.
-        let written = &text[..];
-        if head.starts_with(written) {
+        if head.starts_with(text) {
             return Ok(JournalRows {
                 rows: Vec::new(),
                 keep_len: 0,
