@@ -44,6 +44,14 @@ fn sweep_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
 
 const INSTANCES: usize = 12;
 
+/// The head of a journal of the sweep in `dir`: the fingerprint of its `sweep.json`, then the
+/// column names.
+fn journal_head(dir: &Path) -> String {
+    trackplan::sweep::journal_header(trackplan::sweep::fingerprint(&read_text(
+        &dir.join("sweep.json"),
+    )))
+}
+
 fn assert_same_outputs(a: &Path, b: &Path) {
     for name in OUTPUTS {
         let (x, y) = (read(&a.join(name)), read(&b.join(name)));
@@ -235,7 +243,8 @@ fn interrupted_sweep_resumes_to_the_same_files() {
     // A sweep interrupted after 5 rows, the 6th half written (no newline).
     ok_in(d, &sweep_args("cut", &["--jobs", "2"]));
     std::fs::remove_file(d.join("cut/runs.csv")).unwrap();
-    let mut journal = String::new();
+    let head = journal_head(&d.join("cut"));
+    let mut journal = head.clone();
     for line in &body[..5] {
         journal.push_str(line);
         journal.push('\n');
@@ -254,7 +263,7 @@ fn interrupted_sweep_resumes_to_the_same_files() {
     // Interrupted just before the end: all rows but the last come from the journal.
     std::fs::remove_file(d.join("cut/runs.csv")).unwrap();
     let last = body[body.len() - 1];
-    let mut journal = String::new();
+    let mut journal = head.clone();
     for line in &body[..body.len() - 1] {
         journal.push_str(line);
         journal.push('\n');
@@ -272,7 +281,7 @@ fn interrupted_sweep_resumes_to_the_same_files() {
     // Done instances are not computed again: a journal row with a marker (a solve time, which a
     // --no-timing sweep never writes) survives into runs.csv.
     std::fs::remove_file(d.join("cut/runs.csv")).unwrap();
-    let marked = format!("{}7.000\n", body[0]);
+    let marked = format!("{head}{}7.000\n", body[0]);
     std::fs::write(d.join("cut/journal.csv"), &marked).unwrap();
     ok_in(d, &sweep_args("cut", &["--jobs", "1"]));
     let resumed = read_text(&d.join("cut/runs.csv"));
@@ -328,8 +337,11 @@ fn shards_merge_into_the_single_run_files() {
     ok_in(d, &["merge", "B", "A", "--out", "M2"]);
     assert_same_outputs(&d.join("M2"), &d.join("single"));
 
-    // One shard alone merges with a warning.
-    let (_, err) = ok_in(d, &["merge", "A", "--out", "MA"]);
+    // One shard alone is refused, naming the missing one; with --allow-incomplete it merges, and
+    // the files say what is missing.
+    bad_in(d, &["merge", "A", "--out", "MA"], &["missing shard 1/2"]);
+    assert!(!d.join("MA/runs.csv").exists());
+    let (_, err) = ok_in(d, &["merge", "A", "--out", "MA", "--allow-incomplete"]);
     assert!(err.contains("incomplete"), "{err}");
 
     // Bad shards.

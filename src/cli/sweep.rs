@@ -1,11 +1,16 @@
-//! `trackplan sweep` and `trackplan merge`: scheduling, journaling, resuming, sharding.
+//! `trackplan sweep` and `trackplan merge`: scheduling, journaling, resuming, sharding, Slurm.
 //!
 //! Files in the output folder:
-//! - `sweep.json`: what the sweep is (base scenario, station counts, deltas, runs, seed, shard);
-//! - `journal.csv`: rows appended as layouts finish, one `write` per layout; on a resume, complete
-//!   lines are kept and a half-written last line is dropped;
+//! - `sweep.json`: what the sweep is (base scenario, station counts, deltas, runs, seed, shard;
+//!   after an incomplete merge, the number of missing instances);
+//! - `journal.csv`: a head line with the fingerprint of `sweep.json`'s settings, the column names,
+//!   then rows appended (and synced) as layouts finish, one `write` per layout. On a resume every
+//!   complete line is checked (the settings' fingerprint, each row against the grid and for
+//!   consistency) and a half-written last line is dropped;
 //! - at the end, written whole (temporary file, then rename): `runs.csv` (sorted), `summary.csv`,
 //!   `fig5.png/.svg`, `fig6.png/.svg`; the journal is then removed.
+//!
+//! A folder with rows but no `sweep.json` is never resumed: nothing says which sweep they are of.
 
 use std::collections::BTreeMap;
 use std::fs::OpenOptions;
@@ -22,11 +27,12 @@ use serde::{Deserialize, Serialize};
 use trackplan::render::{render_chart, Format};
 use trackplan::scenario::RawScenario;
 use trackplan::sweep::{
-    figure5, figure6, parse_counts, parse_range, run_layout, runs_csv, summarize, summary_csv,
-    LayoutKey, RunRow, SweepSpec, RUNS_HEADER,
+    estimate_tasks, figure5, figure6, fingerprint, journal_header, parse_counts, parse_journal,
+    parse_range, parse_runs, run_layout, runs_csv, summarize, summarize_grid, summary_csv,
+    LayoutKey, RowCheck, RunRow, SweepSpec, TaskEstimate,
 };
 
-use super::files::{bad, create_folder, read_text, write_atomic};
+use super::files::{bad, create_folder, write_atomic};
 use super::{BudgetArgs, ScenarioInput};
 
 #[derive(Args, Debug)]
@@ -52,9 +58,17 @@ pub struct SweepArgs {
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Run one share of the layouts: I/N, 0 <= I < N (e.g. a Slurm array task).
-    #[arg(long, value_name = "I/N")]
+    /// Run one share of the layouts: I/N, 0 <= I < N; or `slurm`: the task of a Slurm job array
+    /// (I and N from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_MIN/MAX or _COUNT).
+    #[arg(long, value_name = "I/N|slurm")]
     pub shard: Option<String>,
+    /// Write an sbatch script that runs this sweep as a Slurm job array and merges it, instead of
+    /// running it (--out is then the folder of the cluster's results).
+    #[arg(long, value_name = "FILE", conflicts_with = "shard")]
+    pub slurm_script: Option<PathBuf>,
+    /// Tasks of the job array [default: from the estimated size, about 10 minutes of work each].
+    #[arg(long, value_name = "N", requires = "slurm_script")]
+    pub slurm_tasks: Option<usize>,
     #[command(flatten)]
     pub budget: BudgetArgs,
     /// Leave solve_ms empty, so that the files are byte-for-byte reproducible.
@@ -73,6 +87,10 @@ pub struct MergeArgs {
     /// Folder for the merged files.
     #[arg(long)]
     pub out: PathBuf,
+    /// Merge even if shards are missing or unfinished (their journals' rows are taken); sweep.json
+    /// and summary.csv then say how many instances are missing.
+    #[arg(long)]
+    pub allow_incomplete: bool,
 }
 
 /// The contents of `sweep.json`.
@@ -86,12 +104,35 @@ struct SweepRecord {
     budget_ms: Option<u64>,
     budget_labels: Option<u64>,
     timing: bool,
+    /// Instances the sweep lacks: set only by an incomplete merge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    missing_instances: Option<usize>,
 }
 
 impl SweepRecord {
-    /// Exactly the same sweep (compared through JSON: the raw scenario holds floats).
+    /// The settings alone: no shard, no count of missing instances.
+    fn settings(&self) -> SweepRecord {
+        SweepRecord {
+            shard: None,
+            missing_instances: None,
+            ..self.clone()
+        }
+    }
+
+    /// Exactly the same sweep and shard (compared through JSON: the raw scenario holds floats); an
+    /// incomplete merge counts as the sweep it is part of, so that running it finishes it.
     fn same(&self, other: &SweepRecord) -> bool {
-        serde_json::to_string(self).ok() == serde_json::to_string(other).ok()
+        let strip = |r: &SweepRecord| SweepRecord {
+            missing_instances: None,
+            ..r.clone()
+        };
+        serde_json::to_string(&strip(self)).ok() == serde_json::to_string(&strip(other)).ok()
+    }
+
+    /// The same sweep, ignoring the shard (for merging).
+    fn same_sweep(&self, other: &SweepRecord) -> bool {
+        serde_json::to_string(&self.settings()).ok()
+            == serde_json::to_string(&other.settings()).ok()
     }
 
     /// The name of the first setting that differs from `other` (for messages).
@@ -115,21 +156,36 @@ impl SweepRecord {
         }
     }
 
-    /// The same sweep, ignoring the shard (for merging).
-    fn same_sweep(&self, other: &SweepRecord) -> bool {
-        let strip = |r: &SweepRecord| SweepRecord {
-            shard: None,
-            ..r.clone()
+    /// The text of `sweep.json`.
+    fn to_file(&self) -> Result<String> {
+        Ok(serde_json::to_string_pretty(self)? + "\n")
+    }
+
+    /// The fingerprint that a journal of this sweep (or shard) carries: of the text of its
+    /// `sweep.json` without a count of missing instances (that is, of the file as the sweep wrote
+    /// it).
+    fn fingerprint(&self) -> u64 {
+        let strip = SweepRecord {
+            missing_instances: None,
+            ..self.clone()
         };
-        // Compare through JSON: the raw scenario has floats, and equality of the JSON is what matters.
-        serde_json::to_string(&strip(self)).ok() == serde_json::to_string(&strip(other)).ok()
+        fingerprint(&strip.to_file().unwrap_or_default())
+    }
+
+    /// The check of this sweep's (or shard's) rows.
+    fn row_check(&self) -> Result<RowCheck> {
+        RowCheck::for_base(&self.spec, self.shard, &self.base)
+            .map_err(|e| bad(format!("scenario: {e}")))
     }
 }
 
 fn parse_shard(text: &str) -> Result<[usize; 2]> {
+    if text == "slurm" {
+        return slurm_shard(|name| std::env::var(name).ok());
+    }
     let err = || {
         bad(format!(
-            "--shard {text}: expected I/N with 0 <= I < N, e.g. 0/4"
+            "--shard {text}: expected I/N with 0 <= I < N (e.g. 0/4), or slurm"
         ))
     };
     let (i, n) = text.split_once('/').ok_or_else(err)?;
@@ -143,26 +199,136 @@ fn parse_shard(text: &str) -> Result<[usize; 2]> {
     Ok([i, n])
 }
 
-/// Reads rows from a CSV written by the sweep: complete lines only; a last line without its newline
-/// was being written when the sweep stopped and is dropped. Returns the rows and the byte length of
-/// the complete part.
-fn read_rows(path: &Path) -> Result<(Vec<RunRow>, usize)> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), 0)),
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let complete = text.rfind('\n').map(|k| k + 1).unwrap_or(0);
-    let mut rows = Vec::new();
-    for (k, line) in text[..complete].lines().enumerate() {
-        if line.is_empty() || line == RUNS_HEADER {
-            continue;
+/// `--shard slurm`: shard `ID - MIN` of `MAX - MIN + 1` (or of `COUNT`) from the job array's
+/// environment; both counts, when given, must agree (an array with a step or a list of indices
+/// cannot be mapped onto shards).
+fn slurm_shard(env: impl Fn(&str) -> Option<String>) -> Result<[usize; 2]> {
+    let get = |name: &str| -> Result<Option<usize>> {
+        match env(name) {
+            None => Ok(None),
+            Some(v) => v.trim().parse().map(Some).map_err(|_| {
+                bad(format!(
+                    "--shard slurm: {name}={v:?} is not a whole number >= 0"
+                ))
+            }),
         }
-        let row = RunRow::parse(line)
-            .map_err(|e| bad(format!("{} line {}: {e}", path.display(), k + 1)))?;
-        rows.push(row);
+    };
+    let Some(id) = get("SLURM_ARRAY_TASK_ID")? else {
+        return Err(bad(
+            "--shard slurm: SLURM_ARRAY_TASK_ID is not set, so this is not a task of a Slurm job array; submit with sbatch --array=0-N (see --slurm-script), or give --shard I/N",
+        ));
+    };
+    let min = get("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+    let span = match get("SLURM_ARRAY_TASK_MAX")? {
+        Some(max) if max >= min => Some(max - min + 1),
+        Some(max) => {
+            return Err(bad(format!(
+                "--shard slurm: SLURM_ARRAY_TASK_MAX={max} is below SLURM_ARRAY_TASK_MIN={min}"
+            )))
+        }
+        None => None,
+    };
+    let count = match (span, get("SLURM_ARRAY_TASK_COUNT")?) {
+        (Some(s), Some(c)) if s != c => {
+            return Err(bad(format!(
+                "--shard slurm: the array has {c} tasks spread over {s} indices (a step or a list); use a plain range such as --array=0-{}",
+                c - 1
+            )))
+        }
+        (Some(n), _) | (None, Some(n)) => n,
+        (None, None) => {
+            return Err(bad(
+                "--shard slurm: neither SLURM_ARRAY_TASK_MAX nor SLURM_ARRAY_TASK_COUNT is set",
+            ))
+        }
+    };
+    if id < min || id - min >= count {
+        return Err(bad(format!(
+            "--shard slurm: SLURM_ARRAY_TASK_ID={id} is outside the array ({min} to {})",
+            min + count - 1
+        )));
     }
-    Ok((rows, complete))
+    Ok([id - min, count])
+}
+
+/// Reads a file of the sweep, or `None` if there is none; a folder or an unreadable file in its
+/// place is bad input.
+fn read_optional(path: &Path) -> Result<Option<Vec<u8>>> {
+    if path.is_dir() {
+        return Err(bad(format!(
+            "{}: a folder where the sweep keeps a file",
+            path.display()
+        )));
+    }
+    match std::fs::read(path) {
+        Ok(b) => Ok(Some(b)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(bad(format!("cannot read {}: {e}", path.display()))),
+    }
+}
+
+/// The checked rows of a finished sweep's (or shard's) `runs.csv`, if there is one.
+fn read_runs(path: &Path, check: &RowCheck) -> Result<Option<Vec<RunRow>>> {
+    let Some(bytes) = read_optional(path)? else {
+        return Ok(None);
+    };
+    parse_runs(&bytes, check)
+        .map(Some)
+        .map_err(|e| bad(format!("{}: {e}", path.display())))
+}
+
+/// The checked rows of a journal and the length of its part to keep (0: write its head anew).
+fn read_journal(
+    path: &Path,
+    record: &SweepRecord,
+    check: &RowCheck,
+) -> Result<(Vec<RunRow>, usize)> {
+    let Some(bytes) = read_optional(path)? else {
+        return Ok((Vec::new(), 0));
+    };
+    let j = parse_journal(&bytes, record.fingerprint(), check).map_err(|e| {
+        bad(format!(
+            "{}: {e}; move it away to start this sweep anew",
+            path.display()
+        ))
+    })?;
+    Ok((j.rows, j.keep_len))
+}
+
+/// The record of a folder: `sweep.json`, if there is one.
+fn read_record(dir: &Path) -> Result<Option<SweepRecord>> {
+    let path = dir.join("sweep.json");
+    let Some(bytes) = read_optional(&path)? else {
+        return Ok(None);
+    };
+    let text =
+        String::from_utf8(bytes).map_err(|_| bad(format!("{}: not text", path.display())))?;
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| bad(format!("{}: {e}", path.display())))
+}
+
+/// Adds `new` rows to `done`; an instance already there with another result is bad input.
+fn take_rows(
+    done: &mut BTreeMap<(usize, usize, u64), RunRow>,
+    new: Vec<RunRow>,
+    what: &Path,
+) -> Result<()> {
+    for r in new {
+        if let Some(old) = done.get(&r.key()) {
+            if old.to_csv() != r.to_csv() {
+                return Err(bad(format!(
+                    "{}: bs {} run {} delta {} disagrees with the same instance elsewhere in the sweep",
+                    what.display(),
+                    r.bs,
+                    r.run,
+                    r.delta
+                )));
+            }
+        }
+        done.insert(r.key(), r);
+    }
+    Ok(())
 }
 
 fn progress_bar(total: u64) -> ProgressBar {
@@ -179,6 +345,16 @@ fn progress_bar(total: u64) -> ProgressBar {
     bar
 }
 
+/// A list of station counts or deltas with no value twice.
+fn no_repeats<T: PartialEq + std::fmt::Display>(flag: &str, values: &[T]) -> Result<()> {
+    for (k, v) in values.iter().enumerate() {
+        if values[..k].contains(v) {
+            return Err(bad(format!("{flag}: {v} is given twice")));
+        }
+    }
+    Ok(())
+}
+
 pub fn sweep(a: &SweepArgs) -> Result<()> {
     let base = ScenarioInput {
         scenario: a.scenario.clone(),
@@ -188,17 +364,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     }
     .raw()?;
     // Validate the base once, with a placeholder layout, so that errors name the file's fields.
-    {
-        let mut probe = base.clone();
-        probe.stations.list.clear();
-        probe.stations.random = Some(trackplan::scenario::RawRandomLayout {
-            count: 1,
-            seed: Some(0),
-        });
-        probe
-            .validate()
-            .map_err(|e| bad(format!("scenario: {e}")))?;
-    }
+    probe_validated(&base)?;
     let spec = SweepSpec {
         station_counts: parse_counts(&a.bs).map_err(|e| bad(format!("--bs {e}")))?,
         deltas: parse_range(&a.delta).map_err(|e| bad(format!("--delta {e}")))?,
@@ -222,9 +388,22 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     for &d in &spec.deltas {
         trackplan::scenario::check_delta("--delta", d).map_err(bad)?;
     }
-    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    no_repeats("--bs", &spec.station_counts)?;
+    no_repeats("--delta", &spec.deltas)?;
     if let Some(j) = a.jobs.filter(|&j| j == 0 || j > 1024) {
         return Err(bad(format!("--jobs: give 1 to 1024, got {j}")));
+    }
+    if let Some(script) = &a.slurm_script {
+        return write_slurm_script(a, &base, &spec, script);
+    }
+    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    if let (Some(text), Some([i, n])) = (a.shard.as_deref(), shard) {
+        if text == "slurm" {
+            eprintln!(
+                "Slurm array task {}: shard {i}/{n}",
+                std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default()
+            );
+        }
     }
     let record = SweepRecord {
         spec: spec.clone(),
@@ -233,40 +412,46 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         budget_ms: a.budget.budget_or(super::default_sweep_budget()).time_ms,
         budget_labels: a.budget.budget_or(super::default_sweep_budget()).max_labels,
         timing: !a.no_timing,
+        missing_instances: None,
     };
     create_folder(&a.out)?;
     let record_path = a.out.join("sweep.json");
-    if record_path.exists() {
-        let old: SweepRecord = serde_json::from_str(&read_text(&record_path)?)
-            .map_err(|e| bad(format!("{}: {e}", record_path.display())))?;
-        if !old.same(&record) {
+    let runs_path = a.out.join("runs.csv");
+    let journal_path = a.out.join("journal.csv");
+    let old = read_record(&a.out)?;
+    match &old {
+        Some(old) if !old.same(&record) => {
             return Err(bad(format!(
                 "{} holds a different sweep ({} differs; see its sweep.json); use the same settings to resume it, or another --out",
                 a.out.display(),
                 old.first_difference(&record)
             )));
         }
-    } else {
-        write_atomic(
-            &record_path,
-            (serde_json::to_string_pretty(&record)? + "\n").as_bytes(),
-        )?;
+        Some(_) => {}
+        None => {
+            for path in [&runs_path, &journal_path] {
+                if path.exists() {
+                    return Err(bad(format!(
+                        "{} has {} but no sweep.json, so nothing says which sweep its rows are of; move it away, or use another --out",
+                        a.out.display(),
+                        path.file_name().and_then(|n| n.to_str()).unwrap_or("rows"),
+                    )));
+                }
+            }
+            write_atomic(&record_path, record.to_file()?.as_bytes())?;
+        }
     }
+    let incomplete_merge = old.as_ref().is_some_and(|o| o.missing_instances.is_some());
 
-    // What is done already.
-    let runs_path = a.out.join("runs.csv");
-    let journal_path = a.out.join("journal.csv");
-    let (mut rows, _) = read_rows(&runs_path)?;
-    let (journal_rows, complete_len) = read_rows(&journal_path)?;
-    rows.extend(journal_rows);
+    // What is done already: every row checked against the grid and for consistency.
+    let check = record.row_check()?;
     let mut done: BTreeMap<(usize, usize, u64), RunRow> = BTreeMap::new();
-    for r in rows {
-        done.insert(r.key(), r);
+    if let Some(rows) = read_runs(&runs_path, &check)? {
+        take_rows(&mut done, rows, &runs_path)?;
     }
-    let layouts = match shard {
-        Some([i, n]) => spec.shard(i, n),
-        None => spec.layouts(),
-    };
+    let (journal_rows, keep_len) = read_journal(&journal_path, &record, &check)?;
+    take_rows(&mut done, journal_rows, &journal_path)?;
+    let layouts = check.layouts();
     let key_of = |l: LayoutKey, d: f64| (l.bs, l.run, (d * 1e9).round() as u64);
     let todo: Vec<(LayoutKey, Vec<f64>)> = layouts
         .iter()
@@ -291,19 +476,21 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         );
     }
 
-    // Truncate a half-written journal line, then append.
-    if journal_path.exists() {
-        let f = OpenOptions::new()
-            .write(true)
-            .open(&journal_path)
-            .with_context(|| format!("cannot open {}", journal_path.display()))?;
-        f.set_len(complete_len as u64)?;
-    }
+    // Keep the checked part of the journal (a half-written last line is cut), then append.
     let mut journal = OpenOptions::new()
         .create(true)
         .append(true)
         .open(&journal_path)
         .with_context(|| format!("cannot open {}", journal_path.display()))?;
+    journal
+        .set_len(keep_len as u64)
+        .with_context(|| format!("cannot cut {}", journal_path.display()))?;
+    if keep_len == 0 {
+        journal
+            .write_all(journal_header(record.fingerprint()).as_bytes())
+            .and_then(|_| journal.sync_data())
+            .with_context(|| format!("cannot write {}", journal_path.display()))?;
+    }
 
     let bar = progress_bar(remaining as u64);
     let start = std::time::Instant::now();
@@ -341,9 +528,10 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
                         text.push_str(&r.to_csv());
                         text.push('\n');
                     }
+                    // Synced, so that a node that fails keeps what its journal says is done.
                     journal
                         .write_all(text.as_bytes())
-                        .and_then(|_| journal.flush())
+                        .and_then(|_| journal.sync_data())
                         .with_context(|| format!("cannot write {}", journal_path.display()))?;
                     bar.inc(new_rows.len() as u64);
                     for r in new_rows {
@@ -362,7 +550,11 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         return Err(bad(e));
     }
     let rows: Vec<RunRow> = done.into_values().collect();
-    write_outputs(&a.out, &rows, title_of(&base))?;
+    write_outputs(&a.out, &rows, None, title_of(&base))?;
+    if incomplete_merge {
+        // The merge that left instances out is now complete.
+        write_atomic(&record_path, record.to_file()?.as_bytes())?;
+    }
     let _ = std::fs::remove_file(&journal_path);
     let elapsed = start.elapsed().as_secs_f64();
     let proven = rows.iter().filter(|r| r.status != "budget").count();
@@ -378,19 +570,263 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
     Ok(())
 }
 
+/// A word for a POSIX shell: as it is when it has only safe characters, else in single quotes.
+fn shell_word(text: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "_./:,=+-@%".contains(c);
+    if !text.is_empty() && text.chars().all(safe) {
+        text.to_string()
+    } else {
+        format!("'{}'", text.replace('\'', r"'\''"))
+    }
+}
+
+/// A path made absolute (against the current folder), as text for a script.
+fn absolute_text(path: &Path, what: &str) -> Result<String> {
+    let abs = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .context("cannot read the current folder")?
+            .join(path)
+    };
+    let abs = abs.canonicalize().unwrap_or(abs);
+    let text = abs
+        .to_str()
+        .ok_or_else(|| bad(format!("{what} {}: not UTF-8", path.display())))?;
+    if text.contains(['\n', '\r', '"', '$', '`', '\\']) {
+        return Err(bad(format!(
+            "{what} {text}: a newline, quote, $, ` or \\ in a path of a cluster script"
+        )));
+    }
+    Ok(text.to_string())
+}
+
+/// Slurm's time format: `D-HH:MM:SS`, or `HH:MM:SS` under a day.
+fn slurm_time(seconds: u64) -> String {
+    let (d, rest) = (seconds / 86_400, seconds % 86_400);
+    let hms = format!(
+        "{:02}:{:02}:{:02}",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    );
+    if d > 0 {
+        format!("{d}-{hms}")
+    } else {
+        hms
+    }
+}
+
+fn human_s(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.0} ms", s * 1000.0)
+    } else if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+/// `--slurm-script FILE`: an sbatch script that runs the sweep as a job array (one shard per task,
+/// `--shard slurm`) and submits a merge that waits for the whole array.
+fn write_slurm_script(
+    a: &SweepArgs,
+    base: &RawScenario,
+    spec: &SweepSpec,
+    script: &Path,
+) -> Result<()> {
+    if let Some(n) = a.slurm_tasks.filter(|&n| n == 0 || n > 1000) {
+        return Err(bad(format!("--slurm-tasks: give 1 to 1000, got {n}")));
+    }
+    let scenario = probe_validated(base)?;
+    let area = scenario.area();
+    let threads = a.jobs.unwrap_or(1);
+    let budget = a.budget.budget_or(super::default_sweep_budget());
+    let est: TaskEstimate = estimate_tasks(
+        spec,
+        (area.width_m, area.height_m, area.au_radius_m),
+        &budget,
+        threads,
+        a.slurm_tasks,
+    );
+    let exe = std::env::current_exe().context("cannot find the trackplan binary")?;
+    let exe = absolute_text(&exe, "the trackplan binary")?;
+    let out = absolute_text(&a.out, "--out")?;
+    let mut args: Vec<String> = vec!["sweep".into()];
+    match (&a.scenario, a.preset) {
+        (Some(path), _) => args.push(absolute_text(path, "the scenario")?),
+        (None, Some(p)) => args.extend(["--preset".into(), p.name().to_string()]),
+        (None, None) => return Err(bad("give a scenario file or --preset paper|demo")),
+    }
+    args.extend([
+        "--bs".into(),
+        a.bs.clone(),
+        "--delta".into(),
+        a.delta.clone(),
+        "--runs".into(),
+        a.runs.to_string(),
+        "--seed".into(),
+        a.seed.to_string(),
+    ]);
+    if let Some(ms) = a.budget.budget_ms {
+        args.extend(["--budget-ms".into(), ms.to_string()]);
+    }
+    if let Some(labels) = a.budget.budget_labels {
+        args.extend(["--budget-labels".into(), labels.to_string()]);
+    }
+    if a.no_timing {
+        args.push("--no-timing".into());
+    }
+    let sweep_words: Vec<String> = args.iter().map(|w| shell_word(w)).collect();
+    let layouts = spec.layouts().len();
+    let script_name = script
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("sweep.sh");
+    let t = est.tasks;
+    let text = format!(
+        r#"#!/bin/bash
+# A trackplan sweep as a Slurm job array, written by `trackplan sweep --slurm-script`.
+#
+#   bash {script_name}     submits the array, then a merge job that waits for all of it (afterok)
+#   sbatch {script_name}   submits the array alone (create {out}/logs first); merge by hand afterwards:
+#                     trackplan merge {out}/shards/* --out {out}
+#
+# The sweep: scenario {name}, station counts {bs}, {runs} runs, deltas {delta}:
+# {instances} instances in {layouts} layouts, over {t} tasks; task I computes every {t}th layout from
+# layout I, in {out}/shards/I (its log: {out}/logs/shard-I.log). Merged results, byte for byte
+# those of one run: {out}/runs.csv, summary.csv, fig5 and fig6 (.png, .svg).
+#
+# Faults: a task that is killed (time limit, preemption, node failure, scancel) keeps the journal
+# of what it finished. Submit the same script again: finished tasks compute nothing, the others
+# resume their shard, and a new merge runs. A merge whose array failed is cancelled by Slurm
+# (--kill-on-invalid-dep). `merge` refuses missing, duplicated or foreign shards.
+#
+# Estimate per task (edit the #SBATCH lines freely; the rule is trackplan's, its constants measured
+# on one 2-core machine): {aus} AUs, {inst} per instance, {cov} of coverage per layout; the whole
+# sweep about {total} on one thread; the largest task {lpt} layouts ({ipt} instances) on {threads}
+# thread(s). time = 3 x its work / threads + 2 min, in whole minutes, at least 10;
+# memory = 64 MB + 16 kB per AU and thread, at least 256 MB.
+#
+#SBATCH --job-name=trackplan-sweep
+#SBATCH --array=0-{last}
+#SBATCH --ntasks=1
+#SBATCH --cpus-per-task={threads}
+#SBATCH --time={time}
+#SBATCH --mem={mem}M
+#SBATCH --requeue
+#SBATCH --open-mode=append
+#SBATCH --output={out}/logs/shard-%a.log
+
+set -euo pipefail
+TRACKPLAN="${{TRACKPLAN:-{exe}}}"
+OUT="{out}"
+SWEEP=({sweep})
+
+if [ -z "${{SLURM_ARRAY_TASK_ID:-}}" ]; then
+    # Not a task of the array: submit the array, then the merge that waits for it.
+    mkdir -p "$OUT/logs" "$OUT/shards"
+    export TRACKPLAN OUT
+    array=$(sbatch --parsable "$0")
+    array=${{array%%;*}}
+    merge=$(sbatch --parsable --job-name=trackplan-merge --dependency=afterok:"$array" \
+        --kill-on-invalid-dep=yes --export=ALL --ntasks=1 --cpus-per-task=1 --time=00:30:00 \
+        --mem={merge_mem}M --open-mode=append --output="$OUT/logs/merge.log" <<'MERGE'
+#!/bin/bash
+set -euo pipefail
+exec "$TRACKPLAN" merge "$OUT"/shards/* --out "$OUT"
+MERGE
+    )
+    echo "submitted the array job $array ({t} tasks) and the merge job $merge; results in $OUT"
+    exit 0
+fi
+
+exec "$TRACKPLAN" "${{SWEEP[@]}}" --shard slurm --jobs "${{SLURM_CPUS_PER_TASK:-1}}" \
+    --out "$OUT/shards/$SLURM_ARRAY_TASK_ID"
+"#,
+        name = base.name.replace(['\n', '\r'], " "),
+        bs = a.bs,
+        runs = a.runs,
+        delta = a.delta,
+        instances = spec.instances(),
+        aus = est.aus,
+        inst = human_s(est.instance_s),
+        cov = human_s(est.layout_s),
+        total = human_s(est.total_s),
+        lpt = est.layouts_per_task,
+        ipt = est.instances_per_task,
+        last = t - 1,
+        time = slurm_time(est.task_time_s),
+        mem = est.task_memory_mb,
+        merge_mem = (256 + spec.instances() as u64 / 2_000).next_multiple_of(64),
+        sweep = sweep_words.join(" "),
+    );
+    write_atomic(script, text.as_bytes())?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        if let Ok(meta) = std::fs::metadata(script) {
+            if meta.is_file() {
+                let mut perms = meta.permissions();
+                perms.set_mode(perms.mode() | ((perms.mode() & 0o444) >> 2));
+                let _ = std::fs::set_permissions(script, perms);
+            }
+        }
+    }
+    eprintln!(
+        "wrote {}: {t} tasks of at most {} instances, {} and {} MB each; submit with: bash {}",
+        script.display(),
+        est.instances_per_task,
+        slurm_time(est.task_time_s),
+        est.task_memory_mb,
+        script.display()
+    );
+    Ok(())
+}
+
+/// The base scenario validated with a placeholder layout.
+fn probe_validated(base: &RawScenario) -> Result<trackplan::scenario::Scenario> {
+    let mut probe = base.clone();
+    probe.stations.list.clear();
+    probe.stations.random = Some(trackplan::scenario::RawRandomLayout {
+        count: 1,
+        seed: Some(0),
+    });
+    probe.validate().map_err(|e| bad(format!("scenario: {e}")))
+}
+
 /// The figures' title: the scenario's name (the same for a sweep and for its merged shards).
 fn title_of(base: &RawScenario) -> String {
     format!("scenario {}", base.name)
 }
 
-/// Writes `runs.csv`, `summary.csv` and the figures, each whole or not at all.
-fn write_outputs(dir: &Path, rows: &[RunRow], title: String) -> Result<()> {
+/// Writes `runs.csv`, `summary.csv` and the figures, each whole or not at all. With `incomplete`
+/// (the sweep's grid, and the count of its missing instances), the summary has a row for every
+/// cell and a column of missing runs, and the figures' titles say what is missing.
+fn write_outputs(
+    dir: &Path,
+    rows: &[RunRow],
+    incomplete: Option<(&SweepSpec, usize)>,
+    title: String,
+) -> Result<()> {
     write_atomic(&dir.join("runs.csv"), runs_csv(rows).as_bytes())?;
-    let summary = summarize(rows);
+    let (summary, title) = match incomplete {
+        Some((spec, missing)) => (
+            summarize_grid(rows, spec),
+            format!(
+                "{title}; incomplete: {missing} of {} instances missing",
+                spec.instances()
+            ),
+        ),
+        None => (summarize(rows), title),
+    };
     write_atomic(&dir.join("summary.csv"), summary_csv(&summary).as_bytes())?;
+    let plotted: Vec<_> = summary.iter().filter(|r| r.runs > 0).cloned().collect();
     for (name, chart) in [
-        ("fig5", figure5(&summary, &title)),
-        ("fig6", figure6(&summary, &title)),
+        ("fig5", figure5(&plotted, &title)),
+        ("fig6", figure6(&plotted, &title)),
     ] {
         for (ext, format) in [("png", Format::Png), ("svg", Format::Svg)] {
             let bytes = render_chart(&chart, format, 900, 600)?;
@@ -398,6 +834,21 @@ fn write_outputs(dir: &Path, rows: &[RunRow], title: String) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// One folder given to `merge`.
+struct Shard {
+    dir: PathBuf,
+    record: SweepRecord,
+}
+
+impl Shard {
+    fn name(&self) -> String {
+        match self.record.shard {
+            Some([i, n]) => format!("{} (shard {i}/{n})", self.dir.display()),
+            None => format!("{} (a whole sweep)", self.dir.display()),
+        }
+    }
 }
 
 pub fn merge(a: &MergeArgs) -> Result<()> {
@@ -408,71 +859,145 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
             dir.display()
         )));
     }
-    let mut first: Option<SweepRecord> = None;
-    let mut rows: BTreeMap<(usize, usize, u64), RunRow> = BTreeMap::new();
+    // Every folder a shard of one sweep, each shard once.
+    let mut shards: Vec<Shard> = Vec::new();
     for dir in &a.shards {
-        let record_path = dir.join("sweep.json");
-        let record: SweepRecord = serde_json::from_str(&read_text(&record_path)?)
-            .map_err(|e| bad(format!("{}: {e}", record_path.display())))?;
-        if let Some(f) = &first {
-            if !f.same_sweep(&record) {
-                return Err(bad(format!(
-                    "{} is a shard of another sweep than {}",
-                    dir.display(),
-                    a.shards[0].display()
-                )));
-            }
-        } else {
-            first = Some(record.clone());
-        }
-        let runs_path = dir.join("runs.csv");
-        if !runs_path.exists() {
+        if let Some(other) = shards.iter().find(|s| same_folder(&s.dir, dir)) {
             return Err(bad(format!(
-                "{}: no runs.csv; that shard has not finished (run it again to resume)",
+                "duplicated shard: {} and {} are the same folder",
+                other.dir.display(),
                 dir.display()
             )));
         }
-        let (shard_rows, _) = read_rows(&runs_path)?;
-        for r in shard_rows {
-            if let Some(old) = rows.get(&r.key()) {
-                if old.status != r.status || old.hops != r.hops {
+        let Some(record) = read_record(dir)? else {
+            return Err(bad(format!(
+                "{}: no sweep.json; not the folder of a sweep or of a shard",
+                dir.display()
+            )));
+        };
+        let shard = Shard {
+            dir: dir.clone(),
+            record,
+        };
+        if let Some(first) = shards.first() {
+            if !first.record.same_sweep(&shard.record) {
+                return Err(bad(format!(
+                    "foreign shard: {} is of another sweep than {} ({} differs)",
+                    shard.name(),
+                    first.name(),
+                    first
+                        .record
+                        .settings()
+                        .first_difference(&shard.record.settings())
+                )));
+            }
+            match (first.record.shard, shard.record.shard) {
+                (Some([_, n]), Some([_, m])) if n != m => {
                     return Err(bad(format!(
-                        "{}: bs {} run {} delta {} disagrees with another shard",
-                        dir.display(),
-                        r.bs,
-                        r.run,
-                        r.delta
-                    )));
+                        "foreign shard: {} and {} are shards of different splits ({n} and {m} shards)",
+                        first.name(),
+                        shard.name()
+                    )))
+                }
+                (Some(_), Some(_)) => {}
+                _ => {
+                    return Err(bad(format!(
+                        "duplicated shard: {} and {} hold the same instances (a whole sweep merges alone)",
+                        first.name(),
+                        shard.name()
+                    )))
                 }
             }
-            rows.insert(r.key(), r);
+            if let Some(twin) = shards.iter().find(|s| s.record.shard == shard.record.shard) {
+                return Err(bad(format!(
+                    "duplicated shard: {} and {}",
+                    twin.name(),
+                    shard.name()
+                )));
+            }
         }
+        shards.push(shard);
     }
-    let Some(record) = first else {
+    let Some(first) = shards.first() else {
         return Err(bad("merge: give at least one shard folder"));
     };
-    let expected = record.spec.instances();
-    if rows.len() != expected {
-        eprintln!(
-            "warning: {} of {} instances present; the merged files are incomplete",
-            rows.len(),
-            expected
-        );
+    let settings = first.record.settings();
+    let mut problems: Vec<String> = Vec::new();
+    if let Some([_, n]) = first.record.shard {
+        let missing: Vec<String> = (0..n)
+            .filter(|i| !shards.iter().any(|s| s.record.shard == Some([*i, n])))
+            .map(|i| format!("{i}/{n}"))
+            .collect();
+        if !missing.is_empty() {
+            problems.push(format!(
+                "missing shard{} {} (no folder given for {})",
+                if missing.len() > 1 { "s" } else { "" },
+                missing.join(", "),
+                if missing.len() > 1 { "them" } else { "it" }
+            ));
+        }
+    }
+    // Rows: a finished shard's runs.csv, else (with --allow-incomplete) its journal's rows.
+    let mut rows: BTreeMap<(usize, usize, u64), RunRow> = BTreeMap::new();
+    for s in &shards {
+        let check = s.record.row_check()?;
+        let runs_path = s.dir.join("runs.csv");
+        let journal_path = s.dir.join("journal.csv");
+        let (found, whence) = match read_runs(&runs_path, &check)? {
+            Some(r) => (r, &runs_path),
+            None => (
+                read_journal(&journal_path, &s.record, &check)?.0,
+                &journal_path,
+            ),
+        };
+        if found.len() < check.instances() {
+            problems.push(format!(
+                "{} has not finished: {} of {} instances{} (run it again to resume it)",
+                s.name(),
+                found.len(),
+                check.instances(),
+                if whence == &journal_path {
+                    " in its journal"
+                } else {
+                    " in its runs.csv"
+                }
+            ));
+        }
+        take_rows(&mut rows, found, whence)?;
+    }
+    let expected = settings.spec.instances();
+    let missing = expected - rows.len().min(expected);
+    if !problems.is_empty() && !a.allow_incomplete {
+        return Err(bad(format!(
+            "{}; {missing} of {expected} instances missing (merge with --allow-incomplete to write what there is)",
+            problems.join("; ")
+        )));
     }
     create_folder(&a.out)?;
     let merged = SweepRecord {
-        shard: None,
-        ..record
+        missing_instances: (missing > 0).then_some(missing),
+        ..settings
     };
-    write_atomic(
-        &a.out.join("sweep.json"),
-        (serde_json::to_string_pretty(&merged)? + "\n").as_bytes(),
-    )?;
+    write_atomic(&a.out.join("sweep.json"), merged.to_file()?.as_bytes())?;
     let rows: Vec<RunRow> = rows.into_values().collect();
-    write_outputs(&a.out, &rows, title_of(&merged.base))?;
+    write_outputs(
+        &a.out,
+        &rows,
+        (missing > 0).then_some((&merged.spec, missing)),
+        title_of(&merged.base),
+    )?;
+    if missing > 0 {
+        for p in &problems {
+            eprintln!("warning: {p}");
+        }
+        eprintln!(
+            "warning: incomplete: {missing} of {expected} instances missing; sweep.json (missing_instances) and summary.csv (missing_runs) say so; running the sweep with --out {} computes them",
+            a.out.display()
+        );
+    }
     eprintln!(
         "merged {} shards: {} instances into {}",
-        a.shards.len(),
+        shards.len(),
         rows.len(),
         a.out.display()
     );
