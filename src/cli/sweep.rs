@@ -695,9 +695,10 @@ fn write_slurm_script(
 #                     trackplan merge {out}/shards/* --out {out}
 #
 # The sweep: scenario {name}, station counts {bs}, {runs} runs, deltas {delta}:
-# {instances} instances in {layouts} layouts, over {t} tasks; task I computes every {t}th layout from
-# layout I, in {out}/shards/I (its log: {out}/logs/shard-I.log). Merged results, byte for byte
-# those of one run: {out}/runs.csv, summary.csv, fig5 and fig6 (.png, .svg).
+# {instances} instances in {layouts} layouts, over {t} tasks; task I computes layouts I, I + {t},
+# I + 2 x {t}, ... of the canonical order (station count, then run), in {out}/shards/I
+# (its log: {out}/logs/shard-I.log). Merged results, byte for byte those of one run:
+# {out}/runs.csv, summary.csv, fig5 and fig6 (.png, .svg).
 #
 # Faults: a task that is killed (time limit, preemption, node failure, scancel) keeps the journal
 # of what it finished. Submit the same script again: finished tasks compute nothing, the others
