@@ -498,3 +498,556 @@ fn merge_refuses_to_write_into_a_shard() {
     let a: Vec<&str> = a.iter().map(String::as_str).collect();
     bad_in(dir.path(), &a, &["--runs"]);
 }
+
+/// Runs `trackplan ARGS` in `dir` with the job-array variables `env` and no other `SLURM_*`
+/// variable; returns (exit code, stderr).
+fn run_slurm_env(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> (i32, String) {
+    let mut cmd = std::process::Command::new(BIN);
+    cmd.args(args).current_dir(dir);
+    for (k, _) in std::env::vars() {
+        if k.starts_with("SLURM_") {
+            cmd.env_remove(k);
+        }
+    }
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().expect("cannot run trackplan");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    (out.status.code().expect("killed by a signal"), err)
+}
+
+/// A journal of the sweep in `dir` holding `lines`, each followed by a newline.
+fn write_journal(dir: &Path, lines: &[String]) {
+    let mut text = journal_head(dir);
+    for l in lines {
+        text.push_str(l);
+        text.push('\n');
+    }
+    std::fs::write(dir.join("journal.csv"), text).unwrap();
+}
+
+/// `line` with field `k` (0-based) replaced by `value`.
+fn with_field(line: &str, k: usize, value: &str) -> String {
+    let mut f: Vec<&str> = line.split(',').collect();
+    f[k] = value;
+    f.join(",")
+}
+
+#[test]
+fn a_resume_takes_in_no_row_that_lies() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok_in(d, &sweep_args("full", &["--jobs", "2"]));
+    let full = read_text(&d.join("full/runs.csv"));
+    let body: Vec<String> = full.lines().skip(1).map(str::to_string).collect();
+    let optimal = body
+        .iter()
+        .find(|l| l.split(',').nth(4) == Some("optimal"))
+        .unwrap()
+        .clone();
+    let hops: usize = optimal.split(',').nth(5).unwrap().parse().unwrap();
+    let cut = d.join("cut");
+    ok_in(d, &sweep_args("cut", &["--jobs", "2"]));
+    std::fs::remove_file(cut.join("runs.csv")).unwrap();
+
+    // Each lie, alone in the journal: refused with exit 2, naming the journal, its line and the
+    // field; the folder keeps its journal and gets no runs.csv.
+    let lies: Vec<(String, &str)> = vec![
+        (with_field(&optimal, 3, "0.15"), "delta 0.15"),
+        (with_field(&optimal, 0, "7"), "bs 7"),
+        (with_field(&optimal, 1, "3"), "run 3"),
+        (with_field(&optimal, 2, "12345"), "seed 12345"),
+        (
+            with_field(&optimal, 4, "infeasible"),
+            "infeasible with a path",
+        ),
+        (
+            with_field(
+                &with_field(&optimal, 5, &(hops + 1).to_string()),
+                10,
+                &(hops + 1).to_string(),
+            ),
+            "is not hops",
+        ),
+        (with_field(&optimal, 8, "0.100000"), "delivery_ratio"),
+        (with_field(&optimal, 8, "NaN"), "finite"),
+        (with_field(&optimal, 7, "1.000"), "delay_s"),
+        (with_field(&optimal, 10, "1"), "lower_bound_hops"),
+        (with_field(&optimal, 6, ""), "all given or all empty"),
+        (with_field(&optimal, 4, "great"), "status"),
+        (format!("{optimal},"), "12 fields"),
+    ];
+    for (line, needle) in &lies {
+        write_journal(&cut, &[body[0].clone(), line.clone()]);
+        let before = read(&cut.join("journal.csv"));
+        let err = bad_in(
+            d,
+            &sweep_args("cut", &[]),
+            &["journal.csv", "line 4", needle],
+        );
+        assert!(!cut.join("runs.csv").exists(), "{err}");
+        assert_eq!(
+            read(&cut.join("journal.csv")),
+            before,
+            "the journal is left as it was"
+        );
+    }
+    // One instance twice with different results.
+    write_journal(
+        &cut,
+        &[optimal.clone(), with_field(&optimal, 8, "0.999999")],
+    );
+    bad_in(
+        d,
+        &sweep_args("cut", &[]),
+        &["appears twice with different results"],
+    );
+
+    // A journal of another scenario (the paper's, same grid) is refused, whatever its rows.
+    ok_in(
+        d,
+        &[
+            "sweep",
+            "--preset",
+            "paper",
+            "--bs",
+            "5,15",
+            "--delta",
+            "0.5,0.9",
+            "--runs",
+            "3",
+            "--seed",
+            "4",
+            "--no-timing",
+            "--out",
+            "paper",
+        ],
+    );
+    let paper_body: Vec<String> = read_text(&d.join("paper/runs.csv"))
+        .lines()
+        .skip(1)
+        .map(str::to_string)
+        .collect();
+    let mut foreign = journal_head(&d.join("paper"));
+    foreign.push_str(&paper_body[0]);
+    foreign.push('\n');
+    std::fs::write(cut.join("journal.csv"), &foreign).unwrap();
+    bad_in(
+        d,
+        &sweep_args("cut", &[]),
+        &["journal.csv", "another sweep"],
+    );
+    // A journal with no head (as written by hand or by an older version) is refused.
+    std::fs::write(cut.join("journal.csv"), format!("{}\n", body[0])).unwrap();
+    bad_in(d, &sweep_args("cut", &[]), &["journal.csv", "line 1"]);
+    // Binary, a folder.
+    std::fs::write(cut.join("journal.csv"), b"\x00\xff\xfe\x89PNG\n").unwrap();
+    bad_in(d, &sweep_args("cut", &[]), &["journal.csv", "not text"]);
+    std::fs::remove_file(cut.join("journal.csv")).unwrap();
+    std::fs::create_dir(cut.join("journal.csv")).unwrap();
+    bad_in(d, &sweep_args("cut", &[]), &["journal.csv", "folder"]);
+    std::fs::remove_dir(cut.join("journal.csv")).unwrap();
+
+    // A lie in runs.csv is refused too.
+    let mut lying = full.clone();
+    lying.push_str(&with_field(&optimal, 3, "0.15"));
+    lying.push('\n');
+    std::fs::write(cut.join("runs.csv"), &lying).unwrap();
+    bad_in(d, &sweep_args("cut", &[]), &["runs.csv", "delta 0.15"]);
+    std::fs::remove_file(cut.join("runs.csv")).unwrap();
+
+    // Without sweep.json, rows are not resumed (nothing says which sweep they are of).
+    write_journal(&cut, &[body[0].clone()]);
+    std::fs::remove_file(cut.join("sweep.json")).unwrap();
+    bad_in(
+        d,
+        &sweep_args("cut", &[]),
+        &["no sweep.json", "journal.csv"],
+    );
+    assert!(!cut.join("sweep.json").exists() && !cut.join("runs.csv").exists());
+    std::fs::remove_file(cut.join("journal.csv")).unwrap();
+    std::fs::copy(d.join("full/runs.csv"), cut.join("runs.csv")).unwrap();
+    bad_in(d, &sweep_args("cut", &[]), &["no sweep.json", "runs.csv"]);
+    std::fs::remove_file(cut.join("runs.csv")).unwrap();
+
+    // The honest journal still resumes to the single run's files.
+    ok_in(d, &sweep_args("cut", &[]));
+    std::fs::remove_file(cut.join("runs.csv")).unwrap();
+    write_journal(&cut, &body[..7]);
+    let (_, err) = ok_in(d, &sweep_args("cut", &[]));
+    assert!(err.contains(&format!("7 of {INSTANCES}")), "{err}");
+    assert_same_outputs(&d.join("full"), &cut);
+}
+
+#[test]
+fn a_shard_resumes_only_its_own_rows() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok_in(d, &sweep_args("A", &["--shard", "0/2"]));
+    ok_in(d, &sweep_args("B", &["--shard", "1/2"]));
+    let b_rows: Vec<String> = read_text(&d.join("B/runs.csv"))
+        .lines()
+        .skip(1)
+        .map(str::to_string)
+        .collect();
+    std::fs::remove_file(d.join("A/runs.csv")).unwrap();
+    write_journal(&d.join("A"), &b_rows[..1]);
+    bad_in(
+        d,
+        &sweep_args("A", &["--shard", "0/2"]),
+        &["journal.csv", "shard 1/2"],
+    );
+    // B's journal in A: its head names shard 1/2's settings.
+    let mut text = journal_head(&d.join("B"));
+    text.push_str(&b_rows[0]);
+    text.push('\n');
+    std::fs::write(d.join("A/journal.csv"), text).unwrap();
+    bad_in(d, &sweep_args("A", &["--shard", "0/2"]), &["another sweep"]);
+}
+
+#[test]
+fn merge_refuses_missing_duplicated_and_foreign_shards() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok_in(d, &sweep_args("single", &[]));
+    for i in 0..3 {
+        let shard = format!("{i}/3");
+        let out = format!("S{i}");
+        ok_in(d, &sweep_args(&out, &["--shard", &shard]));
+    }
+    ok_in(d, &["merge", "S0", "S1", "S2", "--out", "M"]);
+    assert_same_outputs(&d.join("M"), &d.join("single"));
+    assert_eq!(
+        read(&d.join("M/sweep.json")),
+        read(&d.join("single/sweep.json"))
+    );
+
+    // Missing: names the shard; nothing written.
+    bad_in(
+        d,
+        &["merge", "S0", "S2", "--out", "X1"],
+        &["missing shard 1/3", "of 12 instances missing"],
+    );
+    // Duplicated: the same folder twice, or a copy of a shard.
+    bad_in(
+        d,
+        &["merge", "S0", "S1", "S2", "S1", "--out", "X2"],
+        &["duplicated shard", "S1"],
+    );
+    std::fs::create_dir(d.join("S1copy")).unwrap();
+    for f in list_dir(&d.join("S1")) {
+        std::fs::copy(d.join("S1").join(&f), d.join("S1copy").join(&f)).unwrap();
+    }
+    bad_in(
+        d,
+        &["merge", "S0", "S1", "S2", "S1copy", "--out", "X3"],
+        &["duplicated shard", "S1 (shard 1/3)", "S1copy (shard 1/3)"],
+    );
+    bad_in(
+        d,
+        &["merge", "single", "S1", "--out", "X4"],
+        &["duplicated shard", "whole sweep"],
+    );
+    // Foreign: another seed, another split.
+    let mut other = sweep_args("F", &["--shard", "1/3"]);
+    let k = other.iter().position(|a| *a == "--seed").unwrap();
+    other[k + 1] = "9";
+    ok_in(d, &other);
+    bad_in(
+        d,
+        &["merge", "S0", "F", "S2", "--out", "X5"],
+        &["foreign shard", "F (shard 1/3)", "--seed"],
+    );
+    ok_in(d, &sweep_args("H", &["--shard", "1/2"]));
+    bad_in(
+        d,
+        &["merge", "S0", "H", "--out", "X6"],
+        &["foreign shard", "H (shard 1/2)", "different splits"],
+    );
+    for x in ["X1", "X2", "X3", "X4", "X5", "X6"] {
+        assert!(!d.join(x).exists(), "{x} written by a refused merge");
+    }
+    // --allow-incomplete does not let a foreign or duplicated shard in.
+    bad_in(
+        d,
+        &[
+            "merge",
+            "S0",
+            "F",
+            "S2",
+            "--out",
+            "X7",
+            "--allow-incomplete",
+        ],
+        &["foreign shard"],
+    );
+    bad_in(
+        d,
+        &[
+            "merge",
+            "S0",
+            "S1",
+            "S1copy",
+            "--out",
+            "X8",
+            "--allow-incomplete",
+        ],
+        &["duplicated shard"],
+    );
+
+    // An unfinished shard (killed: a journal, no runs.csv).
+    let s1_rows: Vec<String> = read_text(&d.join("S1/runs.csv"))
+        .lines()
+        .skip(1)
+        .map(str::to_string)
+        .collect();
+    std::fs::remove_file(d.join("S1/runs.csv")).unwrap();
+    write_journal(&d.join("S1"), &s1_rows[..1]);
+    bad_in(
+        d,
+        &["merge", "S0", "S1", "S2", "--out", "X9"],
+        &["S1 (shard 1/3) has not finished: 1 of", "in its journal"],
+    );
+    let missing = s1_rows.len() - 1;
+    let (_, err) = ok_in(
+        d,
+        &[
+            "merge",
+            "S0",
+            "S1",
+            "S2",
+            "--out",
+            "P",
+            "--allow-incomplete",
+        ],
+    );
+    assert!(
+        err.contains(&format!("{missing} of {INSTANCES} instances missing")),
+        "{err}"
+    );
+    let record = read_json(&d.join("P/sweep.json"));
+    assert_eq!(record["missing_instances"], missing as u64);
+    let summary = read_text(&d.join("P/summary.csv"));
+    let header: Vec<&str> = summary.lines().next().unwrap().split(',').collect();
+    assert_eq!(header.last(), Some(&"missing_runs"));
+    let missing_runs: usize = summary
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(missing_runs, missing, "{summary}");
+    assert_eq!(
+        read_text(&d.join("P/runs.csv")).lines().count() - 1,
+        INSTANCES - missing
+    );
+    assert!(read_text(&d.join("P/fig5.svg")).contains("incomplete"));
+    // Running the sweep in the incomplete merge computes what it lacks: the single run's files.
+    let (_, err) = ok_in(d, &sweep_args("P", &[]));
+    assert!(err.contains(&format!("{missing} computed now")), "{err}");
+    assert_same_outputs(&d.join("P"), &d.join("single"));
+    assert_eq!(
+        read(&d.join("P/sweep.json")),
+        read(&d.join("single/sweep.json"))
+    );
+    // A missing shard with --allow-incomplete.
+    ok_in(
+        d,
+        &["merge", "S0", "S2", "--out", "Q", "--allow-incomplete"],
+    );
+    assert!(
+        read_json(&d.join("Q/sweep.json"))["missing_instances"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
+}
+
+#[test]
+fn shard_slurm_reads_the_job_array() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok_in(d, &sweep_args("B", &["--shard", "1/2"]));
+    // Task 1 of an array 0-1, then task 4 of an array 3-4 (MIN 3): both shard 1/2.
+    for (out, env) in [
+        (
+            "T1",
+            vec![
+                ("SLURM_ARRAY_TASK_ID", "1"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "1"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ],
+        ),
+        (
+            "T2",
+            vec![
+                ("SLURM_ARRAY_TASK_ID", "4"),
+                ("SLURM_ARRAY_TASK_MIN", "3"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ],
+        ),
+    ] {
+        let (code, err) = run_slurm_env(d, &sweep_args(out, &["--shard", "slurm"]), &env);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("shard 1/2"), "{err}");
+        assert_eq!(
+            read(&d.join(out).join("runs.csv")),
+            read(&d.join("B/runs.csv"))
+        );
+        assert_eq!(
+            read(&d.join(out).join("sweep.json")),
+            read(&d.join("B/sweep.json"))
+        );
+    }
+    let cases: &[(&[(&str, &str)], &str)] = &[
+        (&[], "SLURM_ARRAY_TASK_ID is not set"),
+        (
+            &[("SLURM_ARRAY_TASK_ID", "0")],
+            "neither SLURM_ARRAY_TASK_MAX",
+        ),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "x"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ],
+            "not a whole number",
+        ),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "2"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ],
+            "a step or a list",
+        ),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "5"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "3"),
+            ],
+            "outside the array",
+        ),
+    ];
+    for (env, needle) in cases {
+        let (code, err) = run_slurm_env(d, &sweep_args("U", &["--shard", "slurm"]), env);
+        assert_eq!(code, 2, "{env:?}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("--shard slurm"),
+            "{env:?}: {err}"
+        );
+    }
+    assert!(
+        !d.join("U").exists(),
+        "a refused --shard slurm created its folder"
+    );
+}
+
+#[test]
+fn slurm_script_runs_the_sweep_as_an_array_and_merges_it() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok_in(d, &sweep_args("single", &[]));
+    let (_, err) = ok_in(
+        d,
+        &sweep_args(
+            "cluster",
+            &["--slurm-script", "sweep.sh", "--slurm-tasks", "3"],
+        ),
+    );
+    assert!(err.contains("3 tasks"), "{err}");
+    assert!(
+        !d.join("cluster").exists(),
+        "writing the script runs nothing"
+    );
+    let script = read_text(&d.join("sweep.sh"));
+    let abs_out = d.canonicalize().unwrap().join("cluster");
+    let abs_out = abs_out.to_str().unwrap();
+    for needle in [
+        "#!/bin/bash",
+        "#SBATCH --array=0-2\n",
+        "#SBATCH --cpus-per-task=1\n",
+        "#SBATCH --time=00:10:00\n",
+        "#SBATCH --mem=256M\n",
+        "#SBATCH --requeue\n",
+        &format!("#SBATCH --output={abs_out}/logs/shard-%a.log\n"),
+        "--dependency=afterok:\"$array\"",
+        "--kill-on-invalid-dep=yes",
+        "--shard slurm",
+        "SWEEP=(sweep --preset demo --bs 5,15 --delta 0.5,0.9 --runs 3 --seed 4 --no-timing)",
+        "merge \"$OUT\"/shards/* --out \"$OUT\"",
+        "12 instances in 6 layouts",
+    ] {
+        assert!(
+            script.contains(needle),
+            "the script lacks {needle:?}:\n{script}"
+        );
+    }
+    let syntax = std::process::Command::new("bash")
+        .args(["-n", "sweep.sh"])
+        .current_dir(d)
+        .status()
+        .unwrap();
+    assert!(syntax.success(), "bash -n sweep.sh failed");
+
+    // The array's tasks, run here as Slurm would run them (its variables set), then the merge
+    // command of the script: the single run's files.
+    std::fs::create_dir_all(d.join("cluster/shards")).unwrap();
+    for task in ["0", "1", "2"] {
+        let mut cmd = std::process::Command::new("bash");
+        cmd.arg("sweep.sh").current_dir(d);
+        for (k, _) in std::env::vars() {
+            if k.starts_with("SLURM_") {
+                cmd.env_remove(k);
+            }
+        }
+        let out = cmd
+            .env("TRACKPLAN", BIN)
+            .env("SLURM_ARRAY_TASK_ID", task)
+            .env("SLURM_ARRAY_TASK_MIN", "0")
+            .env("SLURM_ARRAY_TASK_MAX", "2")
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "task {task}: {err}");
+        assert!(err.contains(&format!("shard {task}/3")), "{err}");
+    }
+    ok_in(
+        d,
+        &[
+            "merge",
+            "cluster/shards/0",
+            "cluster/shards/1",
+            "cluster/shards/2",
+            "--out",
+            "cluster",
+        ],
+    );
+    assert_same_outputs(&d.join("cluster"), &d.join("single"));
+
+    // The task count follows the estimate when not given: this small sweep is one task.
+    ok_in(d, &sweep_args("c2", &["--slurm-script", "one.sh"]));
+    assert!(read_text(&d.join("one.sh")).contains("#SBATCH --array=0-0\n"));
+    // Threads per task: --jobs.
+    ok_in(
+        d,
+        &sweep_args("c3", &["--slurm-script", "two.sh", "--jobs", "2"]),
+    );
+    assert!(read_text(&d.join("two.sh")).contains("#SBATCH --cpus-per-task=2\n"));
+    bad_in(
+        d,
+        &sweep_args("c4", &["--slurm-script", "x.sh", "--slurm-tasks", "0"]),
+        &["--slurm-tasks"],
+    );
+    let (code, _, err) = run_in(
+        d,
+        &sweep_args("c5", &["--slurm-script", "y.sh", "--shard", "0/2"]),
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(!d.join("x.sh").exists() && !d.join("y.sh").exists());
+}
