@@ -1012,3 +1012,83 @@ fn same_folder(a: &Path, b: &Path) -> bool {
         _ => false,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |name| {
+            vars.iter()
+                .find(|(k, _)| *k == name)
+                .map(|(_, v)| v.to_string())
+        }
+    }
+
+    #[test]
+    fn slurm_shards_come_from_the_array_variables() {
+        let ok = |vars: &[(&str, &str)]| slurm_shard(env(vars)).unwrap();
+        assert_eq!(
+            ok(&[
+                ("SLURM_ARRAY_TASK_ID", "3"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "7"),
+                ("SLURM_ARRAY_TASK_COUNT", "8"),
+            ]),
+            [3, 8]
+        );
+        // An array 1-4: task 1 is shard 0 of 4.
+        assert_eq!(
+            ok(&[
+                ("SLURM_ARRAY_TASK_ID", "1"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "4"),
+            ]),
+            [0, 4]
+        );
+        assert_eq!(
+            ok(&[
+                ("SLURM_ARRAY_TASK_ID", "2"),
+                ("SLURM_ARRAY_TASK_COUNT", "3")
+            ]),
+            [2, 3]
+        );
+        for vars in [
+            &[][..],
+            &[("SLURM_ARRAY_TASK_ID", "2")][..],
+            &[
+                ("SLURM_ARRAY_TASK_ID", "2"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ][..],
+            &[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "6"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ][..],
+            &[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_MIN", "3"),
+                ("SLURM_ARRAY_TASK_MAX", "1"),
+            ][..],
+            &[
+                ("SLURM_ARRAY_TASK_ID", "-1"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ][..],
+        ] {
+            let e = slurm_shard(env(vars)).unwrap_err().to_string();
+            assert!(e.starts_with("--shard slurm: "), "{vars:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn script_words_and_times() {
+        assert_eq!(shell_word("5..35:5"), "5..35:5");
+        assert_eq!(shell_word("/a b/c.toml"), "'/a b/c.toml'");
+        assert_eq!(shell_word("it's"), r"'it'\''s'");
+        assert_eq!(shell_word(""), "''");
+        assert_eq!(slurm_time(600), "00:10:00");
+        assert_eq!(slurm_time(3 * 3600 + 61), "03:01:01");
+        assert_eq!(slurm_time(2 * 86_400 + 3600), "2-01:00:00");
+    }
+}

@@ -301,22 +301,30 @@ pub struct RowCheck {
     shard: Option<[usize; 2]>,
     move_length_m: f64,
     speed_m_per_s: f64,
+    max_moves: f64,
 }
 
 impl RowCheck {
-    /// The check of the rows of `spec` (of shard `[index, count]` of it, if given), whose moves are
-    /// `move_length_m` long (`sqrt(3) a`) and flown at `speed_m_per_s`.
+    /// The check of the rows of `spec` (of shard `[index, count]` of it, if given) on an area of
+    /// `width_m` x `height_m` cut in AUs of radius `au_radius_m`, flown at `speed_m_per_s`.
+    ///
+    /// Moves are `sqrt(3) a` long. A path is elementary, so it has fewer moves than the grid has
+    /// AUs, at most `(X / 1.5 a + 2) (Y / sqrt(3) a + 2)` (columns 1.5 a apart, rows sqrt(3) a).
     pub fn new(
         spec: &SweepSpec,
         shard: Option<[usize; 2]>,
-        move_length_m: f64,
+        (width_m, height_m, au_radius_m): (f64, f64, f64),
         speed_m_per_s: f64,
     ) -> RowCheck {
+        let layout = trackplan_hex::HexLayout::new(au_radius_m);
+        let max_moves = (width_m / (1.5 * au_radius_m) + 2.0).ceil()
+            * (height_m / layout.move_length_m() + 2.0).ceil();
         RowCheck {
             spec: spec.clone(),
             shard,
-            move_length_m,
+            move_length_m: layout.move_length_m(),
             speed_m_per_s,
+            max_moves,
         }
     }
 
@@ -327,11 +335,11 @@ impl RowCheck {
         base: &RawScenario,
     ) -> Result<RowCheck, ScenarioError> {
         let scenario = probe(base).validate()?;
-        let layout = trackplan_hex::HexLayout::new(scenario.area().au_radius_m);
+        let area = scenario.area();
         Ok(RowCheck::new(
             spec,
             shard,
-            layout.move_length_m(),
+            (area.width_m, area.height_m, area.au_radius_m),
             scenario.uav().speed_m_per_s,
         ))
     }
@@ -351,9 +359,10 @@ impl RowCheck {
 
     /// Checks one row: grid, shard, seed, then consistency:
     /// - `optimal` has a path (hops, length, delay, ratio), `infeasible` none, `budget` all or none;
-    /// - a path has `length = hops sqrt(3) a` and `delay = length / S` (within the 3 decimals of the
-    ///   file), a delivery ratio in `[delta, 1]` (within 1e-6), and is no shorter than the shortest
-    ///   path, itself a whole number of moves;
+    /// - a path has fewer moves than the grid has AUs, `length = hops sqrt(3) a` and
+    ///   `delay = length / S` (within the 3 decimals of the file, and the rounding of a sum of
+    ///   that many moves), a delivery ratio in `[delta, 1]` (within 1e-6), and is no shorter than
+    ///   the shortest path, itself a whole number of moves, as few;
     /// - the lower bound is at most the hops, and equal to them when optimal;
     /// - every number is finite and non-negative.
     pub fn check(&self, row: &RunRow) -> Result<(), RowError> {
@@ -372,11 +381,9 @@ impl RowCheck {
                 allowed: format!("0 to {}", spec.runs - 1),
             });
         }
-        if !spec
-            .deltas
-            .iter()
-            .any(|&d| delta_key(d) == delta_key(row.delta))
-        {
+        // Exactly a delta of the grid (they are rounded to 1e-9 and written in full), so that a row
+        // read back writes the bytes of a fresh one.
+        if !spec.deltas.contains(&row.delta) {
             return Err(RowError::NotInGrid {
                 field: "delta",
                 value: row.delta.to_string(),
@@ -420,7 +427,7 @@ impl RowCheck {
             ("solve_ms", row.solve_ms),
         ] {
             if let Some(v) = v {
-                if !v.is_finite() || v < 0.0 {
+                if !v.is_finite() || v.is_sign_negative() {
                     return Err(format!("{name} {v} is not a finite number >= 0"));
                 }
             }
@@ -442,12 +449,17 @@ impl RowCheck {
             ("infeasible", true) => return Err("status infeasible with a path".into()),
             _ => {}
         }
-        let tol = |x: f64| READ_BACK_TOL + 1e-12 * x.abs();
+        // The file's 3 decimals, and the rounding of a sum of at most max_moves moves (4e-16 is
+        // about 2 units in the last place of an f64 per addition).
+        let tol = |x: f64| READ_BACK_TOL + 4e-16 * self.max_moves * x.abs();
         if let (Some(hops), Some(length), Some(delay), Some(ratio)) =
             (row.hops, row.length_m, row.delay_s, row.delivery_ratio)
         {
-            if hops == 0 {
-                return Err("a path of 0 hops".into());
+            if hops == 0 || hops as f64 >= self.max_moves {
+                return Err(format!(
+                    "hops {hops} is not between 1 and the grid's AUs ({})",
+                    self.max_moves
+                ));
             }
             let expected = hops as f64 * self.move_length_m;
             if (length - expected).abs() > tol(expected) {
@@ -492,7 +504,9 @@ impl RowCheck {
         }
         if let Some(shortest) = row.shortest_length_m {
             let moves = (shortest / self.move_length_m).round();
-            if (shortest - moves * self.move_length_m).abs() > tol(shortest) {
+            if moves >= self.max_moves
+                || (shortest - moves * self.move_length_m).abs() > tol(shortest)
+            {
                 return Err(format!(
                     "shortest_length_m {shortest} is not a whole number of moves of {:.6} m",
                     self.move_length_m
@@ -1256,7 +1270,7 @@ mod tests {
             runs: 3,
             seed: 4,
         };
-        let check = RowCheck::new(&spec, shard, 5.0 * 3f64.sqrt(), 10.0);
+        let check = RowCheck::new(&spec, shard, (250.0, 250.0, 5.0), 10.0);
         (spec, check)
     }
 
@@ -1294,6 +1308,24 @@ mod tests {
             ..row.clone()
         };
         assert_eq!(check.check(&infeasible), Ok(()));
+        // Found by the journal fuzz: an absurd shortest length passed a tolerance relative to it.
+        let absurd = RunRow {
+            shortest_length_m: Some(2_506_146_343_009_075.0),
+            ..infeasible.clone()
+        };
+        assert!(check.check(&absurd).is_err());
+        let long = RunRow {
+            hops: Some(1_000_000),
+            lower_bound_hops: Some(1_000_000),
+            length_m: Some(8_660_254.038),
+            delay_s: Some(866_025.404),
+            ..row.clone()
+        };
+        assert!(check
+            .check(&long)
+            .unwrap_err()
+            .to_string()
+            .contains("grid's AUs"));
         let bad = |r: RunRow, needle: &str| {
             let e = check.check(&r).unwrap_err().to_string();
             assert!(e.contains(needle), "{needle}: {e}");
