@@ -22,7 +22,7 @@
 # Environment: TRACKPLAN (the binary; default: built with cargo --release), KEEP=1 keeps the folder.
 set -euo pipefail
 
-say() { printf 'slurm-test: %s\n' "$*"; }
+say() { printf 'slurm-test [%3ds]: %s\n' "$SECONDS" "$*"; }
 fail() {
     printf 'slurm-test: FAILED: %s\n' "$*" >&2
     exit 1
@@ -207,7 +207,7 @@ say "node $NODE idle"
 
 # --- 3. the sweep -------------------------------------------------------------------------------
 W="$T/work"
-"$TRACKPLAN" scenario --preset demo >"$W/demo.toml"
+"$TRACKPLAN" scenario --preset demo >"$W/demo.toml" || fail "trackplan scenario --preset demo failed"
 # The demo's radio over 1 km x 1 km, its station list removed (the sweep draws the stations).
 sed -e '/^\[\[stations.list\]\]/,$d' \
     -e 's/^width_m = 250.0/width_m = 1000.0/' -e 's/^height_m = 250.0/height_m = 1000.0/' \
@@ -257,6 +257,17 @@ wait_idle() {
     fail "jobs still queued after $1 s"
 }
 
+# The task whose log is $1 resumed its shard midway: its last "resuming: K of N" has 0 < K < N.
+check_resumed() {
+    local line k n
+    line=$(grep -o 'resuming: [0-9]* of [0-9]*' "$1" | tail -1)
+    k=$(echo "$line" | awk '{ print $2 }')
+    n=$(echo "$line" | awk '{ print $4 }')
+    [ -n "$k" ] && [ "$k" -gt 0 ] && [ "$k" -lt "$n" ] ||
+        fail "$2 did not resume its shard midway (${line:-no resume}): $(cat "$1")"
+    say "$2: $line"
+}
+
 submit() {
     local out
     out=$(cd "$W" && bash "$1") || fail "submitting $1 failed: $out"
@@ -276,10 +287,10 @@ wait_midway "$W/c1" 1
 done_before=$(($(wc -l <"$W/c1/shards/1/journal.csv") - 2))
 scontrol requeue "${ARRAY}_1" || fail "scontrol requeue ${ARRAY}_1 failed"
 say "requeued task ${ARRAY}_1 after $done_before journal rows"
+# Slurm holds a requeued job for two minutes before it starts it again (Reason=BeginTime).
 wait_idle 600
 [ "$(job_state "$MERGE")" = COMPLETED ] || fail "merge job $MERGE ended $(job_state "$MERGE"): $(cat "$W/c1/logs/merge.log" 2>/dev/null)"
-grep -q 'resuming: [1-9][0-9]* of' "$W/c1/logs/shard-1.log" ||
-    fail "the requeued task did not resume its shard: $(cat "$W/c1/logs/shard-1.log")"
+check_resumed "$W/c1/logs/shard-1.log" "the requeued task"
 same_as_single "$W/c1"
 say "phase 1: the requeued task resumed; merged files equal the single run's ($INSTANCES instances)"
 
@@ -310,8 +321,7 @@ wait_idle 600
 [ "$(job_state "$MERGE")" = COMPLETED ] || fail "merge job $MERGE ended $(job_state "$MERGE"): $(cat "$W/c2/logs/merge.log" 2>/dev/null)"
 grep -q '(0 computed now' "$W/c2/logs/shard-0.log" ||
     fail "the finished task computed again: $(cat "$W/c2/logs/shard-0.log")"
-grep -q 'resuming: [1-9][0-9]* of' "$W/c2/logs/shard-1.log" ||
-    fail "the cancelled task did not resume: $(cat "$W/c2/logs/shard-1.log")"
+check_resumed "$W/c2/logs/shard-1.log" "the cancelled task"
 same_as_single "$W/c2"
 say "phase 2: only the missing instances were computed; merged files equal the single run's"
 
