@@ -432,7 +432,12 @@ fn without_dominated_moves(instance: &Instance) -> Option<Instance> {
     let key = |k: usize| {
         let m = &instance.moves[k];
         let n = m.messages.unwrap_or(1.0);
-        (m.cost_s, m.energy_j.unwrap_or(0.0), m.p_ij, n * (1.0 - m.p_ij - delta))
+        (
+            m.cost_s,
+            m.energy_j.unwrap_or(0.0),
+            m.p_ij,
+            n * (1.0 - m.p_ij - delta),
+        )
     };
     let dominates = |f: usize, e: usize| {
         let (tf, ef, pf, wf) = key(f);
