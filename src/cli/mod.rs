@@ -261,6 +261,9 @@ pub struct PlanArgs {
     /// What the map shows.
     #[arg(long, value_enum, default_value = "sinr")]
     pub map_value: MapValue,
+    /// Draw the profile along the planned path (altitude, loss, battery against distance): .png or .svg.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
     /// Write the planned path as a mission: .plan (QGroundControl), .waypoints (Mission Planner),
     /// .kml or .geojson.
     #[arg(long)]
@@ -503,6 +506,12 @@ fn coverage(a: &CoverageArgs, max_memory: Option<u64>) -> Result<()> {
         ("geojson", Some(plane)) => {
             trackplan::missions::coverage_layer(&prepared, plane).map_err(bad)?
         }
+        // A flight with several layers: every layer, with an altitude_m column (unless --altitude
+        // picked one).
+        _ if a.altitude.is_none() => {
+            let layers: Vec<(f64, &trackplan::coverage::CoverageMap)> = prepared.layers().collect();
+            formats::coverage_csv_layers(&layers)
+        }
         _ => formats::coverage_csv(prepared.coverage()),
     };
     let mut outputs = Outputs::default();
@@ -620,6 +629,7 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
     let mut outputs: Vec<(&str, &Path)> = Vec::new();
     outputs.extend(a.out.iter().map(|p| ("--out", p.as_path())));
     outputs.extend(a.map.iter().map(|p| ("--map", p.as_path())));
+    outputs.extend(a.profile.iter().map(|p| ("--profile", p.as_path())));
     outputs.extend(a.export.iter().map(|p| ("--export", p.as_path())));
     check_paths(&outputs, &inputs_of(&a.input, a.instance.as_deref()))?;
     let (source, mut instance) = match &a.instance {
@@ -728,6 +738,19 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
             legs: legs.as_ref(),
         };
         outputs.add(path, formats::plan_file_json(&plan, &options).into_bytes());
+    }
+    if let Some(path) = &a.profile {
+        let format = maps::format_of(path)?;
+        let Source::Scenario(p) = &source else {
+            return Err(bad("--profile needs a scenario, not --instance"));
+        };
+        let Some(profile) = map_input::profile(p, &plan) else {
+            return Err(bad("--profile: there is no planned path to draw"));
+        };
+        outputs.add(
+            path,
+            trackplan::render::render_profile(&profile, format, 900, 560)?,
+        );
     }
     if let (Some(path), Some(format)) = (&a.map, map_format) {
         let map = match &source {
@@ -978,7 +1001,141 @@ fn demo(a: &DemoArgs) -> Result<()> {
         )?;
     }
     writeln!(text)?;
-    writeln!(text, "files in {}: scenario.toml, coverage.csv, sinr.png, plan-0.1.{{json,png,svg}}, plan-0.9.{{json,png,svg}}", a.out.display())?;
+    demo_3d(&a.out, &mut files, &mut text)?;
+    writeln!(text)?;
+    writeln!(text, "files in {}: scenario.toml, coverage.csv, sinr.png, plan-0.1.{{json,png,svg}}, plan-0.9.{{json,png,svg}};", a.out.display())?;
+    writeln!(text, "3-D: scenario-3d.toml, coverage-3d.csv, plan-3d-0.8.{{json,png}}, plan-3d-0.9.{{json,png}}, profile-3d-0.9.png, mission-3d-0.9.plan")?;
     files.write()?;
     write_stdout(text.as_bytes())
+}
+
+/// Label budget of each 3-D plan of the demo: deterministic, about a second.
+const DEMO_3D_LABELS: u64 = 3_000_000;
+/// Geographic origin of the 3-D demo's mission file (any city would do).
+const DEMO_3D_ORIGIN: (f64, f64) = (48.137, 11.575);
+
+/// The demo's 3-D part: the `city` preset with four altitude layers, two speeds, a battery and a
+/// no-fly zone.
+fn demo_3d(out: &Path, files: &mut Outputs, text: &mut String) -> Result<()> {
+    use std::fmt::Write as _;
+    let sc = scenario::city_3d_demo(DEMO_SEED).validate().map_err(bad)?;
+    let prepared = Prepared::new(sc);
+    let fl = prepared.scenario().flight();
+    writeln!(
+        text,
+        "3-D: preset `city` (19 LTE sites, UMa-AV, uplink and downlink) at a = 25 m; layers {:?} m, speeds {:?} m/s, a {} Wh battery, no-fly zone `stadium` up to 100 m",
+        fl.altitudes_m,
+        fl.speeds_m_per_s,
+        fl.battery_wh.unwrap_or(0.0)
+    )?;
+    for (z, map) in prepared.layers() {
+        let s = map.summary();
+        writeln!(
+            text,
+            "  at {z:>5.0} m: mean loss {:.3}, SINR {:.1} to {:.1} dB",
+            s.mean_p_loss, s.min_sinr_db, s.max_sinr_db
+        )?;
+    }
+    let layers: Vec<(f64, &trackplan::coverage::CoverageMap)> = prepared.layers().collect();
+    files.add(
+        &out.join("coverage-3d.csv"),
+        formats::coverage_csv_layers(&layers).into_bytes(),
+    );
+    files.add(
+        &out.join("scenario-3d.toml"),
+        scenario::to_toml(prepared.scenario()).into_bytes(),
+    );
+    writeln!(
+        text,
+        "{:>5}  {:<10} {:>6} {:>8} {:>9} {:>9} {:>9} {:>8}   {:>6} {:>9}",
+        "delta",
+        "status",
+        "time_s",
+        "bound_s",
+        "delivery",
+        "energy_kj",
+        "gap_s",
+        "layers",
+        "time_s",
+        "delivery"
+    )?;
+    writeln!(
+        text,
+        "{:>5}  {:<10} {:>60}   {:>16}",
+        "", "", "planned", "shortest"
+    )?;
+    let budget = Budget {
+        time_ms: None,
+        max_labels: Some(DEMO_3D_LABELS),
+    };
+    let mut instance = prepared.instance();
+    for delta in [0.8, 0.9] {
+        instance.delta = delta;
+        let plan = pipeline::plan_prepared(&prepared, &instance, &budget).map_err(bad)?;
+        let name = format!("plan-3d-{delta}");
+        files.add(
+            &out.join(format!("{name}.json")),
+            formats::plan_json(&plan).into_bytes(),
+        );
+        let map = map_input::coverage_map(&prepared, map_input::MapValue::Sinr, Some(&plan));
+        files.add(
+            &out.join(format!("{name}.png")),
+            maps::render(&map, maps::PNG)?,
+        );
+        let dash = || "-".to_string();
+        let planned = plan.planned();
+        let fig = planned.and_then(|p| p.flight);
+        let used: Vec<f64> = planned.map_or(Vec::new(), |p| {
+            let mut z: Vec<f64> = p
+                .path
+                .iter()
+                .filter_map(|pt| pt.flight.map(|f| f.z_m))
+                .filter(|&z| z > 0.0)
+                .collect();
+            z.sort_by(f64::total_cmp);
+            z.dedup();
+            z
+        });
+        writeln!(
+            text,
+            "{:>5}  {:<10} {:>6} {:>8} {:>9} {:>9} {:>9} {:>8}   {:>6} {:>9}",
+            delta,
+            plan.status().as_str(),
+            planned.map_or(dash(), |p| format!("{:.1}", p.delay_s)),
+            plan.lower_bound_s().map_or(dash(), |b| format!("{b:.1}")),
+            planned.map_or(dash(), |p| format!("{:.3}", p.delivery_ratio)),
+            fig.map_or(dash(), |f| format!("{:.1}", f.energy_j / 1000.0)),
+            fig.map_or(dash(), |f| format!("{:.1}", f.longest_gap_s)),
+            used.iter()
+                .map(|z| format!("{z:.0}"))
+                .collect::<Vec<_>>()
+                .join("/"),
+            plan.shortest()
+                .map_or(dash(), |p| format!("{:.1}", p.delay_s)),
+            plan.shortest()
+                .map_or(dash(), |p| format!("{:.3}", p.delivery_ratio)),
+        )?;
+        if delta == 0.9 {
+            if let Some(profile) = map_input::profile(&prepared, &plan) {
+                let png = trackplan::render::render_profile(&profile, maps::PNG, 900, 560)?;
+                files.add(&out.join("profile-3d-0.9.png"), png);
+            }
+            if let Some(planned) = planned {
+                let plane =
+                    trackplan::geo::LocalTangentPlane::new(DEMO_3D_ORIGIN.0, DEMO_3D_ORIGIN.1, 0.0)
+                        .map_err(bad)?;
+                let mission = trackplan::missions::mission_file(
+                    &prepared,
+                    planned,
+                    &plane,
+                    trackplan::geo::MissionFormat::QgcPlan,
+                    trackplan::geo::MissionOptions::default(),
+                    "trackplan city-3d delta 0.9".to_string(),
+                )
+                .map_err(bad)?;
+                files.add(&out.join("mission-3d-0.9.plan"), mission.text.into_bytes());
+            }
+        }
+    }
+    Ok(())
 }

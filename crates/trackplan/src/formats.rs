@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::coverage::CoverageMap;
 use crate::missions::LegSummary;
-use crate::pipeline::{PathPoint, PathReport, Plan};
+use crate::pipeline::{FlightFigures, PathPoint, PathReport, Plan};
 use crate::probe::Probe;
 use crate::simulate::SimulationReport;
 
@@ -69,6 +69,31 @@ pub fn coverage_csv(coverage: &CoverageMap) -> String {
     out
 }
 
+/// The coverage CSV of a flight with several altitude layers: the columns of [`coverage_csv`]
+/// after an `altitude_m` column, one block of rows per layer, lowest first. With one layer it is
+/// [`coverage_csv`].
+pub fn coverage_csv_layers(layers: &[(f64, &CoverageMap)]) -> String {
+    if layers.len() == 1 {
+        return coverage_csv(layers[0].1);
+    }
+    let mut out = String::new();
+    for (k, (z, map)) in layers.iter().enumerate() {
+        let text = coverage_csv(map);
+        for (i, line) in text.lines().enumerate() {
+            if i == 0 {
+                if k == 0 {
+                    out.push_str("altitude_m,");
+                    out.push_str(line);
+                    out.push('\n');
+                }
+                continue;
+            }
+            out.push_str(&format!("{z},{line}\n"));
+        }
+    }
+    out
+}
+
 /// The coverage JSON: an array of objects with the CSV's columns (`mcs` null where there is no link).
 pub fn coverage_json(coverage: &CoverageMap) -> String {
     pretty(&coverage.cells())
@@ -86,7 +111,11 @@ struct PlanJson<'a> {
     length_m: Option<f64>,
     delay_s: Option<f64>,
     delivery_ratio: Option<f64>,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    flight: Option<FlightFigures>,
     lower_bound_hops: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lower_bound_s: Option<f64>,
     shortest: Option<&'a PathReport>,
     stats: StatsJson,
     seed: Option<u64>,
@@ -113,7 +142,11 @@ impl<'a> PlanJson<'a> {
             length_m: planned.map(|p| p.length_m),
             delay_s: planned.map(|p| p.delay_s),
             delivery_ratio: planned.map(|p| p.delivery_ratio),
+            flight: planned.and_then(|p| p.flight),
             lower_bound_hops: plan.lower_bound_hops(),
+            // The time bound is the objective's; it is written for 3-D flights, whose moves differ
+            // in time (a hop bound says little there).
+            lower_bound_s: planned.and_then(|p| p.flight).and(plan.lower_bound_s()),
             shortest: plan.shortest(),
             stats: StatsJson {
                 solve_ms: timing.then_some(stats.solve_ms),

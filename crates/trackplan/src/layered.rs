@@ -190,7 +190,6 @@ pub fn instance(prepared: &Prepared) -> Instance {
 /// Adds altitude, speed and time since take-off to every point of a path of the layered graph.
 pub fn decorate(prepared: &Prepared, report: &mut PathReport) {
     let fl = prepared.scenario().flight();
-    let layout = prepared.grid().layout();
     let mut t_s = 0.0;
     let mut prev: Option<(PointM, f64)> = None;
     for (k, p) in report.path.iter_mut().enumerate() {
@@ -206,7 +205,13 @@ pub fn decorate(prepared: &Prepared, report: &mut PathReport) {
                 t_s += dt;
                 let horizontal = at.distance_m(here);
                 if horizontal > 1e-9 {
-                    horizontal / dt
+                    // One of the scenario's speeds (the time was computed from it).
+                    let v = horizontal / dt;
+                    fl.speeds_m_per_s
+                        .iter()
+                        .copied()
+                        .find(|s| (s - v).abs() <= 1e-9 * s)
+                        .unwrap_or(v)
                 } else if z_m > z {
                     fl.climb_rate_m_per_s
                 } else {
@@ -214,7 +219,6 @@ pub fn decorate(prepared: &Prepared, report: &mut PathReport) {
                 }
             }
         };
-        let _ = layout;
         p.flight = Some(PointFlight {
             z_m,
             speed_m_per_s,

@@ -33,7 +33,15 @@ fn layer(kind: PathKind, name: &str, p: &PathReport) -> PathLayer {
             p.length_m, p.delivery_ratio
         ),
         points_m: p.path.iter().map(|pt| (pt.x_m, pt.y_m)).collect(),
-        altitudes_m: Vec::new(),
+        // A 3-D path is coloured by altitude.
+        altitudes_m: if kind == PathKind::Planned {
+            p.path
+                .iter()
+                .filter_map(|pt| pt.flight.map(|f| f.z_m))
+                .collect()
+        } else {
+            Vec::new()
+        },
     }
 }
 
@@ -81,7 +89,7 @@ pub fn coverage_map(p: &Prepared, value: MapValue, plan: Option<&Plan>) -> HexMa
             lower: 2.0,
             upper: 98.0,
         },
-        zones: Vec::new(),
+        zones: zone_layers(sc),
         width_m: sc.area().width_m,
         height_m: sc.area().height_m,
         au_radius_m: sc.area().au_radius_m,
@@ -157,4 +165,101 @@ pub fn stations_source(sc: &Scenario) -> String {
         StationSource::Random { seed, .. } => format!("{n} drawn at random (seed {seed})"),
         StationSource::List => format!("{n} listed in {}", sc.name()),
     }
+}
+
+/// The no-fly zones of a scenario as map layers, labelled with their altitude band.
+fn zone_layers(sc: &Scenario) -> Vec<trackplan_render::ZoneLayer> {
+    sc.flight()
+        .zones
+        .iter()
+        .map(|z| trackplan_render::ZoneLayer {
+            label: if z.ceiling_m().is_finite() {
+                format!(
+                    "no-fly: {} ({:.0}-{:.0} m)",
+                    z.name(),
+                    z.floor_m(),
+                    z.ceiling_m()
+                )
+            } else {
+                format!("no-fly: {}", z.name())
+            },
+            polygon_m: z.polygon().iter().map(|p| (p.x_m, p.y_m)).collect(),
+        })
+        .collect()
+}
+
+/// The profile along a planned path: altitude, loss of the AU under the drone, and (with a
+/// battery) the energy left, against the distance flown.
+pub fn profile(p: &Prepared, plan: &Plan) -> Option<trackplan_render::Profile> {
+    let planned = plan.planned()?;
+    let sc = p.scenario();
+    let fl = sc.flight();
+    let mut distance_m = Vec::with_capacity(planned.path.len());
+    let mut d = 0.0;
+    for (k, pt) in planned.path.iter().enumerate() {
+        if k > 0 {
+            let prev = &planned.path[k - 1];
+            d += (pt.x_m - prev.x_m).hypot(pt.y_m - prev.y_m);
+        }
+        distance_m.push(d);
+    }
+    let z: Vec<Option<f64>> = planned
+        .path
+        .iter()
+        .map(|pt| Some(pt.flight.map_or(sc.uav().altitude_m, |f| f.z_m)))
+        .collect();
+    let layer_of = |z_m: f64| {
+        fl.altitudes_m
+            .iter()
+            .position(|&a| (a - z_m).abs() < 1e-9)
+            .unwrap_or(0)
+    };
+    let layers: Vec<&crate::coverage::CoverageMap> = p.layers().map(|(_, m)| m).collect();
+    let loss: Vec<Option<f64>> = planned
+        .path
+        .iter()
+        .zip(&z)
+        .map(|(pt, z)| {
+            let id = p.grid().id_of(trackplan_hex::Axial::new(pt.q, pt.r))?;
+            Some(layers[layer_of(z.unwrap_or(0.0))].cell(id).p_loss)
+        })
+        .collect();
+    let mut panels = vec![
+        trackplan_render::ProfilePanel {
+            y_label: "altitude (m)".into(),
+            values: z,
+            y_range: Some((0.0, fl.altitudes_m.last().copied().unwrap_or(1.0) * 1.1)),
+        },
+        trackplan_render::ProfilePanel {
+            y_label: "loss P_i".into(),
+            values: loss,
+            y_range: Some((0.0, 1.0)),
+        },
+    ];
+    if let (Some(wh), Some(fig)) = (fl.battery_wh, planned.flight) {
+        // Energy left at each point, spent in proportion to time along the path.
+        let total_t = planned.delay_s.max(1e-12);
+        let mut t = 0.0;
+        let left: Vec<Option<f64>> = std::iter::once(0.0)
+            .chain(planned.move_times_s.iter().copied())
+            .map(|dt| {
+                t += dt;
+                Some(wh - fig.energy_j / 3600.0 * t / total_t)
+            })
+            .collect();
+        panels.push(trackplan_render::ProfilePanel {
+            y_label: "battery (Wh)".into(),
+            values: left,
+            y_range: Some((0.0, wh)),
+        });
+    }
+    Some(trackplan_render::Profile {
+        title: format!(
+            "{}: profile of the planned path (delta = {})",
+            sc.name(),
+            plan.delta()
+        ),
+        distance_m,
+        panels,
+    })
 }

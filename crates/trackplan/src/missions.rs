@@ -12,7 +12,7 @@ use serde::Serialize;
 use trackplan_geo::{
     acceptance_radius_m, area_fence_m, coverage_geojson, merge_legs, stations_geojson,
     write_flight_mission, FlightMission, FlightPoint, GisCell, GisStation, LegReport,
-    LocalTangentPlane, MissionFormat, MissionOptions, PathAu, PathFigures,
+    LocalTangentPlane, MissionFormat, MissionOptions, NoFlyZone as GeoZone, PathAu, PathFigures,
 };
 use trackplan_hex::{Axial, PointM};
 
@@ -129,11 +129,19 @@ fn flight_points(
                 }
             };
             au_of_point.push(k);
-            FlightPoint {
-                x_m: p.x_m,
-                y_m: p.y_m,
-                z_m: uav.altitude_m,
-                speed_m_per_s: uav.speed_m_per_s,
+            match p.flight {
+                Some(f) => FlightPoint {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    z_m: f.z_m,
+                    speed_m_per_s: f.speed_m_per_s,
+                },
+                None => FlightPoint {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    z_m: uav.altitude_m,
+                    speed_m_per_s: uav.speed_m_per_s,
+                },
             }
         })
         .collect();
@@ -163,13 +171,25 @@ pub fn mission_file(
         acceptance_radius_m: acceptance_radius_m(area.au_radius_m),
         ..options
     };
+    let zones: Vec<GeoZone> = prepared
+        .scenario()
+        .flight()
+        .zones
+        .iter()
+        .map(|z| GeoZone {
+            name: z.name().to_string(),
+            polygon_m: z.polygon().iter().map(|p| (p.x_m, p.y_m)).collect(),
+            floor_m: (z.floor_m() > 0.0).then_some(z.floor_m()),
+            ceiling_m: z.ceiling_m().is_finite().then_some(z.ceiling_m()),
+        })
+        .collect();
     let mission = FlightMission {
         plane,
         points: &merged.points,
         name,
         // Every hexagon of the grid lies within a of the area.
         fence_m: Some(area_fence_m(area.width_m, area.height_m, area.au_radius_m)),
-        no_fly: &[],
+        no_fly: &zones,
     };
     let text = write_flight_mission(format, &mission, &options)?;
     Ok(MissionFile {

@@ -322,6 +322,7 @@ pub struct Plan {
     delta: f64,
     planned: Option<PathReport>,
     lower_bound_hops: Option<usize>,
+    lower_bound_s: Option<f64>,
     shortest: Option<PathReport>,
     stats: SolveStats,
     seed: Option<u64>,
@@ -356,6 +357,11 @@ impl Plan {
     /// Proven lower bound on the hops of any elementary path that meets delta.
     pub fn lower_bound_hops(&self) -> Option<usize> {
         self.lower_bound_hops
+    }
+
+    /// Proven lower bound on the time of any path that meets every constraint, s.
+    pub fn lower_bound_s(&self) -> Option<f64> {
+        self.lower_bound_s
     }
 
     /// Solver statistics.
@@ -399,6 +405,7 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError>
         delta: instance.delta,
         planned: solution.path.as_ref().map(|p| path_report(instance, p)),
         lower_bound_hops: solution.lower_bound_hops,
+        lower_bound_s: solution.lower_bound_cost_s,
         shortest: shortest_path(&problem).map(|p| path_report(instance, &p)),
         stats: SolveStats {
             solve_ms: solution.stats.solve_ms,

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use trackplan_radio::{AerialScenario, LinkDirection};
 
 use super::cellular::PropagationModel;
+use super::flight::RawZone;
 use super::raw::{
     default_bs_gain, default_bs_height, RawArea, RawMission, RawRadio, RawRandomLayout,
     RawScenario, RawStation, RawStations, RawUav,
@@ -174,4 +175,28 @@ pub fn city_sites(centre: (f64, f64), d: f64) -> Vec<(f64, f64)> {
         sites.push(at(3f64.sqrt() * d, 60.0 * k as f64 + 30.0));
     }
     sites
+}
+
+/// The 3-D part of `trackplan demo`: the `city` preset at a = 25 m, flown at 30, 60, 90 or 120 m at
+/// 10 or 15 m/s on a 60 Wh battery (20 % reserve), around a stadium closed to drones up to 100 m.
+pub fn city_3d_demo(seed: u64) -> RawScenario {
+    let mut raw = RawScenario::preset(Preset::City, 0, seed);
+    raw.name = "city-3d".to_string();
+    raw.area.au_radius_m = 25.0;
+    raw.uav.altitudes_m = Some(vec![30.0, 60.0, 90.0, 120.0]);
+    raw.uav.speeds_m_per_s = Some(vec![10.0, 15.0]);
+    raw.uav.battery_wh = Some(60.0);
+    raw.airspace.no_fly = vec![RawZone {
+        name: Some("stadium".to_string()),
+        polygon_m: Some(vec![
+            vec![800.0, 800.0],
+            vec![1200.0, 800.0],
+            vec![1200.0, 1200.0],
+            vec![800.0, 1200.0],
+        ]),
+        polygon_latlon: None,
+        floor_m: None,
+        ceiling_m: Some(100.0),
+    }];
+    raw
 }
