@@ -21,6 +21,10 @@ pub enum Part {
     Planner,
     Scale,
     Sweep,
+    /// The city preset's loss maps at several altitudes (cellular, downlink interference).
+    Cellular,
+    /// 3-D flights: the paper's area with 4 layers and 3 speeds, with and without a battery.
+    Flight,
 }
 
 #[derive(Args, Debug)]
@@ -69,6 +73,8 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
             Part::Planner => bench_planner(a.quick)?,
             Part::Scale => bench_scale(a.quick)?,
             Part::Sweep => bench_sweep(a.quick)?,
+            Part::Cellular => bench_cellular(a.quick)?,
+            Part::Flight => bench_flight(a.quick)?,
         }
     }
     Ok(())
@@ -259,4 +265,123 @@ fn bench_sweep(quick: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+fn bench_cellular(quick: bool) -> Result<()> {
+    println!(
+        "\n## cellular loss maps (preset city: 19 sites x 3 sectors, UMa-AV, uplink and downlink)"
+    );
+    let altitudes = [30.0, 60.0, 90.0, 120.0];
+    for a_m in [10.0, 5.0] {
+        let mut raw = RawScenario::preset(Preset::City, 0, 7);
+        raw.area.au_radius_m = a_m;
+        raw.uav.altitudes_m = Some(altitudes.to_vec());
+        let sc = raw.validate().map_err(bad)?;
+        let grid = HexGrid::new(2000.0, 2000.0, a_m);
+        let reps = if quick { 1 } else { 3 };
+        let mut t: Vec<f64> = (0..reps)
+            .map(|_| {
+                let s = Instant::now();
+                for &z in &altitudes {
+                    std::hint::black_box(coverage::compute_at(&sc, &grid, z));
+                }
+                ms(s)
+            })
+            .collect();
+        println!(
+            "2 km x 2 km at a = {a_m} m ({} AUs), 4 altitudes, all cores: median {:.0} ms over {reps} runs (targets: a = 10 m < 1000 ms, a = 5 m < 4000 ms)",
+            grid.len(),
+            median(&mut t)
+        );
+    }
+    Ok(())
+}
+
+fn bench_flight(quick: bool) -> Result<()> {
+    println!("\n## 3-D flights on the paper's area (986 AUs x 4 layers x 3 speeds, preset demo)");
+    let seeds = if quick { 2 } else { 5 };
+    for battery in [None, Some(1.2)] {
+        let mut times = Vec::new();
+        let (mut proven, mut total) = (0, 0);
+        let mut worst = (0.0f64, String::new());
+        for bs in [15usize, 35] {
+            for seed in 0..seeds {
+                let mut raw = RawScenario::preset(Preset::Demo, bs, seed);
+                raw.uav.altitudes_m = Some(vec![10.0, 30.0, 60.0, 90.0]);
+                raw.uav.speeds_m_per_s = Some(vec![5.0, 10.0, 15.0]);
+                let sc = raw.clone().validate().map_err(bad)?;
+                let prepared = Prepared::new(sc);
+                let mut instance = prepared.instance();
+                for delta in [0.3, 0.5, 0.7] {
+                    instance.delta = delta;
+                    instance.energy_budget_j = None;
+                    if let Some(factor) = battery {
+                        // 1.2 x the energy of the least-energy path that meets delta is not known
+                        // in advance: 1.2 x the least-energy path to D (a tight battery).
+                        let least = least_energy_j(&instance);
+                        instance.energy_budget_j = least.map(|e| factor * e);
+                    }
+                    let budget = Budget {
+                        time_ms: Some(5_000),
+                        max_labels: None,
+                    };
+                    let report = plan(&instance, &budget).map_err(bad)?;
+                    total += 1;
+                    if report.status().is_proven() {
+                        proven += 1;
+                    }
+                    let t = report.stats().solve_ms;
+                    if t > worst.0 {
+                        worst = (
+                            t,
+                            format!("bs {bs}, seed {seed}, delta {delta}: {}", report.status()),
+                        );
+                    }
+                    times.push(t);
+                }
+            }
+        }
+        println!(
+            "{}: {proven}/{total} proven; solve median {:.1} ms, worst {:.0} ms ({}) (targets: all proven, median < 50 ms, worst < 5000 ms)",
+            if battery.is_some() { "battery at 1.2 x the least energy to D" } else { "no battery" },
+            median(&mut times),
+            worst.0,
+            worst.1
+        );
+    }
+    Ok(())
+}
+
+/// The least energy of any walk from O to D of an instance (Dijkstra on energy), J.
+fn least_energy_j(instance: &trackplan::planner::Instance) -> Option<f64> {
+    use std::collections::{BinaryHeap, HashMap};
+    let index: HashMap<u64, usize> = instance
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(k, n)| (n.id, k))
+        .collect();
+    let mut out: Vec<Vec<(usize, f64)>> = vec![Vec::new(); instance.nodes.len()];
+    for m in &instance.moves {
+        out[index[&m.from]].push((index[&m.to], m.energy_j.unwrap_or(0.0)));
+    }
+    let (o, d) = (index[&instance.o], index[&instance.d]);
+    let mut dist = vec![f64::INFINITY; instance.nodes.len()];
+    let mut heap = BinaryHeap::new();
+    dist[o] = 0.0;
+    heap.push((std::cmp::Reverse(0u64), o));
+    while let Some((std::cmp::Reverse(bits), v)) = heap.pop() {
+        let dv = f64::from_bits(bits);
+        if dv > dist[v] {
+            continue;
+        }
+        for &(w, e) in &out[v] {
+            let nd = dv + e;
+            if nd < dist[w] {
+                dist[w] = nd;
+                heap.push((std::cmp::Reverse(nd.to_bits()), w));
+            }
+        }
+    }
+    dist[d].is_finite().then_some(dist[d])
 }

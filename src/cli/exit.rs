@@ -1,4 +1,4 @@
-//! The exit codes of `trackplan`, one table for every command (see `docs/exit-codes.md`).
+//! The exit codes of `trackplan`, one table for every command (see the README, "Exit codes, outputs and limits").
 //!
 //! | code | meaning |
 //! |------|---------|

@@ -6,7 +6,7 @@
 //! and the output text held in memory before it is written. The per-AU figures are the sizes of
 //! the types (`size_of`) and measured bytes per AU of each output format, rounded up; measured
 //! peak resident memory stayed below the estimate (`plan` on 1.54 million AUs: 1.49 GB measured,
-//! 1.83 GB estimated; see `docs/exit-codes.md`). The limit is `--max-memory` if given, else the memory the machine has
+//! 1.83 GB estimated; see the README, "Exit codes, outputs and limits"). The limit is `--max-memory` if given, else the memory the machine has
 //! available (`MemAvailable` in `/proc/meminfo`, or the cgroup's remaining limit if lower).
 
 use std::mem::size_of;
