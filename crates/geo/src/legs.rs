@@ -71,11 +71,10 @@ pub struct PathAu {
 /// A convenience for building [`PathAu`] polygons; the grid itself (axial coordinates, ids) lives
 /// in the root package. The same vertex rule as the coverage map's hexagons.
 pub fn flat_top_hexagon_m(x_m: f64, y_m: f64, a_m: f64) -> Vec<(f64, f64)> {
-    (0..6)
-        .map(|k| {
-            let ang = std::f64::consts::FRAC_PI_3 * f64::from(k);
-            (x_m + a_m * ang.cos(), y_m + a_m * ang.sin())
-        })
+    trackplan_hex::HexLayout::new(a_m)
+        .vertices(trackplan_hex::PointM::new(x_m, y_m))
+        .iter()
+        .map(|v| (v.x_m, v.y_m))
         .collect()
 }
 

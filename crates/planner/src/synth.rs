@@ -139,29 +139,20 @@ pub const HEX_DIRECTIONS: [(i32, i32); 6] = [(1, 0), (1, -1), (0, -1), (-1, 0), 
 
 /// Centre of AU `(q, r)` in metres: `x = 1.5 a q`, `y = sqrt(3) a (r + q/2)` (MODEL.md section 1).
 pub fn hex_centre_m(a_m: f64, q: i32, r: i32) -> (f64, f64) {
-    (
-        1.5 * a_m * q as f64,
-        3f64.sqrt() * a_m * (r as f64 + q as f64 / 2.0),
-    )
+    trackplan_hex::HexLayout::new(a_m)
+        .centre(trackplan_hex::Axial::new(q, r))
+        .into()
 }
 
 /// All AUs `(q, r)` whose centre lies in `[0, X] x [0, Y]`, ordered by q then r.
 pub fn hex_cells(width_m: f64, height_m: f64, a_m: f64) -> Vec<(i32, i32)> {
-    let tol = 1e-9;
-    let qmax = (width_m / (1.5 * a_m) + tol).floor() as i32;
-    let mut cells = Vec::new();
-    for q in 0..=qmax {
-        let off = q as f64 / 2.0;
-        let rmin = (-off - tol).ceil() as i32;
-        let rmax = (height_m / (3f64.sqrt() * a_m) - off + tol).floor() as i32;
-        for r in rmin..=rmax {
-            let (x, y) = hex_centre_m(a_m, q, r);
-            if x >= -tol && x <= width_m + tol && y >= -tol && y <= height_m + tol {
-                cells.push((q, r));
-            }
-        }
-    }
-    cells
+    let grid = trackplan_hex::HexGrid::new(width_m, height_m, a_m);
+    grid.ids()
+        .map(|id| {
+            let a = grid.axial(id);
+            (a.q, a.r)
+        })
+        .collect()
 }
 
 /// Loss of a point at distance `dist_m` from a station of radius `radius_m` with ring `ring_m`:

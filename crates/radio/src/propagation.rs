@@ -352,16 +352,10 @@ const MAX_PANEL_W: f64 = 1.0;
 
 /// Vertices of the flat-topped hexagon of circumradius `a` centred at the origin, counterclockwise.
 pub fn hexagon_vertices(au_radius_m: f64) -> [[f64; 2]; 6] {
-    let a = au_radius_m;
-    let h = a * 3f64.sqrt() / 2.0;
-    [
-        [a, 0.0],
-        [a / 2.0, h],
-        [-a / 2.0, h],
-        [-a, 0.0],
-        [-a / 2.0, -h],
-        [a / 2.0, -h],
-    ]
+    let layout = trackplan_hex::HexLayout::new(au_radius_m);
+    layout
+        .vertices(trackplan_hex::PointM::new(0.0, 0.0))
+        .map(|v| [v.x_m, v.y_m])
 }
 
 /// Area of the regular hexagon of circumradius `a`, m².
@@ -369,7 +363,7 @@ pub fn hexagon_vertices(au_radius_m: f64) -> [[f64; 2]; 6] {
 /// # Formula
 /// `A = (3√3 / 2) a²`
 pub fn hexagon_area_m2(au_radius_m: f64) -> f64 {
-    1.5 * 3f64.sqrt() * au_radius_m * au_radius_m
+    trackplan_hex::HexLayout::new(au_radius_m).area_m2()
 }
 
 impl Propagation {

@@ -340,16 +340,9 @@ fn cell_colour(value: Option<f64>, range: Option<(f64, f64)>) -> Rgb {
 /// counter-clockwise from the east vertex: (x + a, y), (x + a/2, y + a√3/2), (x − a/2, y + a√3/2),
 /// (x − a, y), (x − a/2, y − a√3/2), (x + a/2, y − a√3/2) (MODEL.md section 1).
 fn hexagon_vertices_m(x_m: f64, y_m: f64, a_m: f64) -> [(f64, f64); 6] {
-    let h = a_m * 3f64.sqrt() / 2.0;
-    let half = a_m / 2.0;
-    [
-        (x_m + a_m, y_m),
-        (x_m + half, y_m + h),
-        (x_m - half, y_m + h),
-        (x_m - a_m, y_m),
-        (x_m - half, y_m - h),
-        (x_m + half, y_m - h),
-    ]
+    trackplan_hex::HexLayout::new(a_m)
+        .vertices(trackplan_hex::PointM::new(x_m, y_m))
+        .map(|v| (v.x_m, v.y_m))
 }
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> RenderError {
