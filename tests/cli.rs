@@ -898,13 +898,22 @@ fn demo_is_reproducible_and_complete() {
         "plan-0.9.json",
         "plan-0.9.png",
         "plan-0.9.svg",
+        "scenario-3d.toml",
+        "coverage-3d.csv",
+        "plan-3d-0.8.json",
+        "plan-3d-0.9.json",
+        "plan-3d-0.9.png",
+        "profile-3d-0.9.png",
+        "mission-3d-0.9.plan",
     ] {
         assert!(a.contains(&name.to_string()), "demo lacks {name}: {a:?}");
     }
     for name in &a {
         let (x, y) = (read(&d.join("A").join(name)), read(&d.join("B").join(name)));
         assert!(x == y, "{name} differs between two demo runs");
-        if name.ends_with(".png") {
+        if name.starts_with("profile") {
+            assert_eq!(png_size(&x), (900, 560), "{name}");
+        } else if name.ends_with(".png") {
             assert_eq!(png_size(&x), (900, 800), "{name}");
         }
         if name.ends_with(".svg") {
