@@ -1,5 +1,5 @@
 //! Integer linear programs of an instance in CPLEX LP format (readable by HiGHS, CBC, CPLEX,
-//! Gurobi): [`write_lp`] is a correct model of the planning problem (MODEL.md section 4),
+//! Gurobi): [`write_lp`] is a correct model of the planning problem (`docs/model.md`, sections 5 and 8.7),
 //! [`write_lp_paper`] is eq. (1a)-(1g) exactly as printed.
 //!
 //! Variables: `x_<from id>_<to id>` (binary, one per move; `x_<from id>_<to id>_<k>` for the
@@ -167,7 +167,7 @@ fn binaries(out: &mut String, adj: &Adj) {
     out.push_str("\nEnd\n");
 }
 
-/// The correct ILP (MODEL.md section 4), in CPLEX LP format:
+/// The correct ILP (`docs/model.md`, sections 5 and 8.7), in CPLEX LP format:
 /// - objective (1a): minimise `sum c_ij x_ij`;
 /// - `flow_<p>`: one conservation row per node: `out - in = 1` at o, `in - out = 1` at d, `in - out = 0` elsewhere;
 /// - `no_in_o`: nothing enters o; `no_out_d`: nothing leaves d;

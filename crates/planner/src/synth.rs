@@ -1,4 +1,4 @@
-//! Synthetic planning instances for tests and benchmarks: the paper's hex grid (MODEL.md
+//! Synthetic planning instances for tests and benchmarks: the paper's hex grid (`docs/model.md`,
 //! section 1: flat-topped hexagons of circumradius `a`, centres `x = 1.5 a q`,
 //! `y = sqrt(3) a (r + q/2)`, every centre in the closed rectangle), with disc-shaped coverage
 //! around random "stations": `P_i = 0` within radius `R` of a station, 1 beyond `R + ring`,
@@ -137,7 +137,7 @@ impl Default for SynthConfig {
 /// Axial neighbour offsets of a flat-topped hex grid.
 pub const HEX_DIRECTIONS: [(i32, i32); 6] = [(1, 0), (1, -1), (0, -1), (-1, 0), (-1, 1), (0, 1)];
 
-/// Centre of AU `(q, r)` in metres: `x = 1.5 a q`, `y = sqrt(3) a (r + q/2)` (MODEL.md section 1).
+/// Centre of AU `(q, r)` in metres: `x = 1.5 a q`, `y = sqrt(3) a (r + q/2)` (`docs/model.md`, section 1).
 pub fn hex_centre_m(a_m: f64, q: i32, r: i32) -> (f64, f64) {
     trackplan_hex::HexLayout::new(a_m)
         .centre(trackplan_hex::Axial::new(q, r))

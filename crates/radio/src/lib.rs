@@ -1,4 +1,4 @@
-//! trackplan-radio: the radio model of trackplan (MODEL.md §2-3; Bekhti et al., Wireless Days
+//! trackplan-radio: the radio model of trackplan (`docs/model.md` sections 2-3 and 9; Bekhti et al., Wireless Days
 //! 2016, Section 3.3, eq. 2-16).
 //!
 //! - [`units`]: [`Dbm`] and [`Db`] newtypes, wavelength.

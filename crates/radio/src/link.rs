@@ -65,7 +65,7 @@ pub struct Mcs {
 /// The default AMC table: IEEE 802.11n (HT), 20 MHz, one spatial stream, 800 ns guard
 /// interval, MCS0-7 (IEEE 802.11-2020 Table 19-27), 6.5 ... 65 Mb/s.
 ///
-/// Thresholds (MODEL.md §3): the standard's minimum sensitivities -82, -79, -77, -74, -70, -66,
+/// Thresholds (`docs/model.md`, section 3.2): the standard's minimum sensitivities -82, -79, -77, -74, -70, -66,
 /// -65, -64 dBm over a -101 dBm thermal floor (20 MHz) with a 10 dB noise figure and a 5 dB
 /// margin: 4, 7, 9, 12, 16, 20, 21, 22 dB.
 pub fn default_amc_table() -> Vec<Mcs> {

@@ -1,7 +1,7 @@
 //! Propagation models (paper eq. 2-4) and the mean gain over a hexagonal Area Unit (eq. 5-8).
 //!
 //! All gains here are **linear channel gains without antenna gains**: the received power is
-//! `Pr = Pt · Ge · Gr · gain` (eq. 2). Two models, as in MODEL.md §2:
+//! `Pr = Pt · Ge · Gr · gain` (eq. 2). Two models, as in `docs/model.md` section 2:
 //! - free space, Friis (eq. 3) on the 3-D distance `d`: `(λ / (4π d))²`;
 //! - two-ray ground reflection on the ground distance `d*` in its standard form
 //!   (Rappaport, *Wireless Communications*, 2nd ed., eq. 4.52; ns-3
@@ -62,7 +62,7 @@ pub fn free_space_path_loss_db(distance_m: f64, frequency_hz: f64) -> Db {
 /// # Formula
 /// `g = ht² hr² / d*⁴` with `d*` the ground distance and `ht`, `hr` the antenna heights, all in
 /// metres (Rappaport eq. 4.52; ns-3 `TwoRayGroundPropagationLossModel`). The paper's eq. 4 as
-/// printed, `(Ht Hr)² (L/d*)⁴`, is a typo (MODEL.md §2).
+/// printed, `(Ht Hr)² (L/d*)⁴`, is a typo (`docs/model.md`, section 8.1).
 pub fn two_ray_gain(ground_distance_m: f64, ht_m: f64, hr_m: f64) -> f64 {
     let h = ht_m * hr_m;
     let d2 = ground_distance_m * ground_distance_m;

@@ -1,5 +1,5 @@
 //! Reference tests: published values and the independent scipy vectors of
-//! `tests/data/radio_vectors.json` (a copy of `shared/reference/radio_vectors.json`).
+//! `tests/data/radio_vectors.json` (independently computed values of the radio formulas).
 
 use serde_json::Value;
 use trackplan_radio::*;

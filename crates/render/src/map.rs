@@ -338,7 +338,7 @@ fn cell_colour(value: Option<f64>, range: Option<(f64, f64)>) -> Rgb {
 
 /// The six vertices of the flat-topped hexagon of circumradius `a_m` centred at (`x_m`, `y_m`),
 /// counter-clockwise from the east vertex: (x + a, y), (x + a/2, y + a√3/2), (x − a/2, y + a√3/2),
-/// (x − a, y), (x − a/2, y − a√3/2), (x + a/2, y − a√3/2) (MODEL.md section 1).
+/// (x − a, y), (x − a/2, y − a√3/2), (x + a/2, y − a√3/2) (`docs/model.md`, section 1).
 fn hexagon_vertices_m(x_m: f64, y_m: f64, a_m: f64) -> [(f64, f64); 6] {
     trackplan_hex::HexLayout::new(a_m)
         .vertices(trackplan_hex::PointM::new(x_m, y_m))

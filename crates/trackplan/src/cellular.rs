@@ -75,6 +75,18 @@ pub struct LinkBudget {
     pub p_loss: f64,
 }
 
+/// The best server among `sectors`: the highest mean received power, ties to the lower index.
+pub(crate) fn best_server(sectors: &[SectorBudget]) -> Option<usize> {
+    sectors
+        .iter()
+        .enumerate()
+        .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
+            Some((_, b)) if b >= s.rx_power_dbm => best,
+            _ => Some((i, s.rx_power_dbm)),
+        })
+        .map(|(i, _)| i)
+}
+
 /// A station reduced to what the channel needs.
 struct Site {
     position: PointM,
@@ -175,15 +187,7 @@ impl<'a> Context<'a> {
     /// The link budget at `p`, with the expected loss.
     fn link_budget(&self, p: PointM) -> LinkBudget {
         let (sectors, channels) = self.budget(p);
-        // Best server: highest mean power; ties to the lower index.
-        let serving = sectors
-            .iter()
-            .enumerate()
-            .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
-                Some((_, b)) if b >= s.rx_power_dbm => best,
-                _ => Some((i, s.rx_power_dbm)),
-            })
-            .map(|(i, _)| i);
+        let serving = best_server(&sectors);
         let Some(i) = serving else {
             return LinkBudget {
                 sectors,

@@ -30,28 +30,8 @@ pub fn coverage_csv(coverage: &CoverageMap) -> String {
     }
     out.push('\n');
     for c in coverage.cells() {
-        if cellular {
-            out.push_str(&format!(
-                "{},{},{},{:.4},{:.4},{},{:.4},{:.4},{},{:e},{:e},{:e},{},{}\n",
-                c.id,
-                c.q,
-                c.r,
-                c.x_m,
-                c.y_m,
-                c.serving_bs,
-                c.rx_power_dbm,
-                c.sinr_db,
-                c.mcs.map(|m| m.to_string()).unwrap_or_default(),
-                c.ber,
-                c.frame_success,
-                c.p_loss,
-                c.serving_sector.map(|m| m.to_string()).unwrap_or_default(),
-                c.p_los.map(|p| format!("{p:.4}")).unwrap_or_default(),
-            ));
-            continue;
-        }
         out.push_str(&format!(
-            "{},{},{},{:.4},{:.4},{},{:.4},{:.4},{},{:e},{:e},{:e}\n",
+            "{},{},{},{:.4},{:.4},{},{:.4},{:.4},{},{:e},{:e},{:e}",
             c.id,
             c.q,
             c.r,
@@ -65,6 +45,14 @@ pub fn coverage_csv(coverage: &CoverageMap) -> String {
             c.frame_success,
             c.p_loss
         ));
+        if cellular {
+            out.push_str(&format!(
+                ",{},{}",
+                c.serving_sector.map(|m| m.to_string()).unwrap_or_default(),
+                c.p_los.map(|p| format!("{p:.4}")).unwrap_or_default(),
+            ));
+        }
+        out.push('\n');
     }
     out
 }

@@ -86,14 +86,7 @@ fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
             }
         })
         .collect();
-    let serving = sectors
-        .iter()
-        .enumerate()
-        .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
-            Some((_, b)) if b >= s.rx_power_dbm => best,
-            _ => Some((i, s.rx_power_dbm)),
-        })
-        .map(|(i, _)| i);
+    let serving = cellular::best_server(&sectors);
     let n = radio.noise_plus_interference;
     let sinr = serving.map_or(Db(f64::NEG_INFINITY), |i| Dbm(sectors[i].rx_power_dbm) - n);
     let link = evaluate_link(sinr, &radio.amc, &radio.link);
