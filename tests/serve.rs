@@ -781,10 +781,15 @@ fn the_base_map_is_off_until_asked_and_follows_the_template() {
         &format!("{tiles_asked}.length > 0"),
         Duration::from_secs(30),
     );
-    let asked = page.eval(tiles_asked);
     let z = page.eval("(() => { const v = trackplan.state.view; return Math.round(Math.log2(156543.03 * Math.cos(48.85 * Math.PI / 180) * v.s)); })()").as_u64().unwrap() as u32;
     let (x, y) = tile_of(48.85, 2.35, z);
     let corner = server.url(&format!("/tiles/{z}/{x}/{y}.png"));
+    // The tiles are asked for one by one: wait for the corner's (or time out and report).
+    page.wait_for(
+        &format!("{tiles_asked}.includes({})", json!(corner)),
+        Duration::from_secs(30),
+    );
+    let asked = page.eval(tiles_asked);
     assert!(
         asked
             .as_array()
