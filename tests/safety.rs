@@ -890,3 +890,16 @@ fn refused_commands_leave_no_file() {
     );
     assert_eq!(list_dir(d), ["bad.toml"]);
 }
+
+#[test]
+fn a_million_stations_on_the_paper_area_are_refused_at_once() {
+    let dir = tempdir();
+    bad_in(
+        dir.path(),
+        &[
+            "coverage", "--preset", "paper", "--bs", "1000000", "--out", "c.csv",
+        ],
+        &["stations", "at most one station per AU"],
+    );
+    assert!(!dir.path().join("c.csv").exists());
+}

@@ -80,6 +80,7 @@ impl RawScenario {
         };
         let (station_defaults, stations, station_source) =
             validate_stations(&self.stations, self.seed, &frame, radio.cellular.is_some())?;
+        check_station_density(&area, stations.len())?;
         if let Some(c) = &radio.cellular {
             check_height(
                 c,
@@ -653,6 +654,24 @@ fn power(field: &str, dbm: f64) -> Result<Dbm, ScenarioError> {
 
 fn gain(field: &str, dbi: f64) -> Result<Db, ScenarioError> {
     Ok(Db(within(field, dbi, GAIN_RANGE_DBI.0, GAIN_RANGE_DBI.1)?))
+}
+
+/// More stations than AUs (beyond a thousand) cannot be told apart by the loss map, and each one
+/// costs a hexagon mean in every AU near it: such a layout is refused rather than computed for
+/// minutes.
+fn check_station_density(area: &Area, stations: usize) -> Result<(), ScenarioError> {
+    let aus = (area.width_m / (1.5 * area.au_radius_m) + 1.0)
+        * (area.height_m / (1.732 * area.au_radius_m) + 1.0);
+    let most = aus.max(1000.0);
+    if stations as f64 > most {
+        return Err(field_error(
+            "stations",
+            format!(
+                "{stations} stations on about {aus:.0} AUs: at most one station per AU (or 1000) is supported"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A flight altitude above ground: > 0 and at most the largest height.
