@@ -81,8 +81,9 @@ fn source_of(arg: &Bound<'_, PyAny>) -> PyResult<Source> {
 impl PyScenario {
     /// A built-in scenario with `bs` base stations placed at random from `seed`.
     ///
-    /// `name` is one of `trackplan.PRESETS`: `"paper"` (Table 1 of the paper as printed) or
-    /// `"demo"` (Table 1 with the EIRP capped at 20 dBm, so with coverage holes). The same as
+    /// `name` is one of `trackplan.PRESETS`: `"paper"` (Table 1 of the paper as printed),
+    /// `"demo"` (Table 1 with the EIRP capped at 20 dBm, so with coverage holes) or `"city"` (19
+    /// tri-sector LTE sites, UMa-AV; its layout is fixed, so `bs` is ignored). The same as
     /// `trackplan ... --preset NAME --bs BS --seed SEED`.
     ///
     /// Raises `ValueError` for an unknown name or a station count out of range.

@@ -22,7 +22,7 @@ def test_preset_defaults_are_the_cli_defaults(cli):
     sc = trackplan.Scenario.preset("demo")
     assert sc.station_count == trackplan.DEFAULT_STATION_COUNT == 25
     assert sc.seed == trackplan.DEFAULT_SEED == 7
-    assert trackplan.PRESETS == ["paper", "demo"]
+    assert trackplan.PRESETS == ["paper", "demo", "city"]
 
 
 def test_from_toml_reads_text_and_paths(tmp_path, geo_toml):

@@ -10,7 +10,7 @@ import numpy.typing as npt
 from ._table import Table
 
 __version__: str
-#: The built-in scenarios: ``"paper"`` (Table 1 as printed) and ``"demo"`` (EIRP capped at 20 dBm).
+#: The built-in scenarios: ``"paper"`` (Table 1 as printed), ``"demo"`` (EIRP capped at 20 dBm) and ``"city"`` (19 LTE sites, UMa-AV).
 PRESETS: list[str]
 #: Station count of ``Scenario.preset`` without ``bs`` (the CLI's ``--bs`` default).
 DEFAULT_STATION_COUNT: int
