@@ -321,3 +321,31 @@ fn cellular_values_out_of_range_are_refused() {
     let (again, _) = ok_in(d, &["scenario", "c.toml"]);
     assert_eq!(again, text);
 }
+
+#[test]
+fn a_3d_sweep_resumes_its_own_rows() {
+    let dir = tempdir();
+    let d = dir.path();
+    flight_scenario(d, "f.toml", LAYERS, "");
+    let args = [
+        "sweep",
+        "f.toml",
+        "--bs",
+        "5,15",
+        "--runs",
+        "1",
+        "--delta",
+        "0.3,0.5",
+        "--no-timing",
+        "--out",
+        "s",
+    ];
+    ok_in(d, &args);
+    let first = read(&d.join("s/runs.csv"));
+    // Run again on the same folder: every row is resumed (checked against the 3-D grid), none
+    // computed anew, and the files are the same.
+    ok_in(d, &args);
+    assert_eq!(read(&d.join("s/runs.csv")), first);
+    let text = String::from_utf8(first).unwrap();
+    assert_eq!(text.lines().count(), 1 + 4, "{text}");
+}

@@ -302,6 +302,9 @@ pub struct RowCheck {
     move_length_m: f64,
     speed_m_per_s: f64,
     max_moves: f64,
+    /// Whether the sweep's flights are the paper's (one layer, one speed): then every move is
+    /// `sqrt(3) a` long and flown at one speed, which the length and delay checks rely on.
+    flat: bool,
 }
 
 impl RowCheck {
@@ -325,6 +328,7 @@ impl RowCheck {
             move_length_m: layout.move_length_m(),
             speed_m_per_s,
             max_moves,
+            flat: true,
         }
     }
 
@@ -336,12 +340,20 @@ impl RowCheck {
     ) -> Result<RowCheck, ScenarioError> {
         let scenario = probe(base).validate()?;
         let area = scenario.area();
-        Ok(RowCheck::new(
+        let mut check = RowCheck::new(
             spec,
             shard,
             (area.width_m, area.height_m, area.au_radius_m),
             scenario.uav().speed_m_per_s,
-        ))
+        );
+        let flight = scenario.flight();
+        if flight.is_3d() {
+            // 3-D flights: moves of several lengths (vertical ones, take-off and landing) and
+            // speeds, on a graph of layers x AUs + 2 nodes.
+            check.flat = false;
+            check.max_moves *= flight.altitudes_m.len() as f64 + 1.0;
+        }
+        Ok(check)
     }
 
     /// The layouts this check admits (the shard's, or all).
@@ -462,14 +474,14 @@ impl RowCheck {
                 ));
             }
             let expected = hops as f64 * self.move_length_m;
-            if (length - expected).abs() > tol(expected) {
+            if self.flat && (length - expected).abs() > tol(expected) {
                 return Err(format!(
                     "length_m {length} is not hops {hops} x the move length {:.6} m (= {expected:.3})",
                     self.move_length_m
                 ));
             }
             let expected_s = expected / self.speed_m_per_s;
-            if (delay - expected_s).abs() > tol(expected_s) {
+            if self.flat && (delay - expected_s).abs() > tol(expected_s) {
                 return Err(format!(
                     "delay_s {delay} is not length_m / speed (= {expected_s:.3})"
                 ));
@@ -491,7 +503,7 @@ impl RowCheck {
                 Some(lb) if lb > hops => {
                     return Err(format!("lower_bound_hops {lb} exceeds hops {hops}"))
                 }
-                Some(lb) if row.status == "optimal" && lb != hops => {
+                Some(lb) if self.flat && row.status == "optimal" && lb != hops => {
                     return Err(format!(
                         "status optimal with lower_bound_hops {lb} below hops {hops}"
                     ))
