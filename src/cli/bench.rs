@@ -139,9 +139,7 @@ fn bench_planner(quick: bool) -> Result<()> {
     println!("\n## planner on the paper's grid (986 AUs)");
     let seeds = if quick { 3 } else { 20 };
     for preset in [Preset::Paper, Preset::Demo] {
-        let mut times = Vec::new();
-        let (mut proven, mut total, mut feasible) = (0, 0, 0);
-        let mut worst = (0.0f64, String::new());
+        let mut tally = Tally::default();
         for bs in [5usize, 15, 25, 35] {
             for seed in 0..seeds {
                 let prepared = Prepared::new(scenario(preset, bs, seed, 250.0)?);
@@ -149,30 +147,19 @@ fn bench_planner(quick: bool) -> Result<()> {
                 for delta in [0.1, 0.3, 0.5, 0.7, 0.9] {
                     instance.delta = delta;
                     let report = plan(&instance, &super::default_sweep_budget()).map_err(bad)?;
-                    total += 1;
-                    if report.status().is_proven() {
-                        proven += 1;
-                    }
-                    if report.planned().is_some() {
-                        feasible += 1;
-                    }
-                    let t = report.stats().solve_ms;
-                    if t > worst.0 {
-                        worst = (
-                            t,
-                            format!("bs {bs}, seed {seed}, delta {delta}: {}", report.status()),
-                        );
-                    }
-                    times.push(t);
+                    tally.add(&report, format!("bs {bs}, seed {seed}, delta {delta}"));
                 }
             }
         }
         println!(
-            "preset {}: {proven}/{total} proven, {feasible} feasible; solve median {:.2} ms, worst {:.1} ms ({}) (targets: all proven, median < 20 ms, worst < 2000 ms)",
+            "preset {}: {}/{} proven, {} feasible; solve median {:.2} ms, worst {:.1} ms ({}) (targets: all proven, median < 20 ms, worst < 2000 ms)",
             preset.name(),
-            median(&mut times),
-            worst.0,
-            worst.1
+            tally.proven,
+            tally.total,
+            tally.feasible,
+            median(&mut tally.times),
+            tally.worst.0,
+            tally.worst.1
         );
     }
     Ok(())
@@ -301,9 +288,7 @@ fn bench_flight(quick: bool) -> Result<()> {
     println!("\n## 3-D flights on the paper's area (986 AUs x 4 layers x 3 speeds, preset demo)");
     let seeds = if quick { 2 } else { 5 };
     for battery in [None, Some(1.2)] {
-        let mut times = Vec::new();
-        let (mut proven, mut total) = (0, 0);
-        let mut worst = (0.0f64, String::new());
+        let mut tally = Tally::default();
         for bs in [15usize, 35] {
             for seed in 0..seeds {
                 let mut raw = RawScenario::preset(Preset::Demo, bs, seed);
@@ -326,62 +311,62 @@ fn bench_flight(quick: bool) -> Result<()> {
                         max_labels: None,
                     };
                     let report = plan(&instance, &budget).map_err(bad)?;
-                    total += 1;
-                    if report.status().is_proven() {
-                        proven += 1;
-                    }
-                    let t = report.stats().solve_ms;
-                    if t > worst.0 {
-                        worst = (
-                            t,
-                            format!("bs {bs}, seed {seed}, delta {delta}: {}", report.status()),
-                        );
-                    }
-                    times.push(t);
+                    tally.add(&report, format!("bs {bs}, seed {seed}, delta {delta}"));
                 }
             }
         }
         println!(
-            "{}: {proven}/{total} proven; solve median {:.1} ms, worst {:.0} ms ({}) (targets: all proven, median < 50 ms, worst < 5000 ms)",
+            "{}: {}/{} proven; solve median {:.1} ms, worst {:.0} ms ({}) (targets: all proven, median < 50 ms, worst < 5000 ms)",
             if battery.is_some() { "battery at 1.2 x the least energy to D" } else { "no battery" },
-            median(&mut times),
-            worst.0,
-            worst.1
+            tally.proven,
+            tally.total,
+            median(&mut tally.times),
+            tally.worst.0,
+            tally.worst.1
         );
     }
     Ok(())
 }
 
-/// The least energy of any walk from O to D of an instance (Dijkstra on energy), J.
+/// The least energy of any path from O to D of an instance, J: the planner's shortest path on a
+/// copy whose move times are the moves' energies.
 fn least_energy_j(instance: &trackplan::planner::Instance) -> Option<f64> {
-    use std::collections::{BinaryHeap, HashMap};
-    let index: HashMap<u64, usize> = instance
-        .nodes
-        .iter()
-        .enumerate()
-        .map(|(k, n)| (n.id, k))
-        .collect();
-    let mut out: Vec<Vec<(usize, f64)>> = vec![Vec::new(); instance.nodes.len()];
-    for m in &instance.moves {
-        out[index[&m.from]].push((index[&m.to], m.energy_j.unwrap_or(0.0)));
+    let mut by_energy = instance.clone();
+    for m in &mut by_energy.moves {
+        // A move time must be positive; every move of a flight spends energy.
+        m.cost_s = m.energy_j.unwrap_or(0.0).max(1e-9);
     }
-    let (o, d) = (index[&instance.o], index[&instance.d]);
-    let mut dist = vec![f64::INFINITY; instance.nodes.len()];
-    let mut heap = BinaryHeap::new();
-    dist[o] = 0.0;
-    heap.push((std::cmp::Reverse(0u64), o));
-    while let Some((std::cmp::Reverse(bits), v)) = heap.pop() {
-        let dv = f64::from_bits(bits);
-        if dv > dist[v] {
-            continue;
+    by_energy.energy_budget_j = None;
+    by_energy.gap = None;
+    let (graph, _, _) = by_energy.graph().ok()?;
+    let problem = by_energy.problem(&graph).ok()?;
+    trackplan::planner::shortest_path(&problem).map(|p| p.cost_s)
+}
+
+/// What a bench part counts over its plans.
+#[derive(Default)]
+struct Tally {
+    times: Vec<f64>,
+    total: usize,
+    proven: usize,
+    feasible: usize,
+    /// The slowest solve and what it was.
+    worst: (f64, String),
+}
+
+impl Tally {
+    fn add(&mut self, report: &trackplan::pipeline::Plan, what: String) {
+        self.total += 1;
+        if report.status().is_proven() {
+            self.proven += 1;
         }
-        for &(w, e) in &out[v] {
-            let nd = dv + e;
-            if nd < dist[w] {
-                dist[w] = nd;
-                heap.push((std::cmp::Reverse(nd.to_bits()), w));
-            }
+        if report.planned().is_some() {
+            self.feasible += 1;
         }
+        let t = report.stats().solve_ms;
+        if t > self.worst.0 {
+            self.worst = (t, format!("{what}: {}", report.status()));
+        }
+        self.times.push(t);
     }
-    dist[d].is_finite().then_some(dist[d])
 }
