@@ -13,8 +13,9 @@
 //! - [`gap_need`]: for the gap limit, the least outage time a walk from `v` to `d` must spend
 //!   before its first covered move (label-correcting, since a covered move resets the run).
 
-use crate::dijkstra::distances_to;
+use crate::dijkstra::{distances_to_until, Interrupted};
 use crate::graph::Graph;
+use std::time::Instant;
 
 /// Maximum number of f64 entries of the hop table (64 MB).
 const TABLE_MAX_ENTRIES: usize = 8_000_000;
@@ -115,7 +116,13 @@ pub(crate) struct Lagrange {
 }
 
 impl Lagrange {
-    pub(crate) fn new(g: &Graph, d: usize, w: &[f64], w_max: f64) -> Lagrange {
+    pub(crate) fn new(
+        g: &Graph,
+        d: usize,
+        w: &[f64],
+        w_max: f64,
+        until: Option<Instant>,
+    ) -> Result<Lagrange, Interrupted> {
         let base = w_max.max(0.0) + 1e-9;
         let lambdas: Vec<f64> = [0.0, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0]
             .iter()
@@ -123,9 +130,9 @@ impl Lagrange {
             .collect();
         let pens = lambdas
             .iter()
-            .map(|&l| distances_to(g, &[d], |e| l - w[e]))
-            .collect();
-        Lagrange { lambdas, pens }
+            .map(|&l| distances_to_until(g, &[d], |e| l - w[e], until))
+            .collect::<Result<_, _>>()?;
+        Ok(Lagrange { lambdas, pens })
     }
 
     /// Upper bound on the w-sum of any walk from `v` to `d` with at most `h` moves.
@@ -182,13 +189,14 @@ impl ResourceLagrange {
         w: &[f64],
         r: &[f64],
         relevant: &[bool],
-    ) -> Option<ResourceLagrange> {
+        until: Option<Instant>,
+    ) -> Result<Option<ResourceLagrange>, Interrupted> {
         let (mut ratio, mut scale) = (0.0f64, 0.0f64);
         for v in (0..g.n_nodes()).filter(|&v| relevant[v]) {
             for s in g.successors(v).filter(|s| relevant[s.to]) {
                 if r[s.id] <= 0.0 {
                     if w[s.id] > 0.0 {
-                        return None;
+                        return Ok(None);
                     }
                     continue;
                 }
@@ -201,9 +209,9 @@ impl ResourceLagrange {
         let mus: Vec<f64> = RESOURCE_MU_FACTORS.iter().map(|f| base * f).collect();
         let pens = mus
             .iter()
-            .map(|&mu| distances_to(g, &[d], |e| mu * r[e] - w[e]))
-            .collect();
-        Some(ResourceLagrange { mus, pens })
+            .map(|&mu| distances_to_until(g, &[d], |e| mu * r[e] - w[e], until))
+            .collect::<Result<_, _>>()?;
+        Ok(Some(ResourceLagrange { mus, pens }))
     }
 
     /// Upper bound on the w-sum of any walk from `v` to `d` spending at most `rem`.
@@ -295,7 +303,14 @@ pub(crate) struct ClusterBound {
 }
 
 impl ClusterBound {
-    pub(crate) fn new(g: &Graph, o: usize, d: usize, w: &[f64], relevant: &[bool]) -> ClusterBound {
+    pub(crate) fn new(
+        g: &Graph,
+        o: usize,
+        d: usize,
+        w: &[f64],
+        relevant: &[bool],
+        until: Option<Instant>,
+    ) -> Result<ClusterBound, Interrupted> {
         let n = g.n_nodes();
         let mut node_cap = vec![0.0f64; n];
         for (v, cap_v) in node_cap.iter_mut().enumerate() {
@@ -359,9 +374,9 @@ impl ClusterBound {
         }
         let dist_c: Vec<Vec<f64>> = groups
             .iter()
-            .map(|gr| distances_to(g, gr, |e| r[e]))
-            .collect();
-        let dist_d = distances_to(g, &[d], |e| r[e]);
+            .map(|gr| distances_to_until(g, gr, |e| r[e], until))
+            .collect::<Result<_, _>>()?;
+        let dist_d = distances_to_until(g, &[d], |e| r[e], until)?;
         // inter-cluster distances
         let min_over = |gr: &Vec<usize>, dist: &Vec<f64>| {
             gr.iter().map(|&v| dist[v]).fold(f64::INFINITY, f64::min)
@@ -423,7 +438,7 @@ impl ClusterBound {
                 m[mask * k + j] = best;
             }
         }
-        ClusterBound {
+        Ok(ClusterBound {
             cluster,
             cap,
             r,
@@ -433,7 +448,7 @@ impl ClusterBound {
             dcc,
             dcd,
             m,
-        }
+        })
     }
 
     /// Number of clusters.
@@ -578,7 +593,7 @@ mod tests {
             let mut table = HopTable::new(&g, d, &relevant);
             table.ensure(&g, &w, &relevant, 4);
             let w_max = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let lag = Lagrange::new(&g, d, &w, w_max);
+            let lag = Lagrange::new(&g, d, &w, w_max, None).unwrap();
             for v in 0..5 {
                 for h in 0..=table.height() {
                     let brute = best_walk(&g, &w, v, d, h);
@@ -623,7 +638,9 @@ mod tests {
             let d = 4;
             let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
             let r: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
-            let lag = ResourceLagrange::new(&g, d, &w, &r, &[true; 5]).unwrap();
+            let lag = ResourceLagrange::new(&g, d, &w, &r, &[true; 5], None)
+                .unwrap()
+                .unwrap();
             for v in 0..5 {
                 for rem in 0..=6 {
                     let brute = best_walk_within(&g, &w, &r, v, d, rem as f64);
@@ -647,7 +664,7 @@ mod tests {
             let g = random_graph(&mut rng, 6);
             let (o, d) = (0, 5);
             let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
-            let cb = ClusterBound::new(&g, o, d, &w, &[true; 6]);
+            let cb = ClusterBound::new(&g, o, d, &w, &[true; 6], None).unwrap();
             let mut seen = vec![false; 6];
             seen[o] = true;
             let brute = best_path(&g, &w, o, d, &mut seen);

@@ -11,6 +11,10 @@ use crate::path::Path;
 use crate::problem::Problem;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::time::Instant;
+
+/// Settled nodes between two readings of the clock in a pass with a deadline.
+const CLOCK_EVERY_SETTLED: usize = 4096;
 
 #[derive(Clone, Copy, PartialEq)]
 struct Entry {
@@ -50,6 +54,8 @@ pub(crate) struct Opts<'a> {
     pub(crate) skip: Option<usize>,
     /// Stop after settling this many nodes.
     pub(crate) max_settled: usize,
+    /// Give up (the labels are then incomplete) once this instant has passed.
+    pub(crate) until: Option<Instant>,
 }
 
 impl Opts<'_> {
@@ -57,6 +63,7 @@ impl Opts<'_> {
         allowed: None,
         skip: None,
         max_settled: usize::MAX,
+        until: None,
     };
 }
 
@@ -66,6 +73,8 @@ pub(crate) struct Labels {
     pub(crate) dist: Vec<f64>,
     pub(crate) via: Vec<usize>,
     pub(crate) target: Option<usize>,
+    /// The pass gave up at `Opts::until`: the distances are not final.
+    pub(crate) interrupted: bool,
 }
 
 /// The one Dijkstra: from `sources`, in direction `dir`, on `weight(move id)` (negative values
@@ -90,6 +99,7 @@ pub(crate) fn dijkstra(
     }
     let mut settled = 0usize;
     let mut target = None;
+    let mut interrupted = false;
     let mut relax = |u: usize, e: usize, dv: f64, dist: &mut Vec<f64>, done: &Vec<bool>| {
         if opts.allowed.is_some_and(|a| !a[u]) || Some(e) == opts.skip || done[u] {
             return None;
@@ -116,6 +126,10 @@ pub(crate) fn dijkstra(
         if settled >= opts.max_settled {
             break;
         }
+        if settled % CLOCK_EVERY_SETTLED == 0 && opts.until.is_some_and(|t| Instant::now() >= t) {
+            interrupted = true;
+            break;
+        }
         match dir {
             Dir::Forward => {
                 for s in graph.successors(v) {
@@ -133,7 +147,12 @@ pub(crate) fn dijkstra(
             }
         }
     }
-    Labels { dist, via, target }
+    Labels {
+        dist,
+        via,
+        target,
+        interrupted,
+    }
 }
 
 /// Least-weight moves from `o` to the nearest node with `is_target` (see [`dijkstra`]), as
@@ -179,6 +198,26 @@ pub(crate) fn distances_to(
     weight: impl Fn(usize) -> f64,
 ) -> Vec<f64> {
     dijkstra(graph, targets, Dir::Backward, weight, |_| false, &Opts::ALL).dist
+}
+
+/// A computation given up at its deadline: what it would have returned is not known.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Interrupted;
+
+/// [`distances_to`], given up once `until` has passed.
+pub(crate) fn distances_to_until(
+    graph: &Graph,
+    targets: &[usize],
+    weight: impl Fn(usize) -> f64,
+    until: Option<Instant>,
+) -> Result<Vec<f64>, Interrupted> {
+    let opts = Opts { until, ..Opts::ALL };
+    let lab = dijkstra(graph, targets, Dir::Backward, weight, |_| false, &opts);
+    if lab.interrupted {
+        Err(Interrupted)
+    } else {
+        Ok(lab.dist)
+    }
 }
 
 /// The least-time path from o to d of `problem` (sum of `cost_s`, ignoring delta and the
@@ -285,7 +324,7 @@ mod tests {
         let o2 = Opts {
             allowed: Some(&only03),
             skip: Some(e03),
-            max_settled: usize::MAX,
+            ..Opts::ALL
         };
         assert_eq!(path_nodes_by(&g, 0, |v| v == 3, by_cost, &o2), None);
         assert_eq!(
@@ -302,5 +341,27 @@ mod tests {
         let sp = shortest_path(&p).unwrap();
         assert_eq!(sp.moves, vec![crate::MoveId(1)]);
         assert_eq!(sp.cost_s, 1.0);
+    }
+
+    #[test]
+    fn a_pass_past_its_deadline_gives_up_and_says_so() {
+        // a line of 3 * CLOCK_EVERY_SETTLED nodes: the clock is read while settling it
+        let n = 3 * CLOCK_EVERY_SETTLED;
+        let moves: Vec<Move> = (0..n - 1).map(|v| Move::flat(v, v + 1, 1.0, 1.0)).collect();
+        let g = Graph::from_moves(n, &moves).unwrap();
+        let past = Instant::now() - std::time::Duration::from_secs(1);
+        assert_eq!(
+            distances_to_until(&g, &[n - 1], |e| g.move_cost(e), Some(past)),
+            Err(Interrupted)
+        );
+        let all = distances_to_until(&g, &[n - 1], |e| g.move_cost(e), None).unwrap();
+        assert_eq!(all, distances_to(&g, &[n - 1], |e| g.move_cost(e)));
+        assert_eq!(all[0], (n - 1) as f64);
+        // a deadline far ahead changes nothing
+        let later = Instant::now() + std::time::Duration::from_secs(3600);
+        assert_eq!(
+            distances_to_until(&g, &[n - 1], |e| g.move_cost(e), Some(later)).unwrap(),
+            all
+        );
     }
 }

@@ -129,6 +129,12 @@ fn check_unit(field: String, v: f64) -> Result<(), InstanceError> {
 /// The node index of `id` in sorted `(id, index)` pairs from [`Instance::id_index`] (binary
 /// search; with duplicate ids, one of their indices).
 pub(crate) fn index_in(ids: &[(u64, usize)], id: u64) -> Option<usize> {
+    // ids numbered from 0 without holes (every instance trackplan makes) are found at once
+    if let Some(&(at, index)) = usize::try_from(id).ok().and_then(|k| ids.get(k)) {
+        if at == id {
+            return Some(index);
+        }
+    }
     ids.binary_search_by_key(&id, |x| x.0)
         .ok()
         .map(|k| ids[k].1)

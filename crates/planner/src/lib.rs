@@ -121,4 +121,4 @@ pub use instance::{Instance, InstanceError, InstanceMove, InstanceNode};
 pub use lp::{write_lp, write_lp_paper};
 pub use path::{check_path, Path, PathDefect};
 pub use problem::{Problem, Ties, DEFAULT_OUTAGE_LOSS, FEAS_TOL};
-pub use solve::{solve, Budget, InfeasibleReason, Solution, Stats, Status};
+pub use solve::{solve, solve_since, Budget, InfeasibleReason, Solution, Stats, Status};

@@ -150,6 +150,12 @@ impl Meter {
         self.exhausted
     }
 
+    /// The instant the time budget runs out, if there is one.
+    pub(crate) fn deadline(&self) -> Option<Instant> {
+        self.time_ms
+            .map(|t| self.start + std::time::Duration::from_millis(t))
+    }
+
     /// Reads the clock; true (and exhausted) once the time budget is spent.
     pub(crate) fn check_clock(&mut self) -> bool {
         if let Some(t) = self.time_ms {

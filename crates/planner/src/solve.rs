@@ -2,7 +2,10 @@
 //! tie-breaking passes (see the crate docs for the method and its proof).
 
 use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange};
-use crate::dijkstra::{dijkstra, distances_to, hops_to, reachable_from, shortest_path, Dir, Opts};
+use crate::dijkstra::{
+    dijkstra, distances_to, distances_to_until, hops_to, reachable_from, shortest_path, Dir,
+    Interrupted, Opts,
+};
 use crate::graph::Graph;
 use crate::heur::{self, dive};
 use crate::path::Path;
@@ -290,8 +293,14 @@ fn screen(problem: &Problem) -> Result<Screened, InfeasibleReason> {
     })
 }
 
-/// The pruning context of `problem` (its delta may be a tie-breaking threshold).
-fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
+/// The pruning context of `problem` (its delta may be a tie-breaking threshold), or
+/// `Interrupted` once `until` has passed (on a large graph its Dijkstra passes take seconds).
+fn context<'a>(
+    problem: Problem<'a>,
+    sc: Screened,
+    w: Vec<f64>,
+    until: Option<Instant>,
+) -> Result<Ctx<'a>, Interrupted> {
     let g = problem.graph();
     let (o, d) = (problem.o_index(), problem.d_index());
     let relevant = sc.relevant;
@@ -309,10 +318,10 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
             }
         }
     }
-    let costdist = distances_to(g, &[d], |e| g.move_cost(e));
+    let costdist = distances_to_until(g, &[d], |e| g.move_cost(e), until)?;
     let table = HopTable::new(g, d, &relevant);
-    let lag = Lagrange::new(g, d, &w, w_max);
-    let clusters = ClusterBound::new(g, o, d, &w, &relevant);
+    let lag = Lagrange::new(g, d, &w, w_max, until)?;
+    let clusters = ClusterBound::new(g, o, d, &w, &relevant, until)?;
     let n_rel = relevant.iter().filter(|&&r| r).count();
     let n0 = g.moves().first().map(|m| m.messages);
     let flat =
@@ -321,13 +330,13 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
         None
     } else {
         let r: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
-        ResourceLagrange::new(g, d, &w, &r, &relevant)
+        ResourceLagrange::new(g, d, &w, &r, &relevant, until)?
     };
-    let energy_lag = sc
-        .energy
-        .as_ref()
-        .and_then(|en| ResourceLagrange::new(g, d, &w, &en.move_j, &relevant));
-    Ctx {
+    let energy_lag = match &sc.energy {
+        Some(en) => ResourceLagrange::new(g, d, &w, &en.move_j, &relevant, until)?,
+        None => None,
+    };
+    Ok(Ctx {
         problem,
         g,
         o,
@@ -346,7 +355,7 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
         gap: sc.gap,
         time_lag,
         energy_lag,
-    }
+    })
 }
 
 /// Solves the problem exactly: the least-time elementary o-d path that meets delta, the energy
@@ -358,8 +367,15 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
 /// A [`Solution`]; its `status` says what was proven. Deterministic for a given problem and a
 /// label-only budget.
 pub fn solve(problem: &Problem, budget: &Budget) -> Solution {
+    solve_since(problem, budget, Instant::now())
+}
+
+/// [`solve`] with the time budget counted from `started` (an instant before the call) rather
+/// than from the call: a caller that builds the graph first charges that work to the same
+/// budget. The reported `solve_ms` counts from `started` too.
+pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solution {
     let mut meter = Meter {
-        start: Instant::now(),
+        start: started,
         labels: 0,
         time_ms: budget.time_ms,
         max_labels: budget.max_labels,
@@ -404,7 +420,9 @@ fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) 
             return (path, true);
         };
         let w = weights(raised.graph(), target);
-        let mut ctx = context(raised, sc, w);
+        let Ok(mut ctx) = context(raised, sc, w, meter.deadline()) else {
+            return (path, false);
+        };
         let hneed = ctx.hops_allowed(cap) + 1;
         ctx.grow_table(hneed);
         let mut visited = vec![false; ctx.g.n_nodes()];
@@ -441,6 +459,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         return done(Status::Optimal, Some(shortest), Some(lb), meter, 0);
     }
     let w = weights(g, problem.delta());
+    let sc_hops_o = sc.hopdist[o];
     match walk_feasible(g, o, d, &w, &sc.relevant, meter) {
         None => {
             let lb = (sc.hopdist[o], shortest.cost_s);
@@ -457,7 +476,10 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         }
         Some(true) => {}
     }
-    let mut ctx = context(*problem, sc, w);
+    let Ok(mut ctx) = context(*problem, sc, w, meter.deadline()) else {
+        let lb = (sc_hops_o, shortest.cost_s);
+        return done(Status::BudgetExhausted, None, Some(lb), meter, 0);
+    };
     let hops_lb = |cost_lb: f64, ctx: &Ctx| {
         ((cost_lb / ctx.cmax - 1e-6).ceil().max(0.0) as usize).max(ctx.hopdist[o])
     };

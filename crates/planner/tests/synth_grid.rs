@@ -2,7 +2,8 @@
 
 use trackplan_planner::synth::{synth_instance, SynthConfig};
 use trackplan_planner::{
-    check_path, shortest_path, solve, Budget, Graph, Instance, NodeId, Problem, Solution, Status,
+    check_path, shortest_path, solve, solve_since, Budget, Graph, Instance, NodeId, Problem,
+    Solution, Status,
 };
 
 fn problem_of(inst: &Instance) -> (Graph, NodeId, NodeId) {
@@ -167,5 +168,38 @@ fn expired_time_budget_still_answers_validly() {
             Status::Optimal | Status::BudgetExhausted
         ));
         check_path_and_bound(&p, &sol);
+    }
+}
+
+#[test]
+fn a_budget_spent_before_the_solve_starts_ends_it_with_a_valid_bound() {
+    // what a caller that built a large graph first sees: the time went into its own work, and
+    // the solve must stop at once (in its preprocessing) and still answer soundly
+    let inst = paper_instance(15, 0.9, 3);
+    let (g, o, d) = problem_of(&inst);
+    let p = problem(&g, o, d, 0.9);
+    let exact = solve(&p, &label_budget(u64::MAX));
+    let started = std::time::Instant::now() - std::time::Duration::from_secs(5);
+    let budget = Budget {
+        time_ms: Some(1_000),
+        max_labels: None,
+    };
+    let late = solve_since(&p, &budget, started);
+    check_path_and_bound(&p, &late);
+    assert!(late.stats.solve_ms >= 5_000.0);
+    match (&exact.status, &late.status) {
+        // the screens before the search may still prove the answer
+        (Status::Infeasible(a), Status::Infeasible(b)) => assert_eq!(a, b),
+        (_, Status::BudgetExhausted) => {
+            assert_eq!(late.stats.labels, 0);
+            if let (Some(lb), Some(best)) = (late.lower_bound_cost_s, &exact.path) {
+                assert!(lb <= best.cost_s + 1e-9);
+            }
+        }
+        (_, Status::Optimal) => {
+            let (a, b) = (exact.path.as_ref().unwrap(), late.path.as_ref().unwrap());
+            assert!((a.cost_s - b.cost_s).abs() < 1e-9);
+        }
+        other => panic!("{other:?}"),
     }
 }

@@ -9,8 +9,8 @@ use std::fmt;
 use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid};
 use trackplan_planner::{
-    shortest_path, solve, Budget, InfeasibleReason, Instance, InstanceMove, InstanceNode, Path,
-    Status, Ties,
+    shortest_path, solve_since, Budget, InfeasibleReason, Instance, InstanceMove, InstanceNode,
+    Path, Status, Ties,
 };
 use trackplan_radio::{move_loss, n_max};
 
@@ -387,13 +387,16 @@ pub enum PlanningError {
 }
 
 /// Plans on an instance: the shortest path and the exact constrained search.
+///
+/// The time budget counts from the call: building the graph is charged to it as well.
 pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError> {
+    let started = std::time::Instant::now();
     let reduced = without_dominated_moves(instance);
     let instance = reduced.as_ref().unwrap_or(instance);
     let (graph, _, _) = instance.graph()?;
     // Among least-time paths, the one that delivers most (proven).
     let problem = instance.problem(&graph)?.with_ties(Ties::MostDelivered);
-    let solution = solve(&problem, budget);
+    let solution = solve_since(&problem, budget, started);
     let (status, reason) = match solution.status {
         Status::Optimal => (PlanStatus::Optimal, None),
         Status::Infeasible(why) => (PlanStatus::Infeasible, Some(PlanReason::Infeasible(why))),
@@ -427,12 +430,19 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError>
 /// `e` changes no answer. For a move that loses more than `1 - delta`, the fastest speed usually
 /// dominates the slower ones.
 fn without_dominated_moves(instance: &Instance) -> Option<Instance> {
-    use std::collections::HashMap;
-    let mut groups: HashMap<(u64, u64), Vec<usize>> = HashMap::new();
-    for (k, m) in instance.moves.iter().enumerate() {
-        groups.entry((m.from, m.to)).or_default().push(k);
-    }
-    if groups.len() == instance.moves.len() {
+    // the moves grouped by their two nodes: one sort, no allocation per group
+    let mut order: Vec<(u64, u64, usize)> = instance
+        .moves
+        .iter()
+        .enumerate()
+        .map(|(k, m)| (m.from, m.to, k))
+        .collect();
+    order.sort_unstable();
+    let groups: Vec<&[(u64, u64, usize)]> = order
+        .chunk_by(|a, b| (a.0, a.1) == (b.0, b.1))
+        .filter(|ks| ks.len() > 1)
+        .collect();
+    if groups.is_empty() {
         return None;
     }
     let delta = instance.delta;
@@ -454,9 +464,12 @@ fn without_dominated_moves(instance: &Instance) -> Option<Instance> {
         no_worse && (better || f < e)
     };
     let mut keep = vec![true; instance.moves.len()];
-    for ks in groups.values().filter(|ks| ks.len() > 1) {
-        for &e in ks {
-            if ks.iter().any(|&f| f != e && keep[f] && dominates(f, e)) {
+    for ks in groups {
+        for &(_, _, e) in ks {
+            if ks
+                .iter()
+                .any(|&(_, _, f)| f != e && keep[f] && dominates(f, e))
+            {
                 keep[e] = false;
             }
         }

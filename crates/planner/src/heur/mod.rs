@@ -405,7 +405,7 @@ mod tests {
     fn run(g: &Graph, o: usize, d: usize, delta: f64) -> Option<Path> {
         let allowed = vec![true; g.n_nodes()];
         let w: Vec<f64> = (0..g.n_moves()).map(|e| g.move_score(e) - delta).collect();
-        let cb = ClusterBound::new(g, o, d, &w, &allowed);
+        let cb = ClusterBound::new(g, o, d, &w, &allowed, None).unwrap();
         let problem = Problem::new(g, NodeId(o), NodeId(d), delta).unwrap();
         incumbent(&problem, &w, &allowed, &cb, 0.0, None, false)
     }

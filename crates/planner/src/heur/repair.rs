@@ -423,6 +423,7 @@ impl Work<'_> {
                 allowed: Some(allowed.as_slice()),
                 skip: Some(ab.id),
                 max_settled: DETOUR_MAX_SETTLED,
+                ..Opts::ALL
             };
             let found = path_nodes_by(g, a, |v| v == b, wt, &opts);
             allowed[a] = false;
