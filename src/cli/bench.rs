@@ -25,6 +25,8 @@ pub enum Part {
     Cellular,
     /// 3-D flights: the paper's area with 4 layers and 3 speeds, with and without a battery.
     Flight,
+    /// Time budgets: `trackplan plan` on large areas, its wall time against `--budget-ms`.
+    Budget,
 }
 
 #[derive(Args, Debug)]
@@ -75,6 +77,7 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
             Part::Sweep => bench_sweep(a.quick)?,
             Part::Cellular => bench_cellular(a.quick)?,
             Part::Flight => bench_flight(a.quick)?,
+            Part::Budget => bench_budget(a.quick)?,
         }
     }
     Ok(())
@@ -369,4 +372,59 @@ impl Tally {
         }
         self.times.push(t);
     }
+}
+
+/// `trackplan plan` run as a user runs it (this binary, a scenario file, `--budget-ms`) on areas
+/// whose loss map, graph and bounds take seconds: the wall time of the whole command against its
+/// budget (the target: within 10%).
+fn bench_budget(quick: bool) -> Result<()> {
+    println!(
+        "\n## time budgets (`trackplan plan --budget-ms`, preset demo at a = 10 m, delta 0.9)"
+    );
+    let exe = std::env::current_exe().context("finding this program to run it")?;
+    let dir = tempfile::tempdir().context("creating a temporary folder")?;
+    let cases: &[(f64, usize, &[u64])] = if quick {
+        &[(10_000.0, 2_500, &[5_000])]
+    } else {
+        &[
+            (10_000.0, 2_500, &[2_000, 5_000, 10_000]),
+            (20_000.0, 10_000, &[20_000, 30_000]),
+        ]
+    };
+    for &(size_m, stations, budgets) in cases {
+        let mut raw = RawScenario::preset(Preset::Demo, stations, 3);
+        raw.area.width_m = size_m;
+        raw.area.height_m = size_m;
+        raw.area.au_radius_m = 10.0;
+        raw.mission.destination_m = Some([size_m, size_m]);
+        raw.mission.delta = 0.9;
+        let sc = raw.validate().map_err(bad)?;
+        let path = dir.path().join(format!("area-{size_m:.0}.toml"));
+        std::fs::write(&path, trackplan::scenario::to_toml(&sc))
+            .with_context(|| format!("writing {}", path.display()))?;
+        let aus = HexGrid::new(size_m, size_m, 10.0).len();
+        for &budget_ms in budgets {
+            let s = Instant::now();
+            let out = std::process::Command::new(&exe)
+                .arg("plan")
+                .arg(&path)
+                .args(["--budget-ms", &budget_ms.to_string()])
+                .output()
+                .context("running trackplan plan")?;
+            let wall_ms = ms(s);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let status = stderr
+                .lines()
+                .find_map(|l| l.strip_prefix("status: "))
+                .map(|l| l.split(':').next().unwrap_or(l).to_string())
+                .unwrap_or_else(|| format!("exit {}", out.status.code().unwrap_or(-1)));
+            println!(
+                "  {:.0} km x {:.0} km ({aus} AUs), {stations} stations, budget {budget_ms} ms: wall {wall_ms:.0} ms ({:+.1}%), {status}",
+                size_m / 1000.0,
+                size_m / 1000.0,
+                100.0 * (wall_ms / budget_ms as f64 - 1.0)
+            );
+        }
+    }
+    Ok(())
 }

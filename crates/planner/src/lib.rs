@@ -83,8 +83,13 @@
 //!    answer then has the highest ratio among least-time paths, proven. The planner knows no
 //!    geometry, so the last tie-break of a pilot (fewest straight legs) is the caller's: a
 //!    smoothing pass over the path's cells that keeps its time and delivery.
-//! 5. **Budgets**: labels and time are checked throughout. On exhaustion the answer carries
-//!    the best path found (if any) and the proven lower bound (the current level's cap).
+//! 5. **Budgets**: labels and time are checked throughout, the preprocessing included: the
+//!    Dijkstra passes behind the bounds read the clock every few thousand nodes and give up at
+//!    the deadline, which on a graph of a million nodes is seconds earlier than their end.
+//!    [`solve_since`] counts the time from an earlier instant, so that a caller's own work
+//!    (building the graph) is charged to the same budget. On exhaustion the answer carries the
+//!    best path found (if any) and the proven lower bound (the current level's cap, or before
+//!    the search the least time to `d`).
 //!
 //! **Exactness**: every prune uses an upper bound on what any elementary completion can
 //! collect, or a lower bound on what it must spend; the cap levels are lower bounds; hence
