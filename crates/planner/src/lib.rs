@@ -80,7 +80,10 @@
 //! 4. **Ties** ([`Ties::MostDelivered`]): once the least time `C*` is proven, one more level
 //!    with cap `C*` and the threshold raised to the current path's ratio (plus 1e-8) seeks a
 //!    least-time path of higher ratio, repeatedly, until none exists (Dinkelbach 1967): the
-//!    answer then has the highest ratio among least-time paths, proven. The planner knows no
+//!    answer then has the highest ratio among least-time paths, proven. When `C*` is the
+//!    shortest o-d time, the least-time paths are the paths of a DAG (the tight moves), and
+//!    module `ties` finds the best ratio with one longest-path pass per Dinkelbach step,
+//!    falling back to the levels only when that path breaks the energy or gap limit. The planner knows no
 //!    geometry, so the last tie-break of a pilot (fewest straight legs) is the caller's: a
 //!    smoothing pass over the path's cells that keeps its time and delivery.
 //! 5. **Budgets**: labels and time are checked throughout, the preprocessing included: the
@@ -119,6 +122,7 @@ mod problem;
 mod search;
 mod solve;
 pub mod synth;
+mod ties;
 
 pub use dijkstra::shortest_path;
 pub use graph::{Graph, Move, MoveId, NodeId, PlanError};

@@ -11,6 +11,7 @@ use crate::heur::{self, dive};
 use crate::path::Path;
 use crate::problem::{is_outage, within, Problem, Ties, FEAS_TOL};
 use crate::search::{run_level, Ctx, EnergyCtx, GapCtx, Meter, Mode, PRUNE_TOL};
+use crate::ties::{best_ratio_among_shortest, TightAnswer};
 use std::fmt;
 use std::time::Instant;
 
@@ -405,7 +406,16 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
 /// above `path`'s (by more than [`RATIO_TOL`]), take it. Each pass is one exact level with the
 /// threshold raised to the current ratio, stopped at its first path (Dinkelbach's scheme for a
 /// ratio objective, Dinkelbach 1967). Returns the path and whether the last pass completed.
+///
+/// When `path` takes the least o-d time of all, the tight-move DAG of [`crate::ties`] answers
+/// exactly in a few linear passes, and the search runs only if its best path breaks the energy
+/// budget or the gap limit.
 fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) -> (Path, bool) {
+    if let TightAnswer::Best(best) = best_ratio_among_shortest(problem, &path, RATIO_TOL) {
+        if best.feasible(problem) {
+            return (best, true);
+        }
+    }
     let cap = path.cost_s;
     loop {
         if path.hops() == 0 {
