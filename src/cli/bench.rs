@@ -76,7 +76,10 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
             Part::Scale => bench_scale(a.quick)?,
             Part::Sweep => bench_sweep(a.quick)?,
             Part::Cellular => bench_cellular(a.quick)?,
-            Part::Flight => bench_flight(a.quick)?,
+            Part::Flight => {
+                bench_flight(a.quick)?;
+                bench_flight_city(a.quick)?;
+            }
             Part::Budget => bench_budget(a.quick)?,
         }
     }
@@ -426,5 +429,71 @@ fn bench_budget(quick: bool) -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+/// 3-D plans over the `city` preset's cellular network at the size of its coverage target:
+/// 2 km x 2 km at a = 10 m, 4 layers (about 62,000 nodes), 2 speeds, 30 s per plan; the gap of
+/// each answer to its proven bound (target: proven or within 1%).
+fn bench_flight_city(quick: bool) -> Result<()> {
+    println!(
+        "\n## 3-D flights over `city` (2 km x 2 km, a = 10 m, layers 30-120 m, speeds 10 and 15 m/s, 30 s per plan)"
+    );
+    let mut raw = RawScenario::preset(Preset::City, 0, 7);
+    raw.uav.altitudes_m = Some(vec![30.0, 60.0, 90.0, 120.0]);
+    raw.uav.speeds_m_per_s = Some(vec![10.0, 15.0]);
+    let s = Instant::now();
+    let prepared = Prepared::new(raw.validate().map_err(bad)?);
+    let cov_ms = ms(s);
+    let mut instance = prepared.instance();
+    println!(
+        "  {} nodes, {} moves; loss maps of the 4 layers {cov_ms:.0} ms",
+        instance.nodes.len(),
+        instance.moves.len()
+    );
+    let deltas: &[f64] = if quick {
+        &[0.5, 0.9]
+    } else {
+        &[0.3, 0.5, 0.7, 0.8, 0.9]
+    };
+    let mut tally = Tally::default();
+    let mut worst_gap = 0.0f64;
+    for battery in [None, Some(1.2)] {
+        for &delta in deltas {
+            instance.delta = delta;
+            instance.energy_budget_j = None;
+            if let Some(factor) = battery {
+                instance.energy_budget_j = least_energy_j(&instance).map(|e| factor * e);
+            }
+            let budget = Budget {
+                time_ms: Some(30_000),
+                max_labels: None,
+            };
+            let report = plan(&instance, &budget).map_err(bad)?;
+            let gap = match (report.planned(), report.lower_bound_s()) {
+                (Some(p), Some(lb)) if lb > 0.0 => 100.0 * (p.delay_s / lb - 1.0),
+                _ => 0.0,
+            };
+            worst_gap = worst_gap.max(gap);
+            println!(
+                "  delta {delta}{}: {}, {:.1} s against a bound of {:.1} s ({gap:.2}%), delivery {:.4}, solve {:.0} ms",
+                if battery.is_some() { ", battery 1.2 x least energy" } else { "" },
+                report.status(),
+                report.planned().map_or(f64::NAN, |p| p.delay_s),
+                report.lower_bound_s().unwrap_or(f64::NAN),
+                report.planned().map_or(f64::NAN, |p| p.delivery_ratio),
+                report.stats().solve_ms
+            );
+            tally.add(&report, format!("delta {delta}"));
+        }
+    }
+    println!(
+        "{}/{} proven, worst gap to the bound {worst_gap:.2}%; solve median {:.0} ms, worst {:.0} ms ({}) (target: proven or within 1% in 30 s)",
+        tally.proven,
+        tally.total,
+        median(&mut tally.times),
+        tally.worst.0,
+        tally.worst.1
+    );
     Ok(())
 }
