@@ -468,6 +468,23 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         let lb = (lbh.max(shortest.hops().min(lbh)), shortest.cost_s);
         return done(Status::Optimal, Some(shortest), Some(lb), meter, 0);
     }
+    // Another path of the shortest time may meet delta where this one does not: the best
+    // delivery ratio among them (exact, on the DAG of tight moves) settles it, or proves that
+    // every feasible path is slower, so that the search need not try the shortest time.
+    let mut slower_than_shortest = false;
+    if let TightAnswer::Best(best) = best_ratio_among_shortest(problem, &shortest, RATIO_TOL) {
+        if best.feasible(problem) {
+            let lb = (sc.hopdist[o], best.cost_s);
+            return done(Status::Optimal, Some(best), Some(lb), meter, 0);
+        }
+        let n_min = g
+            .moves()
+            .iter()
+            .map(|m| m.messages)
+            .fold(f64::INFINITY, f64::min);
+        slower_than_shortest =
+            best.delivery_ratio() + RATIO_TOL + FEAS_TOL / n_min < problem.delta();
+    }
     let w = weights(g, problem.delta());
     let sc_hops_o = sc.hopdist[o];
     match walk_feasible(g, o, d, &w, &sc.relevant, meter) {
@@ -523,7 +540,12 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     if let Some(tl) = &ctx.time_lag {
         lb = lb.max(tl.least_resource(o, -FEAS_TOL));
     }
-    let mut cap = lb;
+    // no path of the shortest time meets delta (above): the first level is past it
+    let mut cap = if slower_than_shortest && lb <= shortest.cost_s {
+        lb + 0.5 * ctx.cmin
+    } else {
+        lb
+    };
     // primal heuristic: an incumbent before the exact search (prunes, and is returned if the
     // budget runs out): a quick pass first (one base path), the full one only if the probing
     // level does not settle the instance.
