@@ -7,8 +7,8 @@
 //!   malformed row is either rejected with its line and column or skipped and counted.
 //! - Missions out: [`flight`] writes missions that fly the plan (take-off at `O`, per-waypoint
 //!   altitude and speed changes, landing at `D` or return to launch, geofence and no-fly zones,
-//!   firmware and vehicle) as QGroundControl `.plan` and `.waypoints`; [`mission`] keeps the
-//!   first, waypoints-only writers.
+//!   firmware and vehicle) as QGroundControl `.plan` and `.waypoints`; [`mission`] has the
+//!   formats, their errors and the MAVLink numbers.
 //! - Fewer legs ([`legs`]): consecutive path points merged into straight legs that stay inside the
 //!   path's AUs (exact clipping), with the flown legs' length, time and delivery ratio.
 //! - GIS layers ([`gis`]): coverage hexagons and stations as GeoJSON in WGS84, the path with `O`
@@ -41,10 +41,7 @@ pub use legs::{
     LegReport, MergedPath, PathAu, PathFigures,
 };
 pub use ltp::{parse_lat_lon, parse_size, GeoError, LocalTangentPlane};
-pub use mission::{
-    check_mission, simplify_legs, to_geojson, to_kml, to_mission_planner_waypoints, to_qgc_plan,
-    try_write_mission, write_mission, MissionError, MissionFormat, MissionInput,
-};
+pub use mission::{MissionError, MissionFormat};
 pub use stations::{
     check_merge_radius_m, decode_station_bytes, read_station_file, strip_bom, StationFileOptions,
     StationFormat, GZIP_MAGIC,
