@@ -32,27 +32,23 @@ pub struct Prepared {
 impl Prepared {
     /// Builds the grid and the loss map, and snaps O and D to their AUs.
     pub fn new(scenario: Scenario) -> Prepared {
-        let area = scenario.area();
-        let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
-        let layers = scenario
-            .flight()
-            .altitudes_m
-            .iter()
-            .map(|&z| coverage::compute_at(&scenario, &grid, z))
-            .collect();
-        Self::from_parts(scenario, grid, layers)
+        Self::build(scenario, None).expect("without a deadline every AU is computed")
     }
 
     /// [`Prepared::new`], given up (`None`) once `deadline` has passed (the loss map is computed
     /// until then).
     pub fn new_until(scenario: Scenario, deadline: std::time::Instant) -> Option<Prepared> {
+        Self::build(scenario, Some(deadline))
+    }
+
+    fn build(scenario: Scenario, deadline: Option<std::time::Instant>) -> Option<Prepared> {
         let area = scenario.area();
         let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
         let layers = scenario
             .flight()
             .altitudes_m
             .iter()
-            .map(|&z| coverage::compute_until_at(&scenario, &grid, z, Some(deadline)))
+            .map(|&z| coverage::compute_until_at(&scenario, &grid, z, deadline))
             .collect::<Option<Vec<_>>>()?;
         Some(Self::from_parts(scenario, grid, layers))
     }
