@@ -287,6 +287,12 @@ fn bench_cellular(quick: bool) -> Result<()> {
 fn bench_flight(quick: bool) -> Result<()> {
     println!("\n## 3-D flights on the paper's area (986 AUs x 4 layers x 3 speeds, preset demo)");
     let seeds = if quick { 2 } else { 5 };
+    // the quick look keeps the middle deltas; the quoted figures cover 0.1..=0.9
+    let deltas: &[f64] = if quick {
+        &[0.3, 0.5, 0.7]
+    } else {
+        &[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+    };
     for battery in [None, Some(1.2)] {
         let mut tally = Tally::default();
         for bs in [15usize, 35] {
@@ -297,7 +303,7 @@ fn bench_flight(quick: bool) -> Result<()> {
                 let sc = raw.clone().validate().map_err(bad)?;
                 let prepared = Prepared::new(sc);
                 let mut instance = prepared.instance();
-                for delta in [0.3, 0.5, 0.7] {
+                for &delta in deltas {
                     instance.delta = delta;
                     instance.energy_budget_j = None;
                     if let Some(factor) = battery {
