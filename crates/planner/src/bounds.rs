@@ -108,6 +108,206 @@ impl HopTable {
     }
 }
 
+/// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m`.
+const TIME_STEP_DIVISORS: [u32; 6] = [1, 2, 3, 4, 6, 8];
+/// Largest relative rounding loss of a move's duration accepted for a step divisor.
+const TIME_STEP_MAX_LOSS: f64 = 0.02;
+/// Slack added to `rem / step` before rounding down, in units: it covers floating-point error
+/// (a unit count `floor(t_e / step)` may exceed `t_e / step` by an ulp), so the bound only errs
+/// high. It is far below the search's strictness margin (`1e-9` relative on the incumbent's
+/// time), so a path of the incumbent's time does not count as an improvement.
+const TIME_UNIT_SLACK: f64 = 1e-9;
+
+/// The time-indexed walk DP: `F[k][v]` = the largest w-sum of a walk from `v` to `d` whose
+/// moves' *time units* `q_e = floor(t_e / step)` sum to at most `k`, grown on demand.
+///
+/// Since `q_e <= t_e / step`, a walk of duration `<= R` has `sum q_e <= floor(R / step)`, so
+/// `F[floor(R / step)][v]` bounds the w-sum of every walk, hence of every elementary path, from
+/// `v` to `d` within `R` seconds. The recursion is
+/// `F[k][v] = max(F[k-1][v], max_{e = (v,u), q_e <= k} w_e + F[k - q_e][u])`, `F[k][d] = 0`
+/// (a path ends when it reaches d; moves into `o` are left out, since o is on every partial
+/// path). The step is `c_min / m` with the smallest `m` of [`TIME_STEP_DIVISORS`] whose rounding
+/// loses at most [`TIME_STEP_MAX_LOSS`] of every move's duration (with speeds in ratios such as
+/// 5 : 10 : 15 m/s, `m = 2` is exact), so every `q_e >= 1` and the DP is acyclic in `k`.
+///
+/// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
+/// it the weight of the slowest parallel move, this charges each move its own time: with
+/// several speeds (`n_e = t_e / T`, so a slow move's larger weight costs a longer time) it is the
+/// bound that is nearly tight. Cost: `O(m)` per layer, `k` up to `cap / step`.
+pub(crate) struct TimeTable {
+    n: usize,
+    d: usize,
+    step_s: f64,
+    max_k: usize,
+    /// CSR over relevant tails: moves of node v are `start[v]..start[v + 1]`
+    start: Vec<usize>,
+    head: Vec<u32>,
+    units: Vec<u32>,
+    weight: Vec<f64>,
+    /// `F[k][v]`, layer-major
+    table: Vec<f64>,
+}
+
+impl TimeTable {
+    /// The table for target `d` over the relevant nodes; `None` when no move joins two of them.
+    pub(crate) fn new(
+        g: &Graph,
+        o: usize,
+        d: usize,
+        w: &[f64],
+        relevant: &[bool],
+    ) -> Option<TimeTable> {
+        let n = g.n_nodes();
+        let keep = |v: usize, u: usize| relevant[v] && relevant[u] && v != d && u != o;
+        let mut cmin = f64::INFINITY;
+        for v in 0..n {
+            for s in g.successors(v).filter(|s| keep(v, s.to)) {
+                cmin = cmin.min(s.cost_s);
+            }
+        }
+        if !cmin.is_finite() || cmin <= 0.0 {
+            return None;
+        }
+        let units_of = |t: f64, step: f64| ((t / step).floor().max(1.0)) as u32;
+        let loss = |m: u32| {
+            let step = cmin / m as f64;
+            let mut worst = 0.0f64;
+            for v in 0..n {
+                for s in g.successors(v).filter(|s| keep(v, s.to)) {
+                    let q = units_of(s.cost_s, step) as f64;
+                    worst = worst.max(1.0 - q * step / s.cost_s);
+                }
+            }
+            worst
+        };
+        let m = TIME_STEP_DIVISORS
+            .iter()
+            .copied()
+            .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
+            .unwrap_or(TIME_STEP_DIVISORS[TIME_STEP_DIVISORS.len() - 1]);
+        // slightly below c_min / m, so that a duration that is a multiple of the step in exact
+        // arithmetic keeps its full count of units despite rounding
+        let step_s = cmin / m as f64 * (1.0 - 1e-12);
+        let mut start = Vec::with_capacity(n + 1);
+        let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
+        for v in 0..n {
+            start.push(head.len());
+            for s in g.successors(v).filter(|s| keep(v, s.to)) {
+                head.push(s.to as u32);
+                units.push(units_of(s.cost_s, step_s));
+                weight.push(w[s.id]);
+            }
+        }
+        start.push(head.len());
+        let mut layer0 = vec![f64::NEG_INFINITY; n];
+        layer0[d] = 0.0;
+        Some(TimeTable {
+            n,
+            d,
+            step_s,
+            max_k: TABLE_MAX_ENTRIES / n.max(1),
+            start,
+            head,
+            units,
+            weight,
+            table: layer0,
+        })
+    }
+
+    /// Number of computed layers minus one.
+    pub(crate) fn height(&self) -> usize {
+        self.table.len() / self.n.max(1) - 1
+    }
+
+    /// The time step in seconds.
+    pub(crate) fn step_s(&self) -> f64 {
+        self.step_s
+    }
+
+    /// Layer index covering every walk of duration `<= rem_s` (0 for negative `rem_s`).
+    #[inline]
+    fn layer_of(&self, rem_s: f64) -> usize {
+        let k = (rem_s / self.step_s + TIME_UNIT_SLACK).floor();
+        if k <= 0.0 {
+            0
+        } else if k >= usize::MAX as f64 {
+            usize::MAX
+        } else {
+            k as usize
+        }
+    }
+
+    /// Extends the table to cover durations up to `rem_s` (at most its maximum size).
+    pub(crate) fn ensure(&mut self, rem_s: f64) {
+        let target = self.layer_of(rem_s).min(self.max_k);
+        let n = self.n;
+        while self.height() < target {
+            let k = self.height() + 1;
+            let prev = (k - 1) * n;
+            self.table.reserve(n);
+            for v in 0..n {
+                let mut best = self.table[prev + v];
+                if v != self.d {
+                    for i in self.start[v]..self.start[v + 1] {
+                        let q = self.units[i] as usize;
+                        if q <= k {
+                            let b = self.table[(k - q) * n + self.head[i] as usize];
+                            best = best.max(self.weight[i] + b);
+                        }
+                    }
+                }
+                self.table.push(best);
+            }
+        }
+    }
+
+    /// Upper bound on the w-sum of any walk from `v` to `d` lasting at most `rem_s` seconds
+    /// (`INFINITY` beyond the computed height, `NEG_INFINITY` for negative `rem_s`).
+    #[inline]
+    pub(crate) fn bound(&self, v: usize, rem_s: f64) -> f64 {
+        if rem_s < 0.0 {
+            return f64::NEG_INFINITY;
+        }
+        let k = self.layer_of(rem_s);
+        if k > self.height() {
+            f64::INFINITY
+        } else {
+            self.table[k * self.n + v]
+        }
+    }
+
+    /// A lower bound on the duration of any walk from `v` to `d` with w-sum `>= need`:
+    /// `(k - slack) * step` for the least layer `k` with `F[k][v] >= need` (`k = height + 1`
+    /// when no computed layer reaches it, or the maximum height once the table is full).
+    pub(crate) fn least_time_s(&self, v: usize, need: f64) -> f64 {
+        let hi = self.height();
+        let get = |k: usize| self.table[k * self.n + v];
+        let k = if get(hi) < need {
+            if hi >= self.max_k {
+                return self.max_k as f64 * self.step_s;
+            }
+            hi + 1
+        } else {
+            let (mut a, mut b) = (0usize, hi);
+            while a < b {
+                let mid = (a + b) / 2;
+                if get(mid) >= need {
+                    b = mid;
+                } else {
+                    a = mid + 1;
+                }
+            }
+            a
+        };
+        ((k as f64 - TIME_UNIT_SLACK) * self.step_s).max(0.0)
+    }
+
+    /// Whether the table has reached its maximum size.
+    pub(crate) fn is_full(&self) -> bool {
+        self.height() >= self.max_k
+    }
+}
+
 /// Lagrangian hop bounds `h * lambda - pen_lambda(v)` for a few multipliers.
 pub(crate) struct Lagrange {
     lambdas: Vec<f64>,

@@ -2,7 +2,7 @@
 //! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
 //! `bounds`), and the context it prunes with. `solve` runs the levels.
 
-use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange};
+use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
 use crate::graph::Graph;
 use crate::heur::dive;
 use crate::path::Path;
@@ -52,6 +52,8 @@ pub(crate) struct Ctx<'a> {
     pub(crate) time_lag: Option<ResourceLagrange>,
     /// Lagrangian bound on energy (with an energy budget)
     pub(crate) energy_lag: Option<ResourceLagrange>,
+    /// Time-indexed walk bound (outside the flat model, like `time_lag`)
+    pub(crate) time_table: Option<TimeTable>,
 }
 
 impl Ctx<'_> {
@@ -95,9 +97,40 @@ impl Ctx<'_> {
         }
     }
 
-    /// Grows the hop table to `h` layers (at most its maximum).
+    /// Grows the hop table to `h` layers (at most its maximum), and the time table to
+    /// `h * c_min` seconds.
     pub(crate) fn grow_table(&mut self, h: usize) {
         self.table.ensure(self.g, &self.w, &self.relevant, h);
+        if let Some(tt) = self.time_table.as_mut() {
+            tt.ensure(h as f64 * self.cmin);
+        }
+    }
+
+    /// A lower bound on the time of every feasible o-d path from the time table, grown
+    /// (doubling) until it answers or is full; 0 without the table. Stops early when the
+    /// meter's clock runs out (the bound stays valid).
+    pub(crate) fn root_time_lb(&mut self, meter: &mut Meter) -> f64 {
+        let o = self.o;
+        let Some(tt) = self.time_table.as_mut() else {
+            return 0.0;
+        };
+        let mut rem = self.costdist[o].max(self.cmin);
+        loop {
+            tt.ensure(rem);
+            let lb = tt.least_time_s(o, -FEAS_TOL);
+            if lb <= rem || tt.is_full() || meter.check_clock() {
+                return lb;
+            }
+            rem = (2.0 * rem).max(lb);
+        }
+    }
+
+    /// The time-table bound on what a remainder from `u` with `rem_s` seconds can collect.
+    #[inline]
+    fn time_bound(&self, u: usize, rem_s: f64) -> f64 {
+        self.time_table
+            .as_ref()
+            .map_or(f64::INFINITY, |tt| tt.bound(u, rem_s))
     }
 
     /// Resources after entering `u` by move `e` from a state `(energy, run)`, or `None` when
@@ -273,7 +306,7 @@ pub(crate) fn run_level(
                 let hrem = ctx
                     .hops_allowed(limit - c2)
                     .min(ctx.n_rel.saturating_sub(depth + 1));
-                let key = s2 + ctx.bound(u, hrem);
+                let key = s2 + ctx.bound(u, hrem).min(ctx.time_bound(u, limit - c2));
                 let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
                 let (key, deg) = if is_dive {
                     dive::order(ctx, top, sc.id, u, s2, deg)
@@ -357,6 +390,14 @@ pub(crate) fn run_level(
             if s2 + tl.bound(c.u, limit - c2) < -PRUNE_TOL {
                 // a feasible completion collects >= -FEAS_TOL - s2 (> the prune's threshold)
                 let rem = tl.least_resource(c.u, -FEAS_TOL - s2);
+                need = need.min((c2 + rem).max(lb_cost));
+                continue;
+            }
+        }
+        // time-indexed completion bound
+        if let Some(tt) = &ctx.time_table {
+            if s2 + tt.bound(c.u, limit - c2) < -PRUNE_TOL {
+                let rem = tt.least_time_s(c.u, -FEAS_TOL - s2);
                 need = need.min((c2 + rem).max(lb_cost));
                 continue;
             }

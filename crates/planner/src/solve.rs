@@ -1,7 +1,7 @@
 //! The solver: screens, the root bound, the deepening levels with the primal heuristic, and the
 //! tie-breaking passes (see the crate docs for the method and its proof).
 
-use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange};
+use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
 use crate::dijkstra::{dijkstra, distances_to, hops_to, reachable_from, shortest_path, Dir, Opts};
 use crate::graph::Graph;
 use crate::heur::{self, dive};
@@ -323,6 +323,11 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
         let r: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
         ResourceLagrange::new(g, d, &w, &r, &relevant)
     };
+    let time_table = if flat {
+        None
+    } else {
+        TimeTable::new(g, o, d, &w, &relevant)
+    };
     let energy_lag = sc
         .energy
         .as_ref()
@@ -346,6 +351,7 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
         gap: sc.gap,
         time_lag,
         energy_lag,
+        time_table,
     }
 }
 
@@ -491,6 +497,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     if let Some(tl) = &ctx.time_lag {
         lb = lb.max(tl.least_resource(o, -FEAS_TOL));
     }
+    lb = lb.max(ctx.root_time_lb(meter));
     let mut cap = lb;
     // primal heuristic: an incumbent before the exact search (prunes, and is returned if the
     // budget runs out): a quick pass first (one base path), the full one only if the probing
