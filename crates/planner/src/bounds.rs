@@ -108,37 +108,50 @@ impl HopTable {
     }
 }
 
-/// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m`.
-const TIME_STEP_DIVISORS: [u32; 6] = [1, 2, 3, 4, 6, 8];
-/// Largest relative rounding loss of a move's duration accepted for a step divisor.
+/// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m` (`m >= 2`, so that a
+/// move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]).
+const TIME_STEP_DIVISORS: [u32; 4] = [2, 4, 6, 8];
+/// Largest share of the total slack time of the moves that the rounding to units may lose for a
+/// step divisor to be accepted.
 const TIME_STEP_MAX_LOSS: f64 = 0.02;
-/// Slack added to `rem / step` before rounding down, in units: it covers floating-point error
-/// (a unit count `floor(t_e / step)` may exceed `t_e / step` by an ulp), so the bound only errs
-/// high. It is far below the search's strictness margin (`1e-9` relative on the incumbent's
-/// time), so a path of the incumbent's time does not count as an improvement.
+/// Slack added to a unit count before rounding down, in units: it covers floating-point error,
+/// so the bound only errs high. It is far below the search's strictness margin (`1e-9` relative
+/// on the incumbent's time), so a path of the incumbent's time does not count as an improvement.
 const TIME_UNIT_SLACK: f64 = 1e-9;
 
-/// The time-indexed walk DP: `F[k][v]` = the largest w-sum of a walk from `v` to `d` whose
-/// moves' *time units* `q_e = floor(t_e / step)` sum to at most `k`, grown on demand.
+/// The time-indexed walk DP, indexed by *slack*: with `tau(v)` the least time from `v` to `d`
+/// and the reduced time `t'_e = t_e - tau(tail) + tau(head) >= 0` of a move, every walk from
+/// `v` to `d` lasts `tau(v) + sum t'_e`. `F[k][v]` = the largest w-sum of a walk from `v` to
+/// `d` whose *slack units* `q_e = floor(t'_e / step)` sum to at most `k`, grown on demand.
 ///
-/// Since `q_e <= t_e / step`, a walk of duration `<= R` has `sum q_e <= floor(R / step)`, so
-/// `F[floor(R / step)][v]` bounds the w-sum of every walk, hence of every elementary path, from
-/// `v` to `d` within `R` seconds. The recursion is
+/// Since `q_e <= t'_e / step`, a walk lasting `<= R` has `sum q_e <= floor((R - tau(v)) / step)`,
+/// so `F[floor((R - tau(v)) / step)][v]` bounds the w-sum of every walk, hence of every
+/// elementary path, from `v` to `d` within `R` seconds. The recursion is
 /// `F[k][v] = max(F[k-1][v], max_{e = (v,u), q_e <= k} w_e + F[k - q_e][u])`, `F[k][d] = 0`
 /// (a path ends when it reaches d; moves into `o` are left out, since o is on every partial
-/// path). The step is `c_min / m` with the smallest `m` of [`TIME_STEP_DIVISORS`] whose rounding
-/// loses at most [`TIME_STEP_MAX_LOSS`] of every move's duration (with speeds in ratios such as
-/// 5 : 10 : 15 m/s, `m = 2` is exact), so every `q_e >= 1` and the DP is acyclic in `k`.
+/// path). A move of `q_e = 0` has `t'_e < step < t_e`, so `tau(head) < tau(tail)`: within a
+/// layer the nodes are taken by increasing `tau`, and the recursion is well founded.
+///
+/// Indexing by slack rather than by time makes the rounding exact on every move of a least-time
+/// route (`t'_e = 0`), whatever its duration (a climb of 10 s among horizontal moves of
+/// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`. The step is
+/// `c_min / m` with the smallest `m` of [`TIME_STEP_DIVISORS`] whose rounding loses at most
+/// [`TIME_STEP_MAX_LOSS`] of the moves' total reduced time (with speeds in ratios such as
+/// 5 : 10 : 15 m/s, `m = 2` is exact on the horizontal moves).
 ///
 /// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
 /// it the weight of the slowest parallel move, this charges each move its own time: with
 /// several speeds (`n_e = t_e / T`, so a slow move's larger weight costs a longer time) it is the
-/// bound that is nearly tight. Cost: `O(m)` per layer, `k` up to `cap / step`.
+/// bound that is nearly tight. Cost: `O(m)` per layer.
 pub(crate) struct TimeTable {
     n: usize,
     d: usize,
     step_s: f64,
     max_k: usize,
+    /// least time to d per node
+    tau: Vec<f64>,
+    /// relevant nodes by increasing `tau`
+    order: Vec<u32>,
     /// CSR over relevant tails: moves of node v are `start[v]..start[v + 1]`
     start: Vec<usize>,
     head: Vec<u32>,
@@ -149,16 +162,25 @@ pub(crate) struct TimeTable {
 }
 
 impl TimeTable {
-    /// The table for target `d` over the relevant nodes; `None` when no move joins two of them.
+    /// The table for target `d` over the relevant nodes, with `tau` the least time to d;
+    /// `None` when no move joins two of them.
     pub(crate) fn new(
         g: &Graph,
         o: usize,
         d: usize,
         w: &[f64],
         relevant: &[bool],
+        tau: &[f64],
     ) -> Option<TimeTable> {
         let n = g.n_nodes();
-        let keep = |v: usize, u: usize| relevant[v] && relevant[u] && v != d && u != o;
+        let keep = |v: usize, u: usize| {
+            relevant[v]
+                && relevant[u]
+                && v != d
+                && u != o
+                && tau[v].is_finite()
+                && tau[u].is_finite()
+        };
         let mut cmin = f64::INFINITY;
         for v in 0..n {
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
@@ -168,25 +190,27 @@ impl TimeTable {
         if !cmin.is_finite() || cmin <= 0.0 {
             return None;
         }
-        let units_of = |t: f64, step: f64| ((t / step).floor().max(1.0)) as u32;
+        let reduced = |v: usize, u: usize, t: f64| (t - tau[v] + tau[u]).max(0.0);
+        let units_of = |t: f64, step: f64| (t / step).floor() as u32;
         let loss = |m: u32| {
             let step = cmin / m as f64;
-            let mut worst = 0.0f64;
+            let (mut lost, mut total) = (0.0f64, 0.0f64);
             for v in 0..n {
                 for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                    let q = units_of(s.cost_s, step) as f64;
-                    worst = worst.max(1.0 - q * step / s.cost_s);
+                    let r = reduced(v, s.to, s.cost_s);
+                    lost += r - units_of(r, step) as f64 * step;
+                    total += r;
                 }
             }
-            worst
+            lost / total.max(f64::MIN_POSITIVE)
         };
         let m = TIME_STEP_DIVISORS
             .iter()
             .copied()
             .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
             .unwrap_or(TIME_STEP_DIVISORS[TIME_STEP_DIVISORS.len() - 1]);
-        // slightly below c_min / m, so that a duration that is a multiple of the step in exact
-        // arithmetic keeps its full count of units despite rounding
+        // slightly below c_min / m, so that a reduced time that is a multiple of the step in
+        // exact arithmetic keeps its full count of units despite rounding
         let step_s = cmin / m as f64 * (1.0 - 1e-12);
         let mut start = Vec::with_capacity(n + 1);
         let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
@@ -194,24 +218,55 @@ impl TimeTable {
             start.push(head.len());
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
                 head.push(s.to as u32);
-                units.push(units_of(s.cost_s, step_s));
+                units.push(units_of(reduced(v, s.to, s.cost_s), step_s));
                 weight.push(w[s.id]);
             }
         }
         start.push(head.len());
+        let mut order: Vec<u32> = (0..n)
+            .filter(|&v| relevant[v] && tau[v].is_finite())
+            .map(|v| v as u32)
+            .collect();
+        order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
         let mut layer0 = vec![f64::NEG_INFINITY; n];
         layer0[d] = 0.0;
-        Some(TimeTable {
+        let mut tt = TimeTable {
             n,
             d,
             step_s,
             max_k: TABLE_MAX_ENTRIES / n.max(1),
+            tau: tau.to_vec(),
+            order,
             start,
             head,
             units,
             weight,
-            table: layer0,
-        })
+            table: Vec::new(),
+        };
+        tt.push_layer(&layer0, 0);
+        Some(tt)
+    }
+
+    /// Computes layer `k` on top of `table` (`prev` = layer `k - 1`, or the seed for k = 0).
+    fn push_layer(&mut self, prev: &[f64], k: usize) {
+        let n = self.n;
+        let base = k * n;
+        self.table.extend_from_slice(prev);
+        for &v in &self.order {
+            let v = v as usize;
+            if v == self.d {
+                continue;
+            }
+            let mut best = self.table[base + v];
+            for i in self.start[v]..self.start[v + 1] {
+                let q = self.units[i] as usize;
+                if q <= k {
+                    let b = self.table[(k - q) * n + self.head[i] as usize];
+                    best = best.max(self.weight[i] + b);
+                }
+            }
+            self.table[base + v] = best;
+        }
     }
 
     /// Number of computed layers minus one.
@@ -219,74 +274,53 @@ impl TimeTable {
         self.table.len() / self.n.max(1) - 1
     }
 
-    /// The time step in seconds.
-    pub(crate) fn step_s(&self) -> f64 {
-        self.step_s
-    }
-
-    /// Layer index covering every walk of duration `<= rem_s` (0 for negative `rem_s`).
+    /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack).
     #[inline]
-    fn layer_of(&self, rem_s: f64) -> usize {
-        let k = (rem_s / self.step_s + TIME_UNIT_SLACK).floor();
-        if k <= 0.0 {
-            0
+    fn layer_of(&self, slack_s: f64) -> Option<usize> {
+        let k = (slack_s / self.step_s + TIME_UNIT_SLACK).floor();
+        if k < 0.0 {
+            None
         } else if k >= usize::MAX as f64 {
-            usize::MAX
+            Some(usize::MAX)
         } else {
-            k as usize
+            Some(k as usize)
         }
     }
 
-    /// Extends the table to cover durations up to `rem_s` (at most its maximum size).
-    pub(crate) fn ensure(&mut self, rem_s: f64) {
-        let target = self.layer_of(rem_s).min(self.max_k);
-        let n = self.n;
+    /// Extends the table to cover slacks up to `slack_s` (at most its maximum size).
+    pub(crate) fn ensure(&mut self, slack_s: f64) {
+        let target = self.layer_of(slack_s).unwrap_or(0).min(self.max_k);
         while self.height() < target {
             let k = self.height() + 1;
-            let prev = (k - 1) * n;
-            self.table.reserve(n);
-            for v in 0..n {
-                let mut best = self.table[prev + v];
-                if v != self.d {
-                    for i in self.start[v]..self.start[v + 1] {
-                        let q = self.units[i] as usize;
-                        if q <= k {
-                            let b = self.table[(k - q) * n + self.head[i] as usize];
-                            best = best.max(self.weight[i] + b);
-                        }
-                    }
-                }
-                self.table.push(best);
-            }
+            let prev = self.table[(k - 1) * self.n..k * self.n].to_vec();
+            self.push_layer(&prev, k);
         }
     }
 
     /// Upper bound on the w-sum of any walk from `v` to `d` lasting at most `rem_s` seconds
-    /// (`INFINITY` beyond the computed height, `NEG_INFINITY` for negative `rem_s`).
+    /// (`INFINITY` beyond the computed height, `NEG_INFINITY` below the least time to d).
     #[inline]
     pub(crate) fn bound(&self, v: usize, rem_s: f64) -> f64 {
-        if rem_s < 0.0 {
-            return f64::NEG_INFINITY;
-        }
-        let k = self.layer_of(rem_s);
-        if k > self.height() {
-            f64::INFINITY
-        } else {
-            self.table[k * self.n + v]
+        match self.layer_of(rem_s - self.tau[v]) {
+            None => f64::NEG_INFINITY,
+            Some(k) if k > self.height() => f64::INFINITY,
+            Some(k) => self.table[k * self.n + v],
         }
     }
 
     /// A lower bound on the duration of any walk from `v` to `d` with w-sum `>= need`:
-    /// `(k - slack) * step` for the least layer `k` with `F[k][v] >= need` (`k = height + 1`
-    /// when no computed layer reaches it, or the maximum height once the table is full).
+    /// `tau(v) + (k - slack) * step` for the least layer `k` with `F[k][v] >= need`
+    /// (`k = height + 1` when no computed layer reaches it, or the maximum height once the
+    /// table is full).
     pub(crate) fn least_time_s(&self, v: usize, need: f64) -> f64 {
         let hi = self.height();
         let get = |k: usize| self.table[k * self.n + v];
         let k = if get(hi) < need {
             if hi >= self.max_k {
-                return self.max_k as f64 * self.step_s;
+                hi
+            } else {
+                hi + 1
             }
-            hi + 1
         } else {
             let (mut a, mut b) = (0usize, hi);
             while a < b {
@@ -299,7 +333,7 @@ impl TimeTable {
             }
             a
         };
-        ((k as f64 - TIME_UNIT_SLACK) * self.step_s).max(0.0)
+        self.tau[v] + ((k as f64 - TIME_UNIT_SLACK) * self.step_s).max(0.0)
     }
 
     /// Whether the table has reached its maximum size.
@@ -696,6 +730,64 @@ impl ClusterBound {
     }
 }
 
+/// Fractions of the largest rate `max_e w_e / t_e` used as multipliers by [`TimeCluster`].
+pub(crate) const TIME_CLUSTER_FRACTIONS: [f64; 3] = [0.35, 0.6, 0.85];
+
+/// An elementary bound on time: for `mu >= 0` and any elementary path `P` from `u` to `d`
+/// lasting at most `R` seconds,
+/// `sum_P w = mu sum_P t + sum_P (w - mu t) <= mu R + CB_mu(u)`,
+/// where `CB_mu(u) = cap(C_u) + rest(u, C_u)` is the [`ClusterBound`] of the remainder for the
+/// weights `w'_e = w_e - mu t_e` (each node's best `w'` collected at most once). Where the walk
+/// bounds ([`TimeTable`], [`ResourceLagrange`]) let a walk spend spare time circling the best
+/// covered cells, an elementary path can spend at most its slowest move's time on each node: this
+/// bound sees that, since with `mu` below the best rate only the nodes whose moves beat `mu`
+/// keep a positive `w'` and each counts once. A Lagrangian relaxation of the time constraint
+/// (Beasley and Christofides 1989, for the resource-constrained shortest path) over the
+/// elementary prize-collecting bound of [`ClusterBound`].
+pub(crate) struct TimeCluster {
+    mu: f64,
+    /// `CB_mu(v)` per node
+    rest: Vec<f64>,
+}
+
+impl TimeCluster {
+    /// The bound with multiplier `mu > 0` (per second).
+    pub(crate) fn new(
+        g: &Graph,
+        o: usize,
+        d: usize,
+        w: &[f64],
+        relevant: &[bool],
+        mu: f64,
+    ) -> TimeCluster {
+        let w2: Vec<f64> = (0..g.n_moves())
+            .map(|e| w[e] - mu * g.move_cost(e))
+            .collect();
+        let cb = ClusterBound::new(g, o, d, &w2, relevant);
+        let rest = (0..g.n_nodes())
+            .map(|v| {
+                let b = cb.bit(v);
+                cb.cap_of(b) + cb.rest(v, b)
+            })
+            .collect();
+        TimeCluster { mu, rest }
+    }
+
+    /// Upper bound on the w-sum of any elementary path from `u` to `d` (not through o) lasting
+    /// at most `rem_s` seconds.
+    #[inline]
+    pub(crate) fn bound(&self, u: usize, rem_s: f64) -> f64 {
+        self.mu * rem_s.max(0.0) + self.rest[u]
+    }
+
+    /// A lower bound on the duration of any such path with w-sum `>= need`.
+    pub(crate) fn least_time_s(&self, u: usize, need: f64) -> f64 {
+        let r = (need - self.rest[u]) / self.mu;
+        // a relative cushion against rounding: a lower bound may only err low
+        (r - 1e-9 * r.abs().max(1.0)).max(0.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Each bound against brute force on small random graphs.
@@ -834,6 +926,78 @@ mod tests {
                             least <= rem as f64 + 1e-9,
                             "v {v} rem {rem} brute {brute} least {least}"
                         );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Max w-sum of a walk `v -> d` lasting at most `rem` seconds that stops at its first visit
+    /// of `d` and never enters `o` (brute force).
+    fn best_walk_to_d(g: &Graph, w: &[f64], v: usize, o: usize, d: usize, rem: f64) -> f64 {
+        if v == d {
+            return 0.0;
+        }
+        let mut best = f64::NEG_INFINITY;
+        for s in g.successors(v) {
+            if s.to != o && s.cost_s <= rem + 1e-12 {
+                let b = best_walk_to_d(g, w, s.to, o, d, rem - s.cost_s);
+                if b > f64::NEG_INFINITY {
+                    best = best.max(w[s.id] + b);
+                }
+            }
+        }
+        best
+    }
+
+    /// `g` with the move times `cost(e)` (to test times off the step's lattice).
+    fn with_costs(g: &Graph, cost: impl Fn(usize) -> f64) -> Graph {
+        let moves: Vec<Move> = (0..g.n_moves())
+            .map(|e| Move {
+                cost_s: cost(e),
+                ..g.internal(e).clone()
+            })
+            .collect();
+        Graph::from_moves(g.n_nodes(), &moves).unwrap()
+    }
+
+    #[test]
+    fn time_table_bounds_every_walk_within_the_time_and_is_exact_on_a_lattice() {
+        let mut rng = ChaCha8Rng::seed_from_u64(15);
+        for round in 0..80 {
+            let g0 = random_graph(&mut rng, 5);
+            // integer times (a lattice: the table is exact), or times in [0.7, 3.1] off it
+            let g = if round % 2 == 0 {
+                g0
+            } else {
+                let c: Vec<f64> = (0..g0.n_moves())
+                    .map(|_| rng.random_range(0.7..3.1))
+                    .collect();
+                with_costs(&g0, |e| c[e])
+            };
+            let (o, d) = (0, 4);
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let tau = distances_to(&g, &[d], |e| g.move_cost(e));
+            let Some(mut tt) = TimeTable::new(&g, o, d, &w, &[true; 5], &tau) else {
+                continue;
+            };
+            tt.ensure(7.0);
+            for v in 1..5 {
+                for tenth in 0..=70 {
+                    let rem = tenth as f64 / 10.0;
+                    let brute = best_walk_to_d(&g, &w, v, o, d, rem);
+                    let b = tt.bound(v, rem);
+                    assert!(
+                        b >= brute - 1e-9,
+                        "round {round} v {v} rem {rem}: {b} < {brute}"
+                    );
+                    if round % 2 == 0 {
+                        assert_eq!(b, brute, "round {round} v {v} rem {rem}");
+                    }
+                    if brute > f64::NEG_INFINITY {
+                        // no walk collecting `brute` is shorter than the table's least time
+                        let least = tt.least_time_s(v, brute);
+                        assert!(least <= rem + 1e-9, "v {v} rem {rem} least {least}");
                     }
                 }
             }

@@ -2,7 +2,7 @@
 //! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
 //! `bounds`), and the context it prunes with. `solve` runs the levels.
 
-use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
+use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeCluster, TimeTable};
 use crate::graph::Graph;
 use crate::heur::dive;
 use crate::path::Path;
@@ -54,6 +54,10 @@ pub(crate) struct Ctx<'a> {
     pub(crate) energy_lag: Option<ResourceLagrange>,
     /// Time-indexed walk bound (outside the flat model, like `time_lag`)
     pub(crate) time_table: Option<TimeTable>,
+    /// Elementary Lagrangian bounds on time (outside the flat model)
+    pub(crate) time_clusters: Vec<TimeCluster>,
+    /// Whether levels skip dominated partial paths (outside the flat model)
+    pub(crate) use_dominance: bool,
 }
 
 impl Ctx<'_> {
@@ -102,7 +106,7 @@ impl Ctx<'_> {
     pub(crate) fn grow_table(&mut self, h: usize) {
         self.table.ensure(self.g, &self.w, &self.relevant, h);
         if let Some(tt) = self.time_table.as_mut() {
-            tt.ensure(h as f64 * self.cmin);
+            tt.ensure(h as f64 * self.cmin - self.costdist[self.o]);
         }
     }
 
@@ -114,14 +118,14 @@ impl Ctx<'_> {
         let Some(tt) = self.time_table.as_mut() else {
             return 0.0;
         };
-        let mut rem = self.costdist[o].max(self.cmin);
+        let mut slack = self.cmin;
         loop {
-            tt.ensure(rem);
+            tt.ensure(slack);
             let lb = tt.least_time_s(o, -FEAS_TOL);
-            if lb <= rem || tt.is_full() || meter.check_clock() {
+            if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
-            rem = (2.0 * rem).max(lb);
+            slack *= 2.0;
         }
     }
 
@@ -194,6 +198,115 @@ impl Meter {
     }
 }
 
+/// Most labels the dominance store of a level keeps (about 100 MB); beyond it, labels are
+/// still checked against the store but no longer added.
+const DOMINANCE_MAX_LABELS: usize = 1 << 20;
+/// Tolerance of a dominance comparison, relative to the compared values (at least 1): sums of
+/// the same moves in another order differ by rounding.
+const DOMINANCE_TOL: f64 = 1e-12;
+
+/// A 64-bit mix (splitmix64, Steele, Lea and Flood 2014) for Zobrist keys.
+#[inline]
+fn mix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+/// The 128-bit Zobrist key of node `v` in a visited set (`end`: as the last node).
+#[inline]
+fn zobrist(v: usize, end: bool) -> u128 {
+    let a = 4 * v as u64 + 2 * end as u64;
+    ((mix64(a) as u128) << 64) | mix64(a + 1) as u128
+}
+
+/// The resources of a stored partial path.
+#[derive(Clone, Copy)]
+struct Label {
+    cost: f64,
+    s: f64,
+    energy_j: f64,
+    run_s: f64,
+}
+
+impl Label {
+    /// Does `self` dominate `other` (no more time, energy or current gap, no less slack)?
+    #[inline]
+    fn dominates(&self, other: &Label) -> bool {
+        let tol = |x: f64, y: f64| DOMINANCE_TOL * x.abs().max(y.abs()).max(1.0);
+        self.cost <= other.cost + tol(self.cost, other.cost)
+            && self.s >= other.s - tol(self.s, other.s)
+            && self.energy_j <= other.energy_j + tol(self.energy_j, other.energy_j)
+            && self.run_s <= other.run_s + tol(self.run_s, other.run_s)
+    }
+}
+
+/// Labels of one level by (visited set, last node), for dominance: a partial path whose set of
+/// visited nodes and last node equal those of an explored one with no more time, energy and
+/// current gap and no less slack has only completions that the explored one also had, at no
+/// lower cost, so its subtree can be skipped (the label-setting dominance rule of Irnich and
+/// Desaulniers 2005, restricted to equal node sets so that it holds for elementary paths).
+/// With several speeds the same cells are reached by many speed orders with equal or dominated
+/// resources, and this removes them. Sets are keyed by 128-bit Zobrist hashes (Zobrist 1970):
+/// two different sets share a key with probability about `labels^2 / 2^128`.
+#[derive(Default)]
+struct Dominance {
+    map: std::collections::HashMap<u128, Vec<Label>, BuildKey>,
+    stored: usize,
+}
+
+/// Hashing of already random 128-bit keys: their low 64 bits.
+#[derive(Default, Clone, Copy)]
+struct BuildKey;
+
+/// The hasher of [`BuildKey`].
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = self.0.rotate_left(8) ^ b as u64;
+        }
+    }
+    fn write_u128(&mut self, x: u128) {
+        self.0 = x as u64;
+    }
+}
+
+impl std::hash::BuildHasher for BuildKey {
+    type Hasher = KeyHasher;
+    fn build_hasher(&self) -> KeyHasher {
+        KeyHasher(0)
+    }
+}
+
+impl Dominance {
+    /// True when `lab` at `key` is dominated by a stored label; otherwise stores it (dropping
+    /// the stored labels it dominates) while room remains.
+    fn dominated_or_insert(&mut self, key: u128, lab: Label) -> bool {
+        if self.stored >= DOMINANCE_MAX_LABELS {
+            return self
+                .map
+                .get(&key)
+                .is_some_and(|l| l.iter().any(|x| x.dominates(&lab)));
+        }
+        let list = self.map.entry(key).or_default();
+        if list.iter().any(|x| x.dominates(&lab)) {
+            return true;
+        }
+        let before = list.len();
+        list.retain(|x| !lab.dominates(x));
+        list.push(lab);
+        self.stored = self.stored + list.len() - before;
+        false
+    }
+}
+
 /// One node of the current partial path.
 pub(crate) struct Frame {
     pub(crate) v: usize,
@@ -206,6 +319,8 @@ pub(crate) struct Frame {
     pub(crate) touched: u32,
     pub(crate) r_pre: f64,
     pub(crate) cap_t: f64,
+    /// Zobrist key of the visited set
+    key: u128,
     cand_start: usize,
     next: usize,
 }
@@ -252,6 +367,7 @@ pub(crate) fn run_level(
         None => cap,
     };
     let ctol = 1e-9 * cap.max(1.0);
+    let mut dominance = (!is_dive && ctx.use_dominance).then(Dominance::default);
     let cb = &ctx.clusters;
     let mut frames: Vec<Frame> = Vec::new();
     let mut cands: Vec<Cand> = Vec::new();
@@ -267,6 +383,7 @@ pub(crate) fn run_level(
         touched: t0,
         r_pre: 0.0,
         cap_t: cb.cap_of(t0),
+        key: zobrist(ctx.o, false),
         cand_start: 0,
         next: 0,
     });
@@ -402,6 +519,16 @@ pub(crate) fn run_level(
                 continue;
             }
         }
+        // elementary Lagrangian bounds on time
+        if let Some(tc) = ctx
+            .time_clusters
+            .iter()
+            .find(|tc| s2 + tc.bound(c.u, limit - c2) < -PRUNE_TOL)
+        {
+            let rem = tc.least_time_s(c.u, -FEAS_TOL - s2);
+            need = need.min((c2 + rem).max(lb_cost));
+            continue;
+        }
         // hop-layered completion bound
         let h_cap = ctx.hops_allowed(limit - c2);
         let h_elem = ctx.n_rel.saturating_sub(depth + 1);
@@ -414,6 +541,18 @@ pub(crate) fn run_level(
                 }
             }
             continue;
+        }
+        let key = top.key ^ zobrist(c.u, false);
+        if let Some(dom) = dominance.as_mut() {
+            let lab = Label {
+                cost: c2,
+                s: s2,
+                energy_j,
+                run_s,
+            };
+            if dom.dominated_or_insert(key ^ zobrist(c.u, true), lab) {
+                continue;
+            }
         }
         if meter.tick() {
             break;
@@ -442,6 +581,7 @@ pub(crate) fn run_level(
             touched,
             r_pre,
             cap_t,
+            key,
             cand_start: 0,
             next: 0,
         });
