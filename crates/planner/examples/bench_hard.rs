@@ -1,10 +1,11 @@
 //! Runs the planner on instance files and prints status, path and bound.
 //!
 //! `cargo run --release -p trackplan-planner --example bench_hard -- budget_ms file.json...`
-//! An argument `synth:SIZE_M:STATIONS:DELTA:SEED[:RMIN_M:RMAX_M]` stands for a synthetic instance instead, and
+//! An argument `synth:SIZE_M:STATIONS:DELTA:SEED[:RMIN_M:RMAX_M]` stands for a synthetic instance instead,
+//! `layered:STATIONS:DELTA:SEED` for a layered one as in `bench_layered` (the seed as printed there), and
 //! `--dump DIR` writes each instance's JSON there; `--labels N` adds a label budget.
 
-use trackplan_planner::synth::{synth_instance, SynthConfig};
+use trackplan_planner::synth::{synth_instance, LayeredConfig, SynthConfig};
 use trackplan_planner::{check_path, solve, Budget, Instance};
 
 fn load(arg: &str) -> Instance {
@@ -21,6 +22,19 @@ fn load(arg: &str) -> Instance {
             seed: f[3] as u64,
             radius_min_m: f.get(4).copied().unwrap_or(20.0),
             radius_max_m: f.get(5).copied().unwrap_or(45.0),
+            ..SynthConfig::default()
+        });
+    }
+    if let Some(spec) = arg.strip_prefix("layered:") {
+        let f: Vec<f64> = spec
+            .split(':')
+            .map(|x| x.parse().expect("number"))
+            .collect();
+        return synth_instance(&SynthConfig {
+            n_stations: f[0] as usize,
+            delta: f[1],
+            seed: f[2] as u64,
+            layered: Some(LayeredConfig::default()),
             ..SynthConfig::default()
         });
     }

@@ -101,12 +101,17 @@ impl Ctx<'_> {
         }
     }
 
-    /// Grows the hop table to `h` layers (at most its maximum), and the time table to
-    /// `h * c_min` seconds.
+    /// Grows the hop table to `h` layers (at most its maximum).
     pub(crate) fn grow_table(&mut self, h: usize) {
         self.table.ensure(self.g, &self.w, &self.relevant, h);
+    }
+
+    /// Grows the time tables to cover paths of time `cap` (at most their maximum); beyond
+    /// their height they do not prune.
+    pub(crate) fn grow_time(&mut self, cap: f64) {
+        let slack = cap - self.costdist[self.o];
         if let Some(tt) = self.time_table.as_mut() {
-            tt.ensure(h as f64 * self.cmin - self.costdist[self.o]);
+            tt.ensure(slack);
         }
     }
 
@@ -198,9 +203,14 @@ impl Meter {
     }
 }
 
-/// Most labels the dominance store of a level keeps (about 100 MB); beyond it, labels are
-/// still checked against the store but no longer added.
-const DOMINANCE_MAX_LABELS: usize = 1 << 20;
+/// Most slots of the dominance cache of a level (`2^18`, about 12 MB), in sets of
+/// [`DOMINANCE_WAYS`]; it starts at [`DOMINANCE_FIRST_SLOTS`] and grows (emptied) fourfold
+/// whenever the labels stored exceed twice its size.
+const DOMINANCE_SLOTS: usize = 1 << 18;
+/// First size of the dominance cache.
+const DOMINANCE_FIRST_SLOTS: usize = 1 << 10;
+/// Slots per set of the dominance cache.
+const DOMINANCE_WAYS: usize = 4;
 /// Tolerance of a dominance comparison, relative to the compared values (at least 1): sums of
 /// the same moves in another order differ by rounding.
 const DOMINANCE_TOL: f64 = 1e-12;
@@ -249,60 +259,68 @@ impl Label {
 /// Desaulniers 2005, restricted to equal node sets so that it holds for elementary paths).
 /// With several speeds the same cells are reached by many speed orders with equal or dominated
 /// resources, and this removes them. Sets are keyed by 128-bit Zobrist hashes (Zobrist 1970):
-/// two different sets share a key with probability about `labels^2 / 2^128`.
-#[derive(Default)]
+/// two different sets share a key with probability about `labels^2 / 2^128`. The store is a
+/// fixed set-associative cache: a label pushed out only loses a chance to prune.
 struct Dominance {
-    map: std::collections::HashMap<u128, Vec<Label>, BuildKey>,
-    stored: usize,
-}
-
-/// Hashing of already random 128-bit keys: their low 64 bits.
-#[derive(Default, Clone, Copy)]
-struct BuildKey;
-
-/// The hasher of [`BuildKey`].
-#[derive(Default)]
-struct KeyHasher(u64);
-
-impl std::hash::Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = self.0.rotate_left(8) ^ b as u64;
-        }
-    }
-    fn write_u128(&mut self, x: u128) {
-        self.0 = x as u64;
-    }
-}
-
-impl std::hash::BuildHasher for BuildKey {
-    type Hasher = KeyHasher;
-    fn build_hasher(&self) -> KeyHasher {
-        KeyHasher(0)
-    }
+    inserts: usize,
+    keys: Vec<u128>,
+    labels: Vec<Label>,
+    /// next slot to replace, per set
+    clock: Vec<u8>,
 }
 
 impl Dominance {
-    /// True when `lab` at `key` is dominated by a stored label; otherwise stores it (dropping
-    /// the stored labels it dominates) while room remains.
+    fn new() -> Dominance {
+        Dominance::with_slots(DOMINANCE_FIRST_SLOTS)
+    }
+
+    fn with_slots(slots: usize) -> Dominance {
+        Dominance {
+            inserts: 0,
+            keys: vec![0; slots],
+            labels: vec![
+                Label {
+                    cost: 0.0,
+                    s: 0.0,
+                    energy_j: 0.0,
+                    run_s: 0.0
+                };
+                slots
+            ],
+            clock: vec![0; slots / DOMINANCE_WAYS],
+        }
+    }
+
+    /// True when `lab` at `key` (never 0) is dominated by a stored label; otherwise stores it,
+    /// in place of a label of its key that it dominates, an empty slot, or the set's oldest.
     fn dominated_or_insert(&mut self, key: u128, lab: Label) -> bool {
-        if self.stored >= DOMINANCE_MAX_LABELS {
-            return self
-                .map
-                .get(&key)
-                .is_some_and(|l| l.iter().any(|x| x.dominates(&lab)));
+        let slots = self.keys.len();
+        if self.inserts > 2 * slots && slots < DOMINANCE_SLOTS {
+            *self = Dominance::with_slots(4 * slots);
         }
-        let list = self.map.entry(key).or_default();
-        if list.iter().any(|x| x.dominates(&lab)) {
-            return true;
+        let set = (key as usize) & (self.keys.len() / DOMINANCE_WAYS - 1);
+        let base = set * DOMINANCE_WAYS;
+        let mut slot = None;
+        for i in base..base + DOMINANCE_WAYS {
+            if self.keys[i] == key {
+                if self.labels[i].dominates(&lab) {
+                    return true;
+                }
+                if slot.is_none() && lab.dominates(&self.labels[i]) {
+                    slot = Some(i);
+                }
+            } else if self.keys[i] == 0 && slot.is_none() {
+                slot = Some(i);
+            }
         }
-        let before = list.len();
-        list.retain(|x| !lab.dominates(x));
-        list.push(lab);
-        self.stored = self.stored + list.len() - before;
+        let i = slot.unwrap_or_else(|| {
+            let c = &mut self.clock[set];
+            *c = (*c + 1) % DOMINANCE_WAYS as u8;
+            base + *c as usize
+        });
+        self.keys[i] = key;
+        self.labels[i] = lab;
+        self.inserts += 1;
         false
     }
 }
@@ -367,7 +385,7 @@ pub(crate) fn run_level(
         None => cap,
     };
     let ctol = 1e-9 * cap.max(1.0);
-    let mut dominance = (!is_dive && ctx.use_dominance).then(Dominance::default);
+    let mut dominance = (!is_dive && ctx.use_dominance).then(Dominance::new);
     let cb = &ctx.clusters;
     let mut frames: Vec<Frame> = Vec::new();
     let mut cands: Vec<Cand> = Vec::new();

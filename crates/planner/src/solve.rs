@@ -441,6 +441,7 @@ fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) 
         let mut ctx = context(raised, sc, w);
         let hneed = ctx.hops_allowed(cap) + 1;
         ctx.grow_table(hneed);
+        ctx.grow_time(cap);
         let mut visited = vec![false; ctx.g.n_nodes()];
         let mut best = None;
         run_level(&ctx, cap, &mut best, meter, &mut visited, Mode::First);
@@ -564,6 +565,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         iterations += 1;
         let hneed = ctx.hops_allowed(cap) + 1;
         ctx.grow_table(hneed);
+        ctx.grow_time(cap);
         if meter.check_clock() {
             break;
         }
