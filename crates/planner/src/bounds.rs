@@ -730,64 +730,6 @@ impl ClusterBound {
     }
 }
 
-/// Fractions of the largest rate `max_e w_e / t_e` used as multipliers by [`TimeCluster`].
-pub(crate) const TIME_CLUSTER_FRACTIONS: [f64; 3] = [0.35, 0.6, 0.85];
-
-/// An elementary bound on time: for `mu >= 0` and any elementary path `P` from `u` to `d`
-/// lasting at most `R` seconds,
-/// `sum_P w = mu sum_P t + sum_P (w - mu t) <= mu R + CB_mu(u)`,
-/// where `CB_mu(u) = cap(C_u) + rest(u, C_u)` is the [`ClusterBound`] of the remainder for the
-/// weights `w'_e = w_e - mu t_e` (each node's best `w'` collected at most once). Where the walk
-/// bounds ([`TimeTable`], [`ResourceLagrange`]) let a walk spend spare time circling the best
-/// covered cells, an elementary path can spend at most its slowest move's time on each node: this
-/// bound sees that, since with `mu` below the best rate only the nodes whose moves beat `mu`
-/// keep a positive `w'` and each counts once. A Lagrangian relaxation of the time constraint
-/// (Beasley and Christofides 1989, for the resource-constrained shortest path) over the
-/// elementary prize-collecting bound of [`ClusterBound`].
-pub(crate) struct TimeCluster {
-    mu: f64,
-    /// `CB_mu(v)` per node
-    rest: Vec<f64>,
-}
-
-impl TimeCluster {
-    /// The bound with multiplier `mu > 0` (per second).
-    pub(crate) fn new(
-        g: &Graph,
-        o: usize,
-        d: usize,
-        w: &[f64],
-        relevant: &[bool],
-        mu: f64,
-    ) -> TimeCluster {
-        let w2: Vec<f64> = (0..g.n_moves())
-            .map(|e| w[e] - mu * g.move_cost(e))
-            .collect();
-        let cb = ClusterBound::new(g, o, d, &w2, relevant);
-        let rest = (0..g.n_nodes())
-            .map(|v| {
-                let b = cb.bit(v);
-                cb.cap_of(b) + cb.rest(v, b)
-            })
-            .collect();
-        TimeCluster { mu, rest }
-    }
-
-    /// Upper bound on the w-sum of any elementary path from `u` to `d` (not through o) lasting
-    /// at most `rem_s` seconds.
-    #[inline]
-    pub(crate) fn bound(&self, u: usize, rem_s: f64) -> f64 {
-        self.mu * rem_s.max(0.0) + self.rest[u]
-    }
-
-    /// A lower bound on the duration of any such path with w-sum `>= need`.
-    pub(crate) fn least_time_s(&self, u: usize, need: f64) -> f64 {
-        let r = (need - self.rest[u]) / self.mu;
-        // a relative cushion against rounding: a lower bound may only err low
-        (r - 1e-9 * r.abs().max(1.0)).max(0.0)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     //! Each bound against brute force on small random graphs.

@@ -58,6 +58,19 @@
 //!      8 M entries. Beyond its height, the *Lagrangian hop bound* `h * lambda - pen_lambda(v)`,
 //!      `pen_lambda` = least `sum (lambda - w_e)` over `v -> d` (Dijkstra, `lambda >= max w`).
 //!      Both hold for elementary paths because elementary paths are walks.
+//!    - *Time table* (outside the flat model: several speeds, unequal message weights, an
+//!      energy budget or a gap limit): with `tau(v)` the least time to d and the reduced time
+//!      `t'_e = t_e - tau(tail) + tau(head) >= 0`, `F[k][v]` = max w-sum of a walk `v -> d`
+//!      whose slack units `floor(t'_e / step)` sum to at most `k` (`step = c_min / m`, m = 2 to
+//!      8, the smallest that rounds away at most 2 % of the reduced time). A remainder with `R`
+//!      seconds left collects at most `F[floor((R - tau(v)) / step)][v]`. This is the bound that
+//!      makes several speeds tractable: the hop bound must charge each move the least duration
+//!      `c_min` yet credit it the largest weight of its parallel moves (a slow move carries more
+//!      messages), so it is loose by the speed ratio, while the time table charges each move
+//!      its own time. Indexing by slack, not time, makes it exact on every least-time move
+//!      (a 10 s climb among 0.577 s horizontal moves loses nothing) and keeps it small (height
+//!      `(cap - tau(o)) / step`, grown level by level). Before it, the 3-D benchmark proved
+//!      54 of 60 instances in 5 s; with it, 59.
 //!    - *Elementary cluster bound* (valid for paths of any length): with
 //!      `cap(v) = max(0, max_out w)` and `r_e = cap(tail) - w_e >= 0`, every path has
 //!      `sum w = sum_{v on path, v != d} cap(v) - sum r_e`; an elementary path collects each
@@ -69,9 +82,16 @@
 //!    partial path when it cannot finish within the energy budget or the gap limit, when the
 //!    cluster bound is negative, when its time plus the least time to d exceeds `L`, or when
 //!    `S + P[h][v] < 0` for the `h = min(floor((L - C) / c_min), unvisited nodes)` moves still
-//!    allowed. Each cap prune records the least time a feasible completion could have; their
-//!    minimum is a proven lower bound and the next level. A level that finds a path finishes
-//!    its branch and bound, so the path is optimal. A level with no cap prune proves
+//!    allowed, or when the time table or a Lagrangian bound on time or energy says that the
+//!    time or energy left cannot collect `-S`. Outside the flat model a partial path is also skipped
+//!    when *dominated*: an explored one with the same visited set and last node had no more
+//!    time, energy and current gap and no less slack (Irnich and Desaulniers 2005; with equal
+//!    node sets the rule holds for elementary paths). With three speeds the same cells are
+//!    reached by many speed orders, and these collapse; sets are compared by 128-bit Zobrist
+//!    keys in a fixed cache (a collision has probability about `labels^2 / 2^128`; a label
+//!    pushed out of the cache only loses a prune). Each cap prune records the least time a
+//!    feasible completion could have; their minimum is a proven lower bound and the next level.
+//!    A level that finds a path finishes its branch and bound, so the path is optimal. A level with no cap prune proves
 //!    `NoElementaryPath` (the other prunes hold for every length). Successors are tried by
 //!    best bound, then fewest unvisited neighbours (Warnsdorff), then index: deterministic.
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
@@ -90,7 +110,8 @@
 //! collect, or a lower bound on what it must spend; the cap levels are lower bounds; hence
 //! `Optimal` and `Infeasible` are proofs (up to the tolerances [`FEAS_TOL`] = 1e-9 on the
 //! delivery constraint, 1e-9 relative on energy and gap, and 1e-7 on prunes, which only make
-//! pruning more cautious). With equal message weights, no energy budget and no gap limit the
+//! pruning more cautious; dominance compares with 1e-12 relative, for sums of the same moves
+//! in another order). With equal message weights, no energy budget and no gap limit the
 //! search is the original single-resource one, with the same answers.
 //!
 //! **Complexity**: preprocessing O(k (n + m) log n) for the Dijkstra passes, O(H m) for H DP

@@ -2,7 +2,7 @@
 //! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
 //! `bounds`), and the context it prunes with. `solve` runs the levels.
 
-use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeCluster, TimeTable};
+use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
 use crate::graph::Graph;
 use crate::heur::dive;
 use crate::path::Path;
@@ -54,8 +54,6 @@ pub(crate) struct Ctx<'a> {
     pub(crate) energy_lag: Option<ResourceLagrange>,
     /// Time-indexed walk bound (outside the flat model, like `time_lag`)
     pub(crate) time_table: Option<TimeTable>,
-    /// Elementary Lagrangian bounds on time (outside the flat model)
-    pub(crate) time_clusters: Vec<TimeCluster>,
     /// Whether levels skip dominated partial paths (outside the flat model)
     pub(crate) use_dominance: bool,
 }
@@ -536,16 +534,6 @@ pub(crate) fn run_level(
                 need = need.min((c2 + rem).max(lb_cost));
                 continue;
             }
-        }
-        // elementary Lagrangian bounds on time
-        if let Some(tc) = ctx
-            .time_clusters
-            .iter()
-            .find(|tc| s2 + tc.bound(c.u, limit - c2) < -PRUNE_TOL)
-        {
-            let rem = tc.least_time_s(c.u, -FEAS_TOL - s2);
-            need = need.min((c2 + rem).max(lb_cost));
-            continue;
         }
         // hop-layered completion bound
         let h_cap = ctx.hops_allowed(limit - c2);

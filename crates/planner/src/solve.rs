@@ -1,10 +1,7 @@
 //! The solver: screens, the root bound, the deepening levels with the primal heuristic, and the
 //! tie-breaking passes (see the crate docs for the method and its proof).
 
-use crate::bounds::{
-    gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeCluster, TimeTable,
-    TIME_CLUSTER_FRACTIONS,
-};
+use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
 use crate::dijkstra::{dijkstra, distances_to, hops_to, reachable_from, shortest_path, Dir, Opts};
 use crate::graph::Graph;
 use crate::heur::{self, dive};
@@ -331,11 +328,6 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
     } else {
         TimeTable::new(g, o, d, &w, &relevant, &costdist)
     };
-    let time_clusters = if flat {
-        Vec::new()
-    } else {
-        time_clusters(g, o, d, &w, &relevant)
-    };
     let energy_lag = sc
         .energy
         .as_ref()
@@ -360,27 +352,8 @@ fn context<'a>(problem: Problem<'a>, sc: Screened, w: Vec<f64>) -> Ctx<'a> {
         time_lag,
         energy_lag,
         time_table,
-        time_clusters,
         use_dominance: !flat,
     }
-}
-
-/// The [`TimeCluster`] bounds for multipliers at [`TIME_CLUSTER_FRACTIONS`] of the best rate
-/// `max_e w_e / t_e` over moves between relevant nodes (none when no move has `w_e > 0`).
-fn time_clusters(g: &Graph, o: usize, d: usize, w: &[f64], relevant: &[bool]) -> Vec<TimeCluster> {
-    let mut rate = 0.0f64;
-    for v in (0..g.n_nodes()).filter(|&v| relevant[v]) {
-        for s in g.successors(v).filter(|s| relevant[s.to]) {
-            rate = rate.max(w[s.id] / s.cost_s);
-        }
-    }
-    if rate <= 0.0 {
-        return Vec::new();
-    }
-    TIME_CLUSTER_FRACTIONS
-        .iter()
-        .map(|f| TimeCluster::new(g, o, d, w, relevant, f * rate))
-        .collect()
 }
 
 /// Solves the problem exactly: the least-time elementary o-d path that meets delta, the energy
