@@ -897,7 +897,7 @@ mod tests {
         let moves: Vec<Move> = (0..g.n_moves())
             .map(|e| Move {
                 cost_s: cost(e),
-                ..g.internal(e).clone()
+                ..*g.internal(e)
             })
             .collect();
         Graph::from_moves(g.n_nodes(), &moves).unwrap()
