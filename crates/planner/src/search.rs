@@ -598,3 +598,49 @@ pub(crate) fn run_level(
     }
     need
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lab(cost: f64, s: f64) -> Label {
+        Label {
+            cost,
+            s,
+            energy_j: 0.0,
+            run_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn dominance_skips_only_dominated_labels_of_the_same_set() {
+        let mut dom = Dominance::new();
+        let a = zobrist(1, false) ^ zobrist(2, false) ^ zobrist(2, true);
+        let b = zobrist(1, false) ^ zobrist(3, false) ^ zobrist(3, true);
+        assert!(!dom.dominated_or_insert(a, lab(2.0, 0.5)));
+        // slower and less slack: dominated; the same up to rounding: dominated
+        assert!(dom.dominated_or_insert(a, lab(2.5, 0.4)));
+        assert!(dom.dominated_or_insert(a, lab(2.0 + 1e-15, 0.5 - 1e-15)));
+        // faster or more slack: kept
+        assert!(!dom.dominated_or_insert(a, lab(1.5, 0.1)));
+        assert!(!dom.dominated_or_insert(a, lab(3.0, 0.9)));
+        // another set or end node is never compared
+        assert!(!dom.dominated_or_insert(b, lab(9.0, -1.0)));
+        // a label using less energy is not dominated
+        let mut e = lab(2.0, 0.5);
+        e.energy_j = -1.0;
+        assert!(!dom.dominated_or_insert(a, e));
+    }
+
+    #[test]
+    fn dominance_cache_grows_and_still_answers() {
+        let mut dom = Dominance::new();
+        for v in 0..20_000usize {
+            let key = zobrist(v, false) ^ zobrist(v, true);
+            assert!(!dom.dominated_or_insert(key, lab(1.0, 0.0)));
+        }
+        assert!(dom.keys.len() > DOMINANCE_FIRST_SLOTS);
+        let key = zobrist(19_999, false) ^ zobrist(19_999, true);
+        assert!(dom.dominated_or_insert(key, lab(1.0, 0.0)));
+    }
+}
