@@ -69,8 +69,13 @@
 //!      messages), so it is loose by the speed ratio, while the time table charges each move
 //!      its own time. Indexing by slack, not time, makes it exact on every least-time move
 //!      (a 10 s climb among 0.577 s horizontal moves loses nothing) and keeps it small (height
-//!      `(cap - tau(o)) / step`, grown level by level). Before it, the 3-D benchmark proved
-//!      54 of 60 instances in 5 s; with it, 59.
+//!      `(cap - tau(o)) / step`, grown level by level). With it (and the dominance rule of
+//!      step 3) the layered benchmark (`examples/bench_layered`, 3 seeds, 5 s) proves 59 of 60
+//!      instances instead of 54, and the 3-D flights of the pipeline (`bench --only flight`,
+//!      deltas 0.1 to 0.9) 178 of 180 instead of 170. Tried and not kept, since they pruned
+//!      nothing the time table had not: Lagrangian bounds `mu R + CB_mu(v)` with the cluster
+//!      bound below for the weights `w_e - mu t_e`, time tables for `w_e - lambda energy_e`
+//!      (time and energy at once), and finer steps (m = 8 everywhere).
 //!    - *Elementary cluster bound* (valid for paths of any length): with
 //!      `cap(v) = max(0, max_out w)` and `r_e = cap(tail) - w_e >= 0`, every path has
 //!      `sum w = sum_{v on path, v != d} cap(v) - sum r_e`; an elementary path collects each
@@ -83,17 +88,18 @@
 //!    cluster bound is negative, when its time plus the least time to d exceeds `L`, or when
 //!    `S + P[h][v] < 0` for the `h = min(floor((L - C) / c_min), unvisited nodes)` moves still
 //!    allowed, or when the time table or a Lagrangian bound on time or energy says that the
-//!    time or energy left cannot collect `-S`. Outside the flat model a partial path is also skipped
-//!    when *dominated*: an explored one with the same visited set and last node had no more
+//!    time or energy left cannot collect `-S`. Outside the flat model a partial path is also
+//!    skipped when *dominated*: an explored one with the same visited set and last node had no more
 //!    time, energy and current gap and no less slack (Irnich and Desaulniers 2005; with equal
 //!    node sets the rule holds for elementary paths). With three speeds the same cells are
 //!    reached by many speed orders, and these collapse; sets are compared by 128-bit Zobrist
 //!    keys in a fixed cache (a collision has probability about `labels^2 / 2^128`; a label
 //!    pushed out of the cache only loses a prune). Each cap prune records the least time a
 //!    feasible completion could have; their minimum is a proven lower bound and the next level.
-//!    A level that finds a path finishes its branch and bound, so the path is optimal. A level with no cap prune proves
-//!    `NoElementaryPath` (the other prunes hold for every length). Successors are tried by
-//!    best bound, then fewest unvisited neighbours (Warnsdorff), then index: deterministic.
+//!    A level that finds a path finishes its branch and bound, so the path is optimal. A level
+//!    with no cap prune proves `NoElementaryPath` (the other prunes hold for every length).
+//!    Successors are tried by best bound, then fewest unvisited neighbours (Warnsdorff), then
+//!    index: deterministic.
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
 //!    search; a dive when those fail) provides incumbents; if one meets the proven bound it is
 //!    optimal at once.
@@ -115,10 +121,13 @@
 //! search is the original single-resource one, with the same answers.
 //!
 //! **Complexity**: preprocessing O(k (n + m) log n) for the Dijkstra passes, O(H m) for H DP
-//! layers, O(2^12 * 144) for Held-Karp; the search is exponential in the worst case (the
+//! layers (hop table) or K layers (time table, `K = (cap - tau(o)) / step`), O(2^12 * 144) for
+//! Held-Karp; the search is exponential in the worst case (the
 //! problem is strongly NP-hard: a Hamiltonian path reduces to it). It is fast when the walk
 //! bound is nearly tight, slow when coverage comes in small patches far apart (delta near 1):
-//! then the budget returns the heuristic's path and a bound.
+//! then the budget returns the heuristic's path and a bound. What is still hard: detours at
+//! delta 0.9 whose near-optimal partial paths are legion (many equally good hex routes, which
+//! the walk bounds cannot tell apart since they do not see the visited cells).
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
 
