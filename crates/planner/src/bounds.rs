@@ -114,10 +114,18 @@ const TIME_STEP_DIVISORS: [u32; 4] = [2, 4, 6, 8];
 /// Largest share of the total slack time of the moves that the rounding to units may lose for a
 /// step divisor to be accepted.
 const TIME_STEP_MAX_LOSS: f64 = 0.02;
-/// Slack added to a unit count before rounding down, in units: it covers floating-point error,
-/// so the bound only errs high. It is far below the search's strictness margin (`1e-9` relative
-/// on the incumbent's time), so a path of the incumbent's time does not count as an improvement.
+/// Slack added to a unit count before rounding down: `1e-9` units plus `1e-11` relative to
+/// the times involved. It covers the floating-point error of the sums of move times (relative
+/// error below `1e-11` for up to `1e4` moves), so the bound only errs high, and it is far below
+/// the search's strictness margin (`1e-9` relative on the incumbent's time), so a path of the
+/// incumbent's time does not count as an improvement.
 const TIME_UNIT_SLACK: f64 = 1e-9;
+/// The relative part of [`TIME_UNIT_SLACK`].
+const TIME_REL_SLACK: f64 = 1e-11;
+/// The step is `c_min / m` shrunk by this relative amount, so that a reduced time that is a
+/// multiple of the step in exact arithmetic keeps its full count of units despite rounding
+/// (margin `1e-10` units per unit, above the rounding of the reduced times).
+const TIME_STEP_SHRINK: f64 = 1e-10;
 
 /// The time-indexed walk DP, indexed by *slack*: with `tau(v)` the least time from `v` to `d`
 /// and the reduced time `t'_e = t_e - tau(tail) + tau(head) >= 0` of a move, every walk from
@@ -191,7 +199,14 @@ impl TimeTable {
             return None;
         }
         let reduced = |v: usize, u: usize, t: f64| (t - tau[v] + tau[u]).max(0.0);
-        let units_of = |t: f64, step: f64| (t / step).floor() as u32;
+        // the reduced times carry a rounding error of a few ulps of the largest tau: a unit
+        // count errs low by it rather than high
+        let tau_max = (0..n)
+            .filter(|&v| relevant[v] && tau[v].is_finite())
+            .map(|v| tau[v])
+            .fold(0.0f64, f64::max);
+        let err_s = 8.0 * f64::EPSILON * tau_max.max(cmin);
+        let units_of = |t: f64, step: f64| ((t - err_s) / step).floor().max(0.0) as u32;
         let loss = |m: u32| {
             let step = cmin / m as f64;
             let (mut lost, mut total) = (0.0f64, 0.0f64);
@@ -209,9 +224,7 @@ impl TimeTable {
             .copied()
             .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
             .unwrap_or(TIME_STEP_DIVISORS[TIME_STEP_DIVISORS.len() - 1]);
-        // slightly below c_min / m, so that a reduced time that is a multiple of the step in
-        // exact arithmetic keeps its full count of units despite rounding
-        let step_s = cmin / m as f64 * (1.0 - 1e-12);
+        let step_s = cmin / m as f64 * (1.0 - TIME_STEP_SHRINK);
         let mut start = Vec::with_capacity(n + 1);
         let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
         for v in 0..n {
@@ -274,10 +287,12 @@ impl TimeTable {
         self.table.len() / self.n.max(1) - 1
     }
 
-    /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack).
+    /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack), for
+    /// times of magnitude `scale_s`.
     #[inline]
-    fn layer_of(&self, slack_s: f64) -> Option<usize> {
-        let k = (slack_s / self.step_s + TIME_UNIT_SLACK).floor();
+    fn layer_of(&self, slack_s: f64, scale_s: f64) -> Option<usize> {
+        let k =
+            ((slack_s + TIME_REL_SLACK * scale_s.abs()) / self.step_s + TIME_UNIT_SLACK).floor();
         if k < 0.0 {
             None
         } else if k >= usize::MAX as f64 {
@@ -289,7 +304,7 @@ impl TimeTable {
 
     /// Extends the table to cover slacks up to `slack_s` (at most its maximum size).
     pub(crate) fn ensure(&mut self, slack_s: f64) {
-        let target = self.layer_of(slack_s).unwrap_or(0).min(self.max_k);
+        let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
         while self.height() < target {
             let k = self.height() + 1;
             let prev = self.table[(k - 1) * self.n..k * self.n].to_vec();
@@ -301,7 +316,7 @@ impl TimeTable {
     /// (`INFINITY` beyond the computed height, `NEG_INFINITY` below the least time to d).
     #[inline]
     pub(crate) fn bound(&self, v: usize, rem_s: f64) -> f64 {
-        match self.layer_of(rem_s - self.tau[v]) {
+        match self.layer_of(rem_s - self.tau[v], rem_s.abs() + self.tau[v]) {
             None => f64::NEG_INFINITY,
             Some(k) if k > self.height() => f64::INFINITY,
             Some(k) => self.table[k * self.n + v],
@@ -333,7 +348,11 @@ impl TimeTable {
             }
             a
         };
-        self.tau[v] + ((k as f64 - TIME_UNIT_SLACK) * self.step_s).max(0.0)
+        // inverse of `layer_of`: a walk of time R with layer k has
+        // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step
+        let r = (self.tau[v] * (1.0 - TIME_REL_SLACK) + (k as f64 - TIME_UNIT_SLACK) * self.step_s)
+            / (1.0 + TIME_REL_SLACK);
+        r.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
     }
 
     /// Whether the table has reached its maximum size.
