@@ -108,6 +108,8 @@ impl HopTable {
     }
 }
 
+/// Maximum number of entries of the time table (20 bytes each: 80 MB).
+const TIME_TABLE_MAX_ENTRIES: usize = 4_000_000;
 /// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m` (`m >= 2`, so that a
 /// move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]).
 const TIME_STEP_DIVISORS: [u32; 4] = [2, 4, 6, 8];
@@ -133,11 +135,15 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 /// `d` whose *slack units* `q_e = floor(t'_e / step)` sum to at most `k`, grown on demand.
 ///
 /// Since `q_e <= t'_e / step`, a walk lasting `<= R` has `sum q_e <= floor((R - tau(v)) / step)`,
-/// so `F[floor((R - tau(v)) / step)][v]` bounds the w-sum of every walk, hence of every
-/// elementary path, from `v` to `d` within `R` seconds. The recursion is
+/// so `F[floor((R - tau(v)) / step)][v]` bounds the w-sum of every walk without 2-cycles,
+/// hence of every elementary path, from `v` to `d` within `R` seconds. The recursion is
 /// `F[k][v] = max(F[k-1][v], max_{e = (v,u), q_e <= k} w_e + F[k - q_e][u])`, `F[k][d] = 0`
 /// (a path ends when it reaches d; moves into `o` are left out, since o is on every partial
-/// path). A move of `q_e = 0` has `t'_e < step < t_e`, so `tau(head) < tau(tail)`: within a
+/// path), with 2-cycle elimination (Christofides, Mingozzi and Toth 1981): each entry keeps
+/// the best value, the first node after `v` of its walk and the best value of walks starting
+/// towards another node, and a move `v -> u` only continues with walks from `u` that do not go
+/// straight back to `v`; a query for a partial path entering `v` from `p` excludes `p` too.
+/// A move of `q_e = 0` has `t'_e < step < t_e`, so `tau(head) < tau(tail)`: within a
 /// layer the nodes are taken by increasing `tau`, and the recursion is well founded.
 ///
 /// Indexing by slack rather than by time makes the rounding exact on every move of a least-time
@@ -165,9 +171,16 @@ pub(crate) struct TimeTable {
     head: Vec<u32>,
     units: Vec<u32>,
     weight: Vec<f64>,
-    /// `F[k][v]`, layer-major
+    /// `F[k][v]`, layer-major: the best value,
     table: Vec<f64>,
+    /// the first node after v of a walk reaching it (`NO_HOP` at d),
+    hop: Vec<u32>,
+    /// and the best value of walks whose first node after v is another one
+    second: Vec<f64>,
 }
+
+/// "No first node" (at d).
+const NO_HOP: u32 = u32::MAX;
 
 impl TimeTable {
     /// The table for target `d` over the relevant nodes, with `tau` the least time to d;
@@ -247,7 +260,7 @@ impl TimeTable {
             n,
             d,
             step_s,
-            max_k: TABLE_MAX_ENTRIES / n.max(1),
+            max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
             tau: tau.to_vec(),
             order,
             start,
@@ -255,30 +268,65 @@ impl TimeTable {
             units,
             weight,
             table: Vec::new(),
+            hop: Vec::new(),
+            second: Vec::new(),
         };
-        tt.push_layer(&layer0, 0);
+        let hop0 = vec![NO_HOP; n];
+        let second0 = vec![f64::NEG_INFINITY; n];
+        tt.push_layer(&layer0, &hop0, &second0, 0);
         Some(tt)
     }
 
-    /// Computes layer `k` on top of `table` (`prev` = layer `k - 1`, or the seed for k = 0).
-    fn push_layer(&mut self, prev: &[f64], k: usize) {
+    /// The best value at `(k, u)` of walks whose first node after `u` is not `x`.
+    #[inline]
+    fn value_avoiding(&self, at: usize, x: u32) -> f64 {
+        if x != NO_HOP && self.hop[at] == x {
+            self.second[at]
+        } else {
+            self.table[at]
+        }
+    }
+
+    /// Computes layer `k` from layer `k - 1` (`prev*`, or the seed for k = 0): the best two
+    /// values with distinct first nodes, the second among walks whose first node differs from
+    /// the best's (2-cycle elimination: a move `v -> u` continues only with walks from `u`
+    /// whose first node is not `v`).
+    fn push_layer(&mut self, prev: &[f64], prev_hop: &[u32], prev_second: &[f64], k: usize) {
         let n = self.n;
         let base = k * n;
         self.table.extend_from_slice(prev);
+        self.hop.extend_from_slice(prev_hop);
+        self.second.extend_from_slice(prev_second);
         for &v in &self.order {
             let v = v as usize;
             if v == self.d {
                 continue;
             }
-            let mut best = self.table[base + v];
+            let (mut b1, mut h1, mut b2) = (
+                self.table[base + v],
+                self.hop[base + v],
+                self.second[base + v],
+            );
             for i in self.start[v]..self.start[v + 1] {
                 let q = self.units[i] as usize;
-                if q <= k {
-                    let b = self.table[(k - q) * n + self.head[i] as usize];
-                    best = best.max(self.weight[i] + b);
+                if q > k {
+                    continue;
+                }
+                let u = self.head[i];
+                let val = self.weight[i] + self.value_avoiding((k - q) * n + u as usize, v as u32);
+                if u == h1 {
+                    b1 = b1.max(val);
+                } else if val > b1 {
+                    b2 = b1;
+                    b1 = val;
+                    h1 = u;
+                } else if val > b2 {
+                    b2 = val;
                 }
             }
-            self.table[base + v] = best;
+            self.table[base + v] = b1;
+            self.hop[base + v] = h1;
+            self.second[base + v] = b2;
         }
     }
 
@@ -307,19 +355,24 @@ impl TimeTable {
         let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
         while self.height() < target {
             let k = self.height() + 1;
-            let prev = self.table[(k - 1) * self.n..k * self.n].to_vec();
-            self.push_layer(&prev, k);
+            let layer = (k - 1) * self.n..k * self.n;
+            let prev = self.table[layer.clone()].to_vec();
+            let prev_hop = self.hop[layer.clone()].to_vec();
+            let prev_second = self.second[layer].to_vec();
+            self.push_layer(&prev, &prev_hop, &prev_second, k);
         }
     }
 
-    /// Upper bound on the w-sum of any walk from `v` to `d` lasting at most `rem_s` seconds
-    /// (`INFINITY` beyond the computed height, `NEG_INFINITY` below the least time to d).
+    /// Upper bound on the w-sum of any walk from `v` to `d` without 2-cycles lasting at most
+    /// `rem_s` seconds whose first node after `v` is not `prev` (the node before `v`, or
+    /// `usize::MAX`) (`INFINITY` beyond the computed height, `NEG_INFINITY` below the least
+    /// time to d).
     #[inline]
-    pub(crate) fn bound(&self, v: usize, rem_s: f64) -> f64 {
+    pub(crate) fn bound(&self, v: usize, prev: usize, rem_s: f64) -> f64 {
         match self.layer_of(rem_s - self.tau[v], rem_s.abs() + self.tau[v]) {
             None => f64::NEG_INFINITY,
             Some(k) if k > self.height() => f64::INFINITY,
-            Some(k) => self.table[k * self.n + v],
+            Some(k) => self.value_avoiding(k * self.n + v, hop_of(prev)),
         }
     }
 
@@ -327,9 +380,10 @@ impl TimeTable {
     /// `tau(v) + (k - slack) * step` for the least layer `k` with `F[k][v] >= need`
     /// (`k = height + 1` when no computed layer reaches it, or the maximum height once the
     /// table is full).
-    pub(crate) fn least_time_s(&self, v: usize, need: f64) -> f64 {
+    pub(crate) fn least_time_s(&self, v: usize, prev: usize, need: f64) -> f64 {
         let hi = self.height();
-        let get = |k: usize| self.table[k * self.n + v];
+        let x = hop_of(prev);
+        let get = |k: usize| self.value_avoiding(k * self.n + v, x);
         let k = if get(hi) < need {
             if hi >= self.max_k {
                 hi
@@ -359,6 +413,12 @@ impl TimeTable {
     pub(crate) fn is_full(&self) -> bool {
         self.height() >= self.max_k
     }
+}
+
+/// The hop marker of node `prev` (`NO_HOP` for `usize::MAX`).
+#[inline]
+fn hop_of(prev: usize) -> u32 {
+    u32::try_from(prev).unwrap_or(NO_HOP)
 }
 
 /// Lagrangian hop bounds `h * lambda - pen_lambda(v)` for a few multipliers.
@@ -894,15 +954,23 @@ mod tests {
     }
 
     /// Max w-sum of a walk `v -> d` lasting at most `rem` seconds that stops at its first visit
-    /// of `d` and never enters `o` (brute force).
-    fn best_walk_to_d(g: &Graph, w: &[f64], v: usize, o: usize, d: usize, rem: f64) -> f64 {
+    /// of `d`, never enters `o` and never returns to the node it just left (the first move
+    /// avoids `prev`) (brute force).
+    fn best_walk_to_d(
+        g: &Graph,
+        w: &[f64],
+        v: usize,
+        prev: usize,
+        (o, d): (usize, usize),
+        rem: f64,
+    ) -> f64 {
         if v == d {
             return 0.0;
         }
         let mut best = f64::NEG_INFINITY;
         for s in g.successors(v) {
-            if s.to != o && s.cost_s <= rem + 1e-12 {
-                let b = best_walk_to_d(g, w, s.to, o, d, rem - s.cost_s);
+            if s.to != o && s.to != prev && s.cost_s <= rem + 1e-12 {
+                let b = best_walk_to_d(g, w, s.to, v, (o, d), rem - s.cost_s);
                 if b > f64::NEG_INFINITY {
                     best = best.max(w[s.id] + b);
                 }
@@ -923,7 +991,7 @@ mod tests {
     }
 
     #[test]
-    fn time_table_bounds_every_walk_within_the_time_and_is_exact_on_a_lattice() {
+    fn time_table_bounds_every_walk_without_2_cycles_within_the_time_and_is_exact_on_a_lattice() {
         let mut rng = ChaCha8Rng::seed_from_u64(15);
         for round in 0..80 {
             let g0 = random_graph(&mut rng, 5);
@@ -944,21 +1012,27 @@ mod tests {
             };
             tt.ensure(7.0);
             for v in 1..5 {
-                for tenth in 0..=70 {
-                    let rem = tenth as f64 / 10.0;
-                    let brute = best_walk_to_d(&g, &w, v, o, d, rem);
-                    let b = tt.bound(v, rem);
-                    assert!(
-                        b >= brute - 1e-9,
-                        "round {round} v {v} rem {rem}: {b} < {brute}"
-                    );
-                    if round % 2 == 0 {
-                        assert_eq!(b, brute, "round {round} v {v} rem {rem}");
+                // entered from nowhere, or from another node
+                for prev in [usize::MAX, 0, 1, 2, 3, 4] {
+                    if prev == v {
+                        continue;
                     }
-                    if brute > f64::NEG_INFINITY {
-                        // no walk collecting `brute` is shorter than the table's least time
-                        let least = tt.least_time_s(v, brute);
-                        assert!(least <= rem + 1e-9, "v {v} rem {rem} least {least}");
+                    for tenth in 0..=70 {
+                        let rem = tenth as f64 / 10.0;
+                        let brute = best_walk_to_d(&g, &w, v, prev, (o, d), rem);
+                        let b = tt.bound(v, prev, rem);
+                        assert!(
+                            b >= brute - 1e-9,
+                            "round {round} v {v} rem {rem}: {b} < {brute}"
+                        );
+                        if round % 2 == 0 {
+                            assert_eq!(b, brute, "round {round} v {v} prev {prev} rem {rem}");
+                        }
+                        if brute > f64::NEG_INFINITY {
+                            // no walk collecting `brute` is shorter than the table's least time
+                            let least = tt.least_time_s(v, prev, brute);
+                            assert!(least <= rem + 1e-9, "v {v} rem {rem} least {least}");
+                        }
                     }
                 }
             }

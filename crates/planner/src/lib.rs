@@ -62,8 +62,10 @@
 //!      energy budget or a gap limit): with `tau(v)` the least time to d and the reduced time
 //!      `t'_e = t_e - tau(tail) + tau(head) >= 0`, `F[k][v]` = max w-sum of a walk `v -> d`
 //!      whose slack units `floor(t'_e / step)` sum to at most `k` (`step = c_min / m`, m = 2 to
-//!      8, the smallest that rounds away at most 2 % of the reduced time). A remainder with `R`
-//!      seconds left collects at most `F[floor((R - tau(v)) / step)][v]`. This is the bound that
+//!      8, the smallest that rounds away at most 2 % of the reduced time) and that never goes
+//!      straight back to the node it came from (2-cycle elimination: the best two values with
+//!      distinct first moves). A remainder with `R` seconds left collects at most
+//!      `F[floor((R - tau(v)) / step)][v]`. This is the bound that
 //!      makes several speeds tractable: the hop bound must charge each move the least duration
 //!      `c_min` yet credit it the largest weight of its parallel moves (a slow move carries more
 //!      messages), so it is loose by the speed ratio, while the time table charges each move

@@ -124,7 +124,7 @@ impl Ctx<'_> {
         let mut slack = self.cmin;
         loop {
             tt.ensure(slack);
-            let lb = tt.least_time_s(o, -FEAS_TOL);
+            let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
             if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
@@ -132,12 +132,13 @@ impl Ctx<'_> {
         }
     }
 
-    /// The time-table bound on what a remainder from `u` with `rem_s` seconds can collect.
+    /// The time-table bound on what a remainder from `u` (entered from `prev`) with `rem_s`
+    /// seconds can collect.
     #[inline]
-    fn time_bound(&self, u: usize, rem_s: f64) -> f64 {
+    fn time_bound(&self, u: usize, prev: usize, rem_s: f64) -> f64 {
         self.time_table
             .as_ref()
-            .map_or(f64::INFINITY, |tt| tt.bound(u, rem_s))
+            .map_or(f64::INFINITY, |tt| tt.bound(u, prev, rem_s))
     }
 
     /// Resources after entering `u` by move `e` from a state `(energy, run)`, or `None` when
@@ -439,7 +440,7 @@ pub(crate) fn run_level(
                 let hrem = ctx
                     .hops_allowed(limit - c2)
                     .min(ctx.n_rel.saturating_sub(depth + 1));
-                let key = s2 + ctx.bound(u, hrem).min(ctx.time_bound(u, limit - c2));
+                let key = s2 + ctx.bound(u, hrem).min(ctx.time_bound(u, top.v, limit - c2));
                 let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
                 let (key, deg) = if is_dive {
                     dive::order(ctx, top, sc.id, u, s2, deg)
@@ -529,8 +530,8 @@ pub(crate) fn run_level(
         }
         // time-indexed completion bound
         if let Some(tt) = &ctx.time_table {
-            if s2 + tt.bound(c.u, limit - c2) < -PRUNE_TOL {
-                let rem = tt.least_time_s(c.u, -FEAS_TOL - s2);
+            if s2 + tt.bound(c.u, top.v, limit - c2) < -PRUNE_TOL {
+                let rem = tt.least_time_s(c.u, top.v, -FEAS_TOL - s2);
                 need = need.min((c2 + rem).max(lb_cost));
                 continue;
             }
