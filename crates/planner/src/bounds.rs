@@ -109,6 +109,319 @@ impl HopTable {
     }
 }
 
+/// Maximum number of entries of the time table (20 bytes each: 80 MB).
+const TIME_TABLE_MAX_ENTRIES: usize = 4_000_000;
+/// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m` (`m >= 2`, so that a
+/// move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]).
+const TIME_STEP_DIVISORS: [u32; 4] = [2, 4, 6, 8];
+/// Largest share of the total slack time of the moves that the rounding to units may lose for a
+/// step divisor to be accepted.
+const TIME_STEP_MAX_LOSS: f64 = 0.02;
+/// Slack added to a unit count before rounding down: `1e-9` units plus `1e-11` relative to
+/// the times involved. It covers the floating-point error of the sums of move times (relative
+/// error below `1e-11` for up to `1e4` moves), so the bound only errs high, and it is far below
+/// the search's strictness margin (`1e-9` relative on the incumbent's time), so a path of the
+/// incumbent's time does not count as an improvement.
+const TIME_UNIT_SLACK: f64 = 1e-9;
+/// The relative part of [`TIME_UNIT_SLACK`].
+const TIME_REL_SLACK: f64 = 1e-11;
+/// The step is `c_min / m` shrunk by this relative amount, so that a reduced time that is a
+/// multiple of the step in exact arithmetic keeps its full count of units despite rounding
+/// (margin `1e-10` units per unit, above the rounding of the reduced times).
+const TIME_STEP_SHRINK: f64 = 1e-10;
+
+/// The time-indexed walk DP, indexed by *slack*: with `tau(v)` the least time from `v` to `d`
+/// and the reduced time `t'_e = t_e - tau(tail) + tau(head) >= 0` of a move, every walk from
+/// `v` to `d` lasts `tau(v) + sum t'_e`. `F[k][v]` = the largest w-sum of a walk from `v` to
+/// `d` whose *slack units* `q_e = floor(t'_e / step)` sum to at most `k`, grown on demand.
+///
+/// Since `q_e <= t'_e / step`, a walk lasting `<= R` has `sum q_e <= floor((R - tau(v)) / step)`,
+/// so `F[floor((R - tau(v)) / step)][v]` bounds the w-sum of every walk without 2-cycles,
+/// hence of every elementary path, from `v` to `d` within `R` seconds. The recursion is
+/// `F[k][v] = max(F[k-1][v], max_{e = (v,u), q_e <= k} w_e + F[k - q_e][u])`, `F[k][d] = 0`
+/// (a path ends when it reaches d; moves into `o` are left out, since o is on every partial
+/// path), with 2-cycle elimination (Christofides, Mingozzi and Toth 1981): each entry keeps
+/// the best value, the first node after `v` of its walk and the best value of walks starting
+/// towards another node, and a move `v -> u` only continues with walks from `u` that do not go
+/// straight back to `v`; a query for a partial path entering `v` from `p` excludes `p` too.
+/// A move of `q_e = 0` has `t'_e < step < t_e`, so `tau(head) < tau(tail)`: within a
+/// layer the nodes are taken by increasing `tau`, and the recursion is well founded.
+///
+/// Indexing by slack rather than by time makes the rounding exact on every move of a least-time
+/// route (`t'_e = 0`), whatever its duration (a climb of 10 s among horizontal moves of
+/// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`. The step is
+/// `c_min / m` with the smallest `m` of [`TIME_STEP_DIVISORS`] whose rounding loses at most
+/// [`TIME_STEP_MAX_LOSS`] of the moves' total reduced time (with speeds in ratios such as
+/// 5 : 10 : 15 m/s, `m = 2` is exact on the horizontal moves).
+///
+/// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
+/// it the weight of the slowest parallel move, this charges each move its own time: with
+/// several speeds (`n_e = t_e / T`, so a slow move's larger weight costs a longer time) it is the
+/// bound that is nearly tight. Cost: `O(m)` per layer.
+pub(crate) struct TimeTable {
+    n: usize,
+    d: usize,
+    step_s: f64,
+    max_k: usize,
+    /// least time to d per node
+    tau: Vec<f64>,
+    /// relevant nodes by increasing `tau`
+    order: Vec<u32>,
+    /// CSR over relevant tails: moves of node v are `start[v]..start[v + 1]`
+    start: Vec<usize>,
+    head: Vec<u32>,
+    units: Vec<u32>,
+    weight: Vec<f64>,
+    /// `F[k][v]`, layer-major: the best value,
+    table: Vec<f64>,
+    /// the first node after v of a walk reaching it (`NO_HOP` at d),
+    hop: Vec<u32>,
+    /// and the best value of walks whose first node after v is another one
+    second: Vec<f64>,
+}
+
+/// "No first node" (at d).
+const NO_HOP: u32 = u32::MAX;
+
+impl TimeTable {
+    /// The table for target `d` over the relevant nodes, with `tau` the least time to d;
+    /// `None` when no move joins two of them.
+    pub(crate) fn new(
+        g: &Graph,
+        o: usize,
+        d: usize,
+        w: &[f64],
+        relevant: &[bool],
+        tau: &[f64],
+    ) -> Option<TimeTable> {
+        let n = g.n_nodes();
+        let keep = |v: usize, u: usize| {
+            relevant[v]
+                && relevant[u]
+                && v != d
+                && u != o
+                && tau[v].is_finite()
+                && tau[u].is_finite()
+        };
+        let mut cmin = f64::INFINITY;
+        for v in 0..n {
+            for s in g.successors(v).filter(|s| keep(v, s.to)) {
+                cmin = cmin.min(s.cost_s);
+            }
+        }
+        if !cmin.is_finite() || cmin <= 0.0 {
+            return None;
+        }
+        let reduced = |v: usize, u: usize, t: f64| (t - tau[v] + tau[u]).max(0.0);
+        // the reduced times carry a rounding error of a few ulps of the largest tau: a unit
+        // count errs low by it rather than high
+        let tau_max = (0..n)
+            .filter(|&v| relevant[v] && tau[v].is_finite())
+            .map(|v| tau[v])
+            .fold(0.0f64, f64::max);
+        let err_s = 8.0 * f64::EPSILON * tau_max.max(cmin);
+        let units_of = |t: f64, step: f64| ((t - err_s) / step).floor().max(0.0) as u32;
+        let loss = |m: u32| {
+            let step = cmin / m as f64;
+            let (mut lost, mut total) = (0.0f64, 0.0f64);
+            for v in 0..n {
+                for s in g.successors(v).filter(|s| keep(v, s.to)) {
+                    let r = reduced(v, s.to, s.cost_s);
+                    lost += r - units_of(r, step) as f64 * step;
+                    total += r;
+                }
+            }
+            lost / total.max(f64::MIN_POSITIVE)
+        };
+        let m = TIME_STEP_DIVISORS
+            .iter()
+            .copied()
+            .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
+            .unwrap_or(TIME_STEP_DIVISORS[TIME_STEP_DIVISORS.len() - 1]);
+        let step_s = cmin / m as f64 * (1.0 - TIME_STEP_SHRINK);
+        let mut start = Vec::with_capacity(n + 1);
+        let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
+        for v in 0..n {
+            start.push(head.len());
+            for s in g.successors(v).filter(|s| keep(v, s.to)) {
+                head.push(s.to as u32);
+                units.push(units_of(reduced(v, s.to, s.cost_s), step_s));
+                weight.push(w[s.id]);
+            }
+        }
+        start.push(head.len());
+        let mut order: Vec<u32> = (0..n)
+            .filter(|&v| relevant[v] && tau[v].is_finite())
+            .map(|v| v as u32)
+            .collect();
+        order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
+        let mut layer0 = vec![f64::NEG_INFINITY; n];
+        layer0[d] = 0.0;
+        let mut tt = TimeTable {
+            n,
+            d,
+            step_s,
+            max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
+            tau: tau.to_vec(),
+            order,
+            start,
+            head,
+            units,
+            weight,
+            table: Vec::new(),
+            hop: Vec::new(),
+            second: Vec::new(),
+        };
+        let hop0 = vec![NO_HOP; n];
+        let second0 = vec![f64::NEG_INFINITY; n];
+        tt.push_layer(&layer0, &hop0, &second0, 0);
+        Some(tt)
+    }
+
+    /// The best value at `(k, u)` of walks whose first node after `u` is not `x`.
+    #[inline]
+    fn value_avoiding(&self, at: usize, x: u32) -> f64 {
+        if x != NO_HOP && self.hop[at] == x {
+            self.second[at]
+        } else {
+            self.table[at]
+        }
+    }
+
+    /// Computes layer `k` from layer `k - 1` (`prev*`, or the seed for k = 0): the best two
+    /// values with distinct first nodes, the second among walks whose first node differs from
+    /// the best's (2-cycle elimination: a move `v -> u` continues only with walks from `u`
+    /// whose first node is not `v`).
+    fn push_layer(&mut self, prev: &[f64], prev_hop: &[u32], prev_second: &[f64], k: usize) {
+        let n = self.n;
+        let base = k * n;
+        self.table.extend_from_slice(prev);
+        self.hop.extend_from_slice(prev_hop);
+        self.second.extend_from_slice(prev_second);
+        for &v in &self.order {
+            let v = v as usize;
+            if v == self.d {
+                continue;
+            }
+            let (mut b1, mut h1, mut b2) = (
+                self.table[base + v],
+                self.hop[base + v],
+                self.second[base + v],
+            );
+            for i in self.start[v]..self.start[v + 1] {
+                let q = self.units[i] as usize;
+                if q > k {
+                    continue;
+                }
+                let u = self.head[i];
+                let val = self.weight[i] + self.value_avoiding((k - q) * n + u as usize, v as u32);
+                if u == h1 {
+                    b1 = b1.max(val);
+                } else if val > b1 {
+                    b2 = b1;
+                    b1 = val;
+                    h1 = u;
+                } else if val > b2 {
+                    b2 = val;
+                }
+            }
+            self.table[base + v] = b1;
+            self.hop[base + v] = h1;
+            self.second[base + v] = b2;
+        }
+    }
+
+    /// Number of computed layers minus one.
+    pub(crate) fn height(&self) -> usize {
+        self.table.len() / self.n.max(1) - 1
+    }
+
+    /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack), for
+    /// times of magnitude `scale_s`.
+    #[inline]
+    fn layer_of(&self, slack_s: f64, scale_s: f64) -> Option<usize> {
+        let k =
+            ((slack_s + TIME_REL_SLACK * scale_s.abs()) / self.step_s + TIME_UNIT_SLACK).floor();
+        if k < 0.0 {
+            None
+        } else if k >= usize::MAX as f64 {
+            Some(usize::MAX)
+        } else {
+            Some(k as usize)
+        }
+    }
+
+    /// Extends the table to cover slacks up to `slack_s` (at most its maximum size).
+    pub(crate) fn ensure(&mut self, slack_s: f64) {
+        let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
+        while self.height() < target {
+            let k = self.height() + 1;
+            let layer = (k - 1) * self.n..k * self.n;
+            let prev = self.table[layer.clone()].to_vec();
+            let prev_hop = self.hop[layer.clone()].to_vec();
+            let prev_second = self.second[layer].to_vec();
+            self.push_layer(&prev, &prev_hop, &prev_second, k);
+        }
+    }
+
+    /// Upper bound on the w-sum of any walk from `v` to `d` without 2-cycles lasting at most
+    /// `rem_s` seconds whose first node after `v` is not `prev` (the node before `v`, or
+    /// `usize::MAX`) (`INFINITY` beyond the computed height, `NEG_INFINITY` below the least
+    /// time to d).
+    #[inline]
+    pub(crate) fn bound(&self, v: usize, prev: usize, rem_s: f64) -> f64 {
+        match self.layer_of(rem_s - self.tau[v], rem_s.abs() + self.tau[v]) {
+            None => f64::NEG_INFINITY,
+            Some(k) if k > self.height() => f64::INFINITY,
+            Some(k) => self.value_avoiding(k * self.n + v, hop_of(prev)),
+        }
+    }
+
+    /// A lower bound on the duration of any walk from `v` to `d` with w-sum `>= need`:
+    /// `tau(v) + (k - slack) * step` for the least layer `k` with `F[k][v] >= need`
+    /// (`k = height + 1` when no computed layer reaches it, or the maximum height once the
+    /// table is full).
+    pub(crate) fn least_time_s(&self, v: usize, prev: usize, need: f64) -> f64 {
+        let hi = self.height();
+        let x = hop_of(prev);
+        let get = |k: usize| self.value_avoiding(k * self.n + v, x);
+        let k = if get(hi) < need {
+            if hi >= self.max_k {
+                hi
+            } else {
+                hi + 1
+            }
+        } else {
+            let (mut a, mut b) = (0usize, hi);
+            while a < b {
+                let mid = (a + b) / 2;
+                if get(mid) >= need {
+                    b = mid;
+                } else {
+                    a = mid + 1;
+                }
+            }
+            a
+        };
+        // inverse of `layer_of`: a walk of time R with layer k has
+        // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step
+        let r = (self.tau[v] * (1.0 - TIME_REL_SLACK) + (k as f64 - TIME_UNIT_SLACK) * self.step_s)
+            / (1.0 + TIME_REL_SLACK);
+        r.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
+    }
+
+    /// Whether the table has reached its maximum size.
+    pub(crate) fn is_full(&self) -> bool {
+        self.height() >= self.max_k
+    }
+}
+
+/// The hop marker of node `prev` (`NO_HOP` for `usize::MAX`).
+#[inline]
+fn hop_of(prev: usize) -> u32 {
+    u32::try_from(prev).unwrap_or(NO_HOP)
+}
+
 /// Lagrangian hop bounds `h * lambda - pen_lambda(v)` for a few multipliers.
 pub(crate) struct Lagrange {
     lambdas: Vec<f64>,
@@ -651,6 +964,92 @@ mod tests {
                             least <= rem as f64 + 1e-9,
                             "v {v} rem {rem} brute {brute} least {least}"
                         );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Max w-sum of a walk `v -> d` lasting at most `rem` seconds that stops at its first visit
+    /// of `d`, never enters `o` and never returns to the node it just left (the first move
+    /// avoids `prev`) (brute force).
+    fn best_walk_to_d(
+        g: &Graph,
+        w: &[f64],
+        v: usize,
+        prev: usize,
+        (o, d): (usize, usize),
+        rem: f64,
+    ) -> f64 {
+        if v == d {
+            return 0.0;
+        }
+        let mut best = f64::NEG_INFINITY;
+        for s in g.successors(v) {
+            if s.to != o && s.to != prev && s.cost_s <= rem + 1e-12 {
+                let b = best_walk_to_d(g, w, s.to, v, (o, d), rem - s.cost_s);
+                if b > f64::NEG_INFINITY {
+                    best = best.max(w[s.id] + b);
+                }
+            }
+        }
+        best
+    }
+
+    /// `g` with the move times `cost(e)` (to test times off the step's lattice).
+    fn with_costs(g: &Graph, cost: impl Fn(usize) -> f64) -> Graph {
+        let moves: Vec<Move> = (0..g.n_moves())
+            .map(|e| Move {
+                cost_s: cost(e),
+                ..*g.internal(e)
+            })
+            .collect();
+        Graph::from_moves(g.n_nodes(), &moves).unwrap()
+    }
+
+    #[test]
+    fn time_table_bounds_every_walk_without_2_cycles_within_the_time_and_is_exact_on_a_lattice() {
+        let mut rng = ChaCha8Rng::seed_from_u64(15);
+        for round in 0..80 {
+            let g0 = random_graph(&mut rng, 5);
+            // integer times (a lattice: the table is exact), or times in [0.7, 3.1] off it
+            let g = if round % 2 == 0 {
+                g0
+            } else {
+                let c: Vec<f64> = (0..g0.n_moves())
+                    .map(|_| rng.random_range(0.7..3.1))
+                    .collect();
+                with_costs(&g0, |e| c[e])
+            };
+            let (o, d) = (0, 4);
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let tau = crate::dijkstra::distances_to(&g, &[d], |e| g.move_cost(e));
+            let Some(mut tt) = TimeTable::new(&g, o, d, &w, &[true; 5], &tau) else {
+                continue;
+            };
+            tt.ensure(7.0);
+            for v in 1..5 {
+                // entered from nowhere, or from another node
+                for prev in [usize::MAX, 0, 1, 2, 3, 4] {
+                    if prev == v {
+                        continue;
+                    }
+                    for tenth in 0..=70 {
+                        let rem = tenth as f64 / 10.0;
+                        let brute = best_walk_to_d(&g, &w, v, prev, (o, d), rem);
+                        let b = tt.bound(v, prev, rem);
+                        assert!(
+                            b >= brute - 1e-9,
+                            "round {round} v {v} rem {rem}: {b} < {brute}"
+                        );
+                        if round % 2 == 0 {
+                            assert_eq!(b, brute, "round {round} v {v} prev {prev} rem {rem}");
+                        }
+                        if brute > f64::NEG_INFINITY {
+                            // no walk collecting `brute` is shorter than the table's least time
+                            let least = tt.least_time_s(v, prev, brute);
+                            assert!(least <= rem + 1e-9, "v {v} rem {rem} least {least}");
+                        }
                     }
                 }
             }

@@ -2,7 +2,7 @@
 //! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
 //! `bounds`), and the context it prunes with. `solve` runs the levels.
 
-use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange};
+use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
 use crate::graph::Graph;
 use crate::heur::dive;
 use crate::path::Path;
@@ -52,6 +52,10 @@ pub(crate) struct Ctx<'a> {
     pub(crate) time_lag: Option<ResourceLagrange>,
     /// Lagrangian bound on energy (with an energy budget)
     pub(crate) energy_lag: Option<ResourceLagrange>,
+    /// Time-indexed walk bound (outside the flat model, like `time_lag`)
+    pub(crate) time_table: Option<TimeTable>,
+    /// Whether levels skip dominated partial paths (outside the flat model)
+    pub(crate) use_dominance: bool,
 }
 
 impl Ctx<'_> {
@@ -98,6 +102,43 @@ impl Ctx<'_> {
     /// Grows the hop table to `h` layers (at most its maximum).
     pub(crate) fn grow_table(&mut self, h: usize) {
         self.table.ensure(self.g, &self.w, &self.relevant, h);
+    }
+
+    /// Grows the time tables to cover paths of time `cap` (at most their maximum); beyond
+    /// their height they do not prune.
+    pub(crate) fn grow_time(&mut self, cap: f64) {
+        let slack = cap - self.costdist[self.o];
+        if let Some(tt) = self.time_table.as_mut() {
+            tt.ensure(slack);
+        }
+    }
+
+    /// A lower bound on the time of every feasible o-d path from the time table, grown
+    /// (doubling) until it answers or is full; 0 without the table. Stops early when the
+    /// meter's clock runs out (the bound stays valid).
+    pub(crate) fn root_time_lb(&mut self, meter: &mut Meter) -> f64 {
+        let o = self.o;
+        let Some(tt) = self.time_table.as_mut() else {
+            return 0.0;
+        };
+        let mut slack = self.cmin;
+        loop {
+            tt.ensure(slack);
+            let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
+            if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
+                return lb;
+            }
+            slack *= 2.0;
+        }
+    }
+
+    /// The time-table bound on what a remainder from `u` (entered from `prev`) with `rem_s`
+    /// seconds can collect.
+    #[inline]
+    fn time_bound(&self, u: usize, prev: usize, rem_s: f64) -> f64 {
+        self.time_table
+            .as_ref()
+            .map_or(f64::INFINITY, |tt| tt.bound(u, prev, rem_s))
     }
 
     /// Resources after entering `u` by move `e` from a state `(energy, run)`, or `None` when
@@ -167,6 +208,128 @@ impl Meter {
     }
 }
 
+/// Most slots of the dominance cache of a level (`2^18`, about 12 MB), in sets of
+/// [`DOMINANCE_WAYS`]; it starts at [`DOMINANCE_FIRST_SLOTS`] and grows (emptied) fourfold
+/// whenever the labels stored exceed twice its size.
+const DOMINANCE_SLOTS: usize = 1 << 18;
+/// First size of the dominance cache.
+const DOMINANCE_FIRST_SLOTS: usize = 1 << 10;
+/// Slots per set of the dominance cache.
+const DOMINANCE_WAYS: usize = 4;
+/// Tolerance of a dominance comparison, relative to the compared values (at least 1): sums of
+/// the same moves in another order differ by rounding.
+const DOMINANCE_TOL: f64 = 1e-12;
+
+/// A 64-bit mix (splitmix64, Steele, Lea and Flood 2014) for Zobrist keys.
+#[inline]
+fn mix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+/// The 128-bit Zobrist key of node `v` in a visited set (`end`: as the last node).
+#[inline]
+fn zobrist(v: usize, end: bool) -> u128 {
+    let a = 4 * v as u64 + 2 * end as u64;
+    ((mix64(a) as u128) << 64) | mix64(a + 1) as u128
+}
+
+/// The resources of a stored partial path.
+#[derive(Clone, Copy)]
+struct Label {
+    cost: f64,
+    s: f64,
+    energy_j: f64,
+    run_s: f64,
+}
+
+impl Label {
+    /// Does `self` dominate `other` (no more time, energy or current gap, no less slack)?
+    #[inline]
+    fn dominates(&self, other: &Label) -> bool {
+        let tol = |x: f64, y: f64| DOMINANCE_TOL * x.abs().max(y.abs()).max(1.0);
+        self.cost <= other.cost + tol(self.cost, other.cost)
+            && self.s >= other.s - tol(self.s, other.s)
+            && self.energy_j <= other.energy_j + tol(self.energy_j, other.energy_j)
+            && self.run_s <= other.run_s + tol(self.run_s, other.run_s)
+    }
+}
+
+/// Labels of one level by (visited set, last node), for dominance: a partial path whose set of
+/// visited nodes and last node equal those of an explored one with no more time, energy and
+/// current gap and no less slack has only completions that the explored one also had, at no
+/// lower cost, so its subtree can be skipped (the label-setting dominance rule of Irnich and
+/// Desaulniers 2005, restricted to equal node sets so that it holds for elementary paths).
+/// With several speeds the same cells are reached by many speed orders with equal or dominated
+/// resources, and this removes them. Sets are keyed by 128-bit Zobrist hashes (Zobrist 1970):
+/// two different sets share a key with probability about `labels^2 / 2^128`. The store is a
+/// fixed set-associative cache: a label pushed out only loses a chance to prune.
+struct Dominance {
+    inserts: usize,
+    keys: Vec<u128>,
+    labels: Vec<Label>,
+    /// next slot to replace, per set
+    clock: Vec<u8>,
+}
+
+impl Dominance {
+    fn new() -> Dominance {
+        Dominance::with_slots(DOMINANCE_FIRST_SLOTS)
+    }
+
+    fn with_slots(slots: usize) -> Dominance {
+        Dominance {
+            inserts: 0,
+            keys: vec![0; slots],
+            labels: vec![
+                Label {
+                    cost: 0.0,
+                    s: 0.0,
+                    energy_j: 0.0,
+                    run_s: 0.0
+                };
+                slots
+            ],
+            clock: vec![0; slots / DOMINANCE_WAYS],
+        }
+    }
+
+    /// True when `lab` at `key` (never 0) is dominated by a stored label; otherwise stores it,
+    /// in place of a label of its key that it dominates, an empty slot, or the set's oldest.
+    fn dominated_or_insert(&mut self, key: u128, lab: Label) -> bool {
+        let slots = self.keys.len();
+        if self.inserts > 2 * slots && slots < DOMINANCE_SLOTS {
+            *self = Dominance::with_slots(4 * slots);
+        }
+        let set = (key as usize) & (self.keys.len() / DOMINANCE_WAYS - 1);
+        let base = set * DOMINANCE_WAYS;
+        let mut slot = None;
+        for i in base..base + DOMINANCE_WAYS {
+            if self.keys[i] == key {
+                if self.labels[i].dominates(&lab) {
+                    return true;
+                }
+                if slot.is_none() && lab.dominates(&self.labels[i]) {
+                    slot = Some(i);
+                }
+            } else if self.keys[i] == 0 && slot.is_none() {
+                slot = Some(i);
+            }
+        }
+        let i = slot.unwrap_or_else(|| {
+            let c = &mut self.clock[set];
+            *c = (*c + 1) % DOMINANCE_WAYS as u8;
+            base + *c as usize
+        });
+        self.keys[i] = key;
+        self.labels[i] = lab;
+        self.inserts += 1;
+        false
+    }
+}
+
 /// One node of the current partial path.
 pub(crate) struct Frame {
     pub(crate) v: usize,
@@ -179,6 +342,8 @@ pub(crate) struct Frame {
     pub(crate) touched: u32,
     pub(crate) r_pre: f64,
     pub(crate) cap_t: f64,
+    /// Zobrist key of the visited set
+    key: u128,
     cand_start: usize,
     next: usize,
 }
@@ -225,6 +390,7 @@ pub(crate) fn run_level(
         None => cap,
     };
     let ctol = 1e-9 * cap.max(1.0);
+    let mut dominance = (!is_dive && ctx.use_dominance).then(Dominance::new);
     let cb = &ctx.clusters;
     let mut frames: Vec<Frame> = Vec::new();
     let mut cands: Vec<Cand> = Vec::new();
@@ -240,6 +406,7 @@ pub(crate) fn run_level(
         touched: t0,
         r_pre: 0.0,
         cap_t: cb.cap_of(t0),
+        key: zobrist(ctx.o, false),
         cand_start: 0,
         next: 0,
     });
@@ -279,7 +446,7 @@ pub(crate) fn run_level(
                 let hrem = ctx
                     .hops_allowed(limit - c2)
                     .min(ctx.n_rel.saturating_sub(depth + 1));
-                let key = s2 + ctx.bound(u, hrem);
+                let key = s2 + ctx.bound(u, hrem).min(ctx.time_bound(u, top.v, limit - c2));
                 let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
                 let (key, deg) = if is_dive {
                     dive::order(ctx, top, sc.id, u, s2, deg)
@@ -367,6 +534,14 @@ pub(crate) fn run_level(
                 continue;
             }
         }
+        // time-indexed completion bound
+        if let Some(tt) = &ctx.time_table {
+            if s2 + tt.bound(c.u, top.v, limit - c2) < -PRUNE_TOL {
+                let rem = tt.least_time_s(c.u, top.v, -FEAS_TOL - s2);
+                need = need.min((c2 + rem).max(lb_cost));
+                continue;
+            }
+        }
         // hop-layered completion bound
         let h_cap = ctx.hops_allowed(limit - c2);
         let h_elem = ctx.n_rel.saturating_sub(depth + 1);
@@ -379,6 +554,18 @@ pub(crate) fn run_level(
                 }
             }
             continue;
+        }
+        let key = top.key ^ zobrist(c.u, false);
+        if let Some(dom) = dominance.as_mut() {
+            let lab = Label {
+                cost: c2,
+                s: s2,
+                energy_j,
+                run_s,
+            };
+            if dom.dominated_or_insert(key ^ zobrist(c.u, true), lab) {
+                continue;
+            }
         }
         if meter.tick() {
             break;
@@ -407,6 +594,7 @@ pub(crate) fn run_level(
             touched,
             r_pre,
             cap_t,
+            key,
             cand_start: 0,
             next: 0,
         });
@@ -416,4 +604,50 @@ pub(crate) fn run_level(
         visited[f.v] = false;
     }
     need
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lab(cost: f64, s: f64) -> Label {
+        Label {
+            cost,
+            s,
+            energy_j: 0.0,
+            run_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn dominance_skips_only_dominated_labels_of_the_same_set() {
+        let mut dom = Dominance::new();
+        let a = zobrist(1, false) ^ zobrist(2, false) ^ zobrist(2, true);
+        let b = zobrist(1, false) ^ zobrist(3, false) ^ zobrist(3, true);
+        assert!(!dom.dominated_or_insert(a, lab(2.0, 0.5)));
+        // slower and less slack: dominated; the same up to rounding: dominated
+        assert!(dom.dominated_or_insert(a, lab(2.5, 0.4)));
+        assert!(dom.dominated_or_insert(a, lab(2.0 + 1e-15, 0.5 - 1e-15)));
+        // faster or more slack: kept
+        assert!(!dom.dominated_or_insert(a, lab(1.5, 0.1)));
+        assert!(!dom.dominated_or_insert(a, lab(3.0, 0.9)));
+        // another set or end node is never compared
+        assert!(!dom.dominated_or_insert(b, lab(9.0, -1.0)));
+        // a label using less energy is not dominated
+        let mut e = lab(2.0, 0.5);
+        e.energy_j = -1.0;
+        assert!(!dom.dominated_or_insert(a, e));
+    }
+
+    #[test]
+    fn dominance_cache_grows_and_still_answers() {
+        let mut dom = Dominance::new();
+        for v in 0..20_000usize {
+            let key = zobrist(v, false) ^ zobrist(v, true);
+            assert!(!dom.dominated_or_insert(key, lab(1.0, 0.0)));
+        }
+        assert!(dom.keys.len() > DOMINANCE_FIRST_SLOTS);
+        let key = zobrist(19_999, false) ^ zobrist(19_999, true);
+        assert!(dom.dominated_or_insert(key, lab(1.0, 0.0)));
+    }
 }

@@ -1,7 +1,7 @@
 //! The solver: screens, the root bound, the deepening levels with the primal heuristic, and the
 //! tie-breaking passes (see the crate docs for the method and its proof).
 
-use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange};
+use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
 use crate::dijkstra::{
     dijkstra, distances_to, distances_to_until, hops_to, reachable_from, shortest_path, Dir,
     Interrupted, Opts,
@@ -333,6 +333,11 @@ fn context<'a>(
         let r: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
         ResourceLagrange::new(g, d, &w, &r, &relevant, until)?
     };
+    let time_table = if flat {
+        None
+    } else {
+        TimeTable::new(g, o, d, &w, &relevant, &costdist)
+    };
     let energy_lag = match &sc.energy {
         Some(en) => ResourceLagrange::new(g, d, &w, &en.move_j, &relevant, until)?,
         None => None,
@@ -356,6 +361,8 @@ fn context<'a>(
         gap: sc.gap,
         time_lag,
         energy_lag,
+        time_table,
+        use_dominance: !flat,
     })
 }
 
@@ -435,6 +442,7 @@ fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) 
         };
         let hneed = ctx.hops_allowed(cap) + 1;
         ctx.grow_table(hneed);
+        ctx.grow_time(cap);
         let mut visited = vec![false; ctx.g.n_nodes()];
         let mut best = None;
         run_level(&ctx, cap, &mut best, meter, &mut visited, Mode::First);
@@ -540,6 +548,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     if let Some(tl) = &ctx.time_lag {
         lb = lb.max(tl.least_resource(o, -FEAS_TOL));
     }
+    lb = lb.max(ctx.root_time_lb(meter));
     // no path of the shortest time meets delta (above): the first level is past it
     let mut cap = if slower_than_shortest && lb <= shortest.cost_s {
         lb + 0.5 * ctx.cmin
@@ -583,6 +592,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         iterations += 1;
         let hneed = ctx.hops_allowed(cap) + 1;
         ctx.grow_table(hneed);
+        ctx.grow_time(cap);
         if meter.check_clock() {
             break;
         }
