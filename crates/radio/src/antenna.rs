@@ -125,14 +125,116 @@ pub fn vertical_array_factor_db(
         * std::f64::consts::PI
         * spacing_wavelengths
         * (zenith_deg.to_radians().cos() - (90.0 + electrical_tilt_deg).to_radians().cos());
-    let (mut re, mut im) = (0.0, 0.0);
-    for m in 0..elements {
+    array_factor_of_phase_db(elements, psi)
+}
+
+/// [`vertical_array_factor_db`] from the phase step `ψ` between elements (radians), `N ≥ 2`.
+///
+/// # Formula
+/// `10 log10(|Σ_{m=0}^{N-1} exp(j m ψ)|² / N)`, floored at -30 dB; the `m = 0` term is `1`.
+fn array_factor_of_phase_db(elements: u32, psi: f64) -> Db {
+    // The m = 0 term: sin_cos(±0) = (±0, 1), so the sums start at exactly (1, 0).
+    let (mut re, mut im) = (1.0, 0.0);
+    for m in 1..elements {
         let (s, c) = (f64::from(m) * psi).sin_cos();
         re += c;
         im += s;
     }
     let af = (re * re + im * im) / f64::from(elements);
     Db((10.0 * af.log10()).max(-ELEMENT_MAX_ATTENUATION_DB))
+}
+
+/// The direction from an antenna to a target, in the global angles of [`Sector::gain_dbi_at`]
+/// (module docs), with the sine and cosine of the zenith: computed once for all the sectors of a
+/// site.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Direction {
+    /// Azimuth, degrees counter-clockwise from +x.
+    pub azimuth_deg: f64,
+    /// `sin θ` of the zenith angle `θ` (as `θ` in degrees, converted back to radians).
+    pub sin_zenith: f64,
+    /// `cos θ`, likewise.
+    pub cos_zenith: f64,
+}
+
+impl Direction {
+    /// The direction of the offset `[dx, dy, dz]` (metres, target minus antenna), `None` for a
+    /// zero offset (whose direction each sector takes as its own boresight on the horizon).
+    ///
+    /// # Formula
+    /// `θ = arccos(dz / |d|)`, `φ = atan2(dy, dx)`, in degrees as [`Sector::gain_dbi_towards`]
+    /// computes them.
+    pub fn towards(offset_m: [f64; 3]) -> Option<Direction> {
+        let [dx, dy, dz] = offset_m;
+        let r = (dx * dx + dy * dy + dz * dz).sqrt();
+        if r == 0.0 {
+            return None;
+        }
+        let zen = (dz / r).clamp(-1.0, 1.0).acos().to_degrees();
+        let (sin_zenith, cos_zenith) = zen.to_radians().sin_cos();
+        Some(Direction {
+            azimuth_deg: dy.atan2(dx).to_degrees(),
+            sin_zenith,
+            cos_zenith,
+        })
+    }
+}
+
+/// A [`Sector`] with the constants of its pattern computed once (the sine and cosine of its
+/// downtilt, the array's phase factor and steering cosine), for maps that evaluate it at many
+/// points. [`SectorPattern::gain_dbi`] equals [`Sector::gain_dbi_towards`] bit for bit: the same
+/// operations in the same order, with the constants hoisted.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectorPattern {
+    sector: Sector,
+    sin_tilt: f64,
+    cos_tilt: f64,
+    /// `2π d_V`.
+    phase_per_cos: f64,
+    /// `cos θ_tilt`, `θ_tilt = 90° + electrical tilt`.
+    cos_steer: f64,
+}
+
+impl SectorPattern {
+    /// The pattern of `sector`.
+    pub fn new(sector: &Sector) -> SectorPattern {
+        let (sin_tilt, cos_tilt) = sector.mech_tilt_deg.to_radians().sin_cos();
+        SectorPattern {
+            sector: *sector,
+            sin_tilt,
+            cos_tilt,
+            phase_per_cos: 2.0 * std::f64::consts::PI * sector.spacing_wavelengths,
+            cos_steer: (90.0 + sector.elec_tilt_deg).to_radians().cos(),
+        }
+    }
+
+    /// The sector.
+    pub fn sector(&self) -> &Sector {
+        &self.sector
+    }
+
+    /// Gain towards `direction` ([`Direction::towards`] of the offset), dBi: the value of
+    /// [`Sector::gain_dbi_towards`] for that offset (module docs for the formulas).
+    pub fn gain_dbi(&self, direction: Option<&Direction>) -> Db {
+        let Some(d) = direction else {
+            return self.sector.gain_dbi_at(90.0, self.sector.azimuth_deg);
+        };
+        let (st, ct) = (d.sin_zenith, d.cos_zenith);
+        let (sb, cb) = (self.sin_tilt, self.cos_tilt);
+        let (sp, cp) = (d.azimuth_deg - self.sector.azimuth_deg)
+            .to_radians()
+            .sin_cos();
+        let c = (cb * ct + sb * cp * st).clamp(-1.0, 1.0);
+        let zl = c.acos().to_degrees();
+        let al = (sp * st).atan2(cb * st * cp - sb * ct).to_degrees();
+        let array = if self.sector.elements <= 1 {
+            Db(0.0)
+        } else {
+            let psi = self.phase_per_cos * (zl.to_radians().cos() - self.cos_steer);
+            array_factor_of_phase_db(self.sector.elements, psi)
+        };
+        element_gain_dbi(zl, al) + array
+    }
 }
 
 /// Converts a compass bearing (clockwise from north, degrees) to the azimuth used here
@@ -405,5 +507,44 @@ mod tests {
         assert!(close(compass_bearing_to_azimuth_deg(0.0), 90.0, 1e-12));
         assert!(close(compass_bearing_to_azimuth_deg(90.0), 0.0, 1e-12));
         assert!(close(compass_bearing_to_azimuth_deg(180.0), 270.0, 1e-12));
+    }
+
+    #[test]
+    fn hoisted_pattern_is_the_sector_gain_bit_for_bit() {
+        let sectors = [
+            Sector::new(30.0, 6.0, 6.0, 8, 0.5).unwrap(),
+            Sector::new(150.0, 0.0, 0.0, 1, 0.5).unwrap(),
+            Sector::new(270.0, -12.0, 3.5, 5, 0.8).unwrap(),
+            Sector::new(359.0, 90.0, -90.0, 64, 2.0).unwrap(),
+        ];
+        let mut n = 0;
+        for s in &sectors {
+            let p = SectorPattern::new(s);
+            assert_eq!(p.sector(), s);
+            for i in 0..4000 {
+                let k = i as f64;
+                let offset = [
+                    (k * 7.31).sin() * 2000.0,
+                    (k * 3.17).cos() * 1500.0,
+                    [-20.0, 0.0, 5.0, 35.0, 95.0, 275.0][i % 6],
+                ];
+                let want = s.gain_dbi_towards(offset);
+                let got = p.gain_dbi(Direction::towards(offset).as_ref());
+                assert_eq!(got.0.to_bits(), want.0.to_bits(), "{s:?} {offset:?}");
+                n += 1;
+            }
+            let zero = [0.0, 0.0, 0.0];
+            assert!(Direction::towards(zero).is_none());
+            assert_eq!(p.gain_dbi(None), s.gain_dbi_towards(zero));
+            // Straight up and straight down.
+            for o in [[0.0, 0.0, 50.0], [0.0, 0.0, -50.0]] {
+                let d = Direction::towards(o);
+                assert_eq!(
+                    p.gain_dbi(d.as_ref()).0.to_bits(),
+                    s.gain_dbi_towards(o).0.to_bits()
+                );
+            }
+        }
+        assert_eq!(n, 16_000);
     }
 }

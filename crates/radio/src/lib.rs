@@ -34,7 +34,7 @@ pub mod tr38901;
 pub mod units;
 pub mod validity;
 
-pub use antenna::{Sector, TRI_SECTOR_AZIMUTHS_DEG};
+pub use antenna::{Direction, Sector, SectorPattern, TRI_SECTOR_AZIMUTHS_DEG};
 pub use budget::{
     combine_loss, downlink_sinr, noise_plus_interference_dbm, received_power_dbm,
     thermal_noise_dbm, uplink_sinr, LinkDirection, Load,
@@ -48,7 +48,7 @@ pub use link::{
 };
 pub use lte::{
     cqi_amc_table, evaluate_lte_link, lte_breakpoints_db, validate_amc_table_for_lte, CqiEntry,
-    LteOutcome, CQI_TABLE,
+    LteLossCurve, LteOutcome, CQI_TABLE,
 };
 pub use propagation::{
     crossover_distance_m, free_space_path_loss_db, fresnel_switch_distance_m, friis_gain,

@@ -227,6 +227,83 @@ pub fn evaluate_lte_link(sinr: Db, table: &[Mcs]) -> LteOutcome {
     }
 }
 
+/// [`evaluate_lte_link`]'s loss, with the table's search and each entry's CQI row and curve
+/// constants resolved once: for the expectations of a map, which evaluate the loss hundreds of
+/// times per AU.
+///
+/// [`LteLossCurve::loss`] returns exactly (bit for bit) the `p_loss` of [`evaluate_lte_link`] for
+/// the table it was built from: the same entry ([`select_mcs`]: the highest threshold met, ties to
+/// the later entry), and `½ erfc((γ - b) / (√2 c))` with `b` and `√2 c` computed as
+/// [`CqiEntry::bler`] computes them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LteLossCurve {
+    /// Entries by ascending `(threshold, index)`: threshold, dB, and the curve `(b, √2 c)` of the
+    /// entry's CQI row (`None` for an entry that is no CQI code: loss 1).
+    entries: Vec<(f64, Option<(f64, f64)>)>,
+}
+
+/// Argument of `½ erfc` above which the BLER is below `2⁻⁵⁴` (`½ erfc(6) = 1.0e-17`), so that
+/// `1 - BLER` rounds to exactly 1 in `f64`: see [`LteLossCurve::loss_in_product`].
+pub const NEGLIGIBLE_BLER_ERFC_ARGUMENT: f64 = 6.0;
+
+impl LteLossCurve {
+    /// The curve of `table` (any table [`evaluate_lte_link`] accepts).
+    pub fn new(table: &[Mcs]) -> LteLossCurve {
+        let mut entries: Vec<(usize, f64, Option<(f64, f64)>)> = table
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let curve =
+                    cqi_of(m).map(|e| (e.center_db(), std::f64::consts::SQRT_2 * e.width_db));
+                (i, m.min_sinr_db, curve)
+            })
+            .collect();
+        entries.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        LteLossCurve {
+            entries: entries.into_iter().map(|(_, t, c)| (t, c)).collect(),
+        }
+    }
+
+    /// The curve of the entry selected at `sinr_db`: `None` below every threshold (or NaN),
+    /// `Some(None)` for an entry that is no CQI code.
+    fn selected(&self, sinr_db: f64) -> Option<Option<(f64, f64)>> {
+        let k = self.entries.partition_point(|e| e.0 <= sinr_db);
+        k.checked_sub(1).map(|k| self.entries[k].1)
+    }
+
+    /// The loss at `sinr`: [`evaluate_lte_link`]`(sinr, table).p_loss`, bit for bit.
+    ///
+    /// # Formula
+    /// `1` below every threshold, else `½ erfc((γ - b_k) / (√2 c_k))` for the selected entry `k`.
+    pub fn loss(&self, sinr: Db) -> f64 {
+        match self.selected(sinr.0) {
+            Some(Some((b, w))) => 0.5 * erfc((sinr.0 - b) / w),
+            _ => 1.0,
+        }
+    }
+
+    /// [`Self::loss`] for use only inside `1 - loss` (a success probability, as in a product of
+    /// the successes of two links): `0` where the BLER is below `2⁻⁵⁴`, which leaves `1 - loss`
+    /// unchanged to the bit, and saves the `erfc` there.
+    ///
+    /// # Formula
+    /// `0` where `(γ - b_k) / (√2 c_k) ≥ 6` ([`NEGLIGIBLE_BLER_ERFC_ARGUMENT`]:
+    /// `½ erfc(6) = 1.0e-17 < 2⁻⁵⁴ = 5.6e-17`), else [`Self::loss`].
+    pub fn loss_in_product(&self, sinr: Db) -> f64 {
+        match self.selected(sinr.0) {
+            Some(Some((b, w))) => {
+                let x = (sinr.0 - b) / w;
+                if x >= NEGLIGIBLE_BLER_ERFC_ARGUMENT {
+                    0.0
+                } else {
+                    0.5 * erfc(x)
+                }
+            }
+            _ => 1.0,
+        }
+    }
+}
+
 /// SINRs where [`evaluate_lte_link`]'s loss is not smooth, for
 /// [`crate::shadowing::expected_loss_piecewise`]: every threshold of `table`, and for each its
 /// curve's steep fall just above (threshold + 2 curve widths, where its BLER is below 1e-3).
@@ -311,5 +388,37 @@ mod tests {
         assert!(e.contains("entry 3") && e.contains("code_rate"), "{e}");
         assert_eq!(lte_resource_blocks(1.4e6).unwrap(), 6);
         assert_eq!(lte_breakpoints_db(&t).len(), 30);
+    }
+
+    #[test]
+    fn loss_curve_is_evaluate_lte_link_bit_for_bit() {
+        let t = cqi_amc_table(10e6).unwrap();
+        // A table with a non-CQI entry and a repeated threshold: the same choice as select_mcs.
+        let mut odd = t.clone();
+        odd[3].code_rate = 0.5;
+        odd[7].min_sinr_db = odd[6].min_sinr_db;
+        for table in [&t, &odd] {
+            let curve = LteLossCurve::new(table);
+            for k in 0..=60_000 {
+                let s = Db(-12.0 + k as f64 * 0.000_7);
+                let want = evaluate_lte_link(s, table).p_loss;
+                assert_eq!(curve.loss(s).to_bits(), want.to_bits(), "{s:?}");
+                let p = curve.loss_in_product(s);
+                assert_eq!((1.0 - p).to_bits(), (1.0 - want).to_bits(), "{s:?}");
+                assert!(
+                    p == want || (p == 0.0 && want < 5.6e-17),
+                    "{s:?}: {p} {want}"
+                );
+            }
+            for s in [f64::NAN, f64::NEG_INFINITY, f64::INFINITY] {
+                assert_eq!(curve.loss(Db(s)), evaluate_lte_link(Db(s), table).p_loss);
+            }
+        }
+        // The saved region is real: well above CQI 15 the loss in a product is 0.
+        let curve = LteLossCurve::new(&t);
+        assert_eq!(curve.loss_in_product(Db(25.0)), 0.0);
+        assert!(curve.loss(Db(21.0)) > 0.0);
+        // The bound of the docs: ½ erfc(6) < 2^-54.
+        assert!(0.5 * erfc(NEGLIGIBLE_BLER_ERFC_ARGUMENT) < 2f64.powi(-54));
     }
 }

@@ -191,8 +191,12 @@ pub fn expect_normal_piecewise<F: Fn(f64) -> f64>(
             let mid = a + (k as f64 + 0.5) * h;
             for (x, wt) in rule.iter() {
                 let s = mid + 0.5 * h * x;
-                let z = (s - mean) / sigma;
-                sum += wt * 0.5 * h * f(s) * (-0.5 * z * z).exp();
+                let v = f(s);
+                // A zero term adds nothing (to the bit): skip its weight.
+                if v != 0.0 {
+                    let z = (s - mean) / sigma;
+                    sum += wt * 0.5 * h * v * (-0.5 * z * z).exp();
+                }
             }
         }
     }
@@ -338,7 +342,10 @@ pub fn expected_loss<F: Fn(Db) -> f64>(mix: &SinrMixture, rule: &GaussHermite, l
 /// and their frame errors are independent given the large-scale state (separate noise, fast
 /// fading and interference). `down.nlos` is used when present, else `up.nlos`. Integrated by
 /// [`expect_normal_piecewise`] in `Z`, split where either loss jumps (`breaks_up_db`,
-/// `breaks_down_db`: the SINRs of the jumps, e.g. the AMC thresholds).
+/// `breaks_down_db`: the SINRs of the jumps, e.g. the AMC thresholds). The losses must lie in
+/// [0, 1]: where the uplink loss is 1 the downlink's is not evaluated. Each loss is used only in
+/// `1 - loss`, so a loss below `2⁻⁵⁴` may be given as 0 (as
+/// [`crate::lte::LteLossCurve::loss_in_product`] does) without changing the result.
 pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
     up: &SinrMixture,
     down: &SinrMixture,
@@ -359,6 +366,10 @@ pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
         let sigma_z = if su > 0.0 || sd > 0.0 { 1.0 } else { 0.0 };
         expect_normal_piecewise(0.0, sigma_z, &zb, |z| {
             let lu = loss_up(Db(u.sinr_db.0 + su * z));
+            // A lost uplink loses the message whatever the downlink: `1 - 0 (1 - ld)` is 1.
+            if lu == 1.0 {
+                return 1.0;
+            }
             let ld = loss_down(Db(d.sinr_db.0 + sd * z));
             1.0 - (1.0 - lu) * (1.0 - ld)
         })

@@ -25,8 +25,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid, PointM};
 use trackplan_radio::{
-    evaluate_lte_link, expected_loss_both, expected_loss_piecewise, lte_breakpoints_db,
-    AerialChannel, Db, Dbm, LargeScale, LinkDirection, RangePolicy, ShadowedSinr, SinrMixture,
+    evaluate_lte_link, expected_loss_both, expected_loss_piecewise, lte_breakpoints_db, select_mcs,
+    AerialChannel, Db, Dbm, Direction, LargeScale, LinkDirection, LteLossCurve, RangePolicy,
+    SectorPattern, ShadowedSinr, SinrMixture,
 };
 
 use crate::coverage::AuCoverage;
@@ -77,12 +78,17 @@ pub struct LinkBudget {
 
 /// The best server among `sectors`: the highest mean received power, ties to the lower index.
 pub(crate) fn best_server(sectors: &[SectorBudget]) -> Option<usize> {
-    sectors
-        .iter()
+    best_of(sectors.iter().map(|s| s.rx_power_dbm))
+}
+
+/// The index of the highest of `rx_dbm`, ties to the lower index.
+fn best_of(rx_dbm: impl IntoIterator<Item = f64>) -> Option<usize> {
+    rx_dbm
+        .into_iter()
         .enumerate()
-        .fold(None, |best: Option<(usize, f64)>, (i, s)| match best {
-            Some((_, b)) if b >= s.rx_power_dbm => best,
-            _ => Some((i, s.rx_power_dbm)),
+        .fold(None, |best: Option<(usize, f64)>, (i, rx)| match best {
+            Some((_, b)) if b >= rx => best,
+            _ => Some((i, rx)),
         })
         .map(|(i, _)| i)
 }
@@ -91,9 +97,38 @@ pub(crate) fn best_server(sectors: &[SectorBudget]) -> Option<usize> {
 struct Site {
     position: PointM,
     height_m: f64,
-    /// Per sector: the sector and its downlink and uplink transmit powers.
-    sectors: Vec<trackplan_radio::Sector>,
+    /// Its sectors, with their patterns' constants.
+    sectors: Vec<SectorPattern>,
     uplink_power: Dbm,
+}
+
+/// One sector in range of a point: what the association and the SINR need.
+#[derive(Clone, Copy, Debug)]
+struct SectorRx {
+    /// Index of the station, and of its large-scale channel in [`Scratch::channels`].
+    station: usize,
+    channel: usize,
+    sector: usize,
+    gain: Db,
+    /// Mean received power in the direction that decides the association, dBm.
+    rx_dbm: f64,
+}
+
+/// Buffers reused from AU to AU (one per thread), so that an AU allocates nothing.
+#[derive(Default)]
+struct Scratch {
+    channels: Vec<LargeScale>,
+    sectors: Vec<SectorRx>,
+}
+
+/// The serving link at a point: what the map and the link budget report.
+struct Serving {
+    /// Index into [`Scratch::sectors`].
+    index: usize,
+    interference_mw: f64,
+    sinr: Db,
+    mcs: Option<usize>,
+    p_loss: f64,
 }
 
 struct Context<'a> {
@@ -102,7 +137,10 @@ struct Context<'a> {
     sites: Vec<Site>,
     uav_gain: Db,
     uplink_noise: Dbm,
+    /// `kTB + NF` of the drone's receiver, mW.
+    downlink_noise_mw: f64,
     breaks: Vec<f64>,
+    curve: LteLossCurve,
     altitude_m: f64,
 }
 
@@ -121,25 +159,24 @@ impl<'a> Context<'a> {
                 .map(|s| Site {
                     position: PointM::new(s.x_m, s.y_m),
                     height_m: s.height_m,
-                    sectors: s.sectors.clone(),
+                    sectors: s.sectors.iter().map(SectorPattern::new).collect(),
                     uplink_power: s.power.unwrap_or(uav.tx_power),
                 })
                 .collect(),
             uav_gain: uav.antenna_gain,
             uplink_noise: scenario.radio().noise_plus_interference,
+            downlink_noise_mw: cellular.downlink_noise.to_mw(),
             breaks: lte_breakpoints_db(&cellular.cqi_table),
+            curve: LteLossCurve::new(&cellular.cqi_table),
             altitude_m,
         }
     }
 
-    fn loss(&self, sinr: Db) -> f64 {
-        evaluate_lte_link(sinr, &self.cellular.cqi_table).p_loss
-    }
-
-    /// The large-scale channel to every site in range, with each sector's gain and mean power.
-    fn budget(&self, p: PointM) -> (Vec<SectorBudget>, Vec<LargeScale>) {
-        let mut out = Vec::new();
-        let mut channels = Vec::new();
+    /// The large-scale channel to every site in range, with each sector's gain and mean power,
+    /// into `scratch`.
+    fn budget(&self, p: PointM, scratch: &mut Scratch) {
+        scratch.channels.clear();
+        scratch.sectors.clear();
         let max_d = self.channel.scenario.aerial_max_distance_m();
         let downlink = self.cellular.direction != LinkDirection::Uplink;
         for (k, site) in self.sites.iter().enumerate() {
@@ -154,55 +191,41 @@ impl<'a> Context<'a> {
                 continue;
             };
             let mean_gain_db = 10.0 * ls.mean_gain_linear().log10();
-            let offset = [
+            let direction = Direction::towards([
                 p.x_m - site.position.x_m,
                 p.y_m - site.position.y_m,
                 self.altitude_m - site.height_m,
-            ];
+            ]);
+            let channel = scratch.channels.len();
+            scratch.channels.push(ls);
+            let tx = if downlink {
+                self.cellular.sector_power
+            } else {
+                site.uplink_power
+            };
             for (j, sector) in site.sectors.iter().enumerate() {
-                let gain = sector.gain_dbi_towards(offset);
-                let tx = if downlink {
-                    self.cellular.sector_power
-                } else {
-                    site.uplink_power
-                };
+                let gain = sector.gain_dbi(direction.as_ref());
                 let rx = tx + gain + self.uav_gain + Db(mean_gain_db);
-                out.push(SectorBudget {
+                scratch.sectors.push(SectorRx {
                     station: k,
+                    channel,
                     sector: j,
-                    azimuth_deg: sector.azimuth_deg,
-                    distance_m: ls.d3d_m,
-                    p_los: ls.p_los,
-                    pathloss_los_db: ls.los.loss_db.0,
-                    pathloss_nlos_db: ls.nlos.map(|n| n.loss_db.0),
-                    antenna_gain_db: gain.0,
-                    rx_power_dbm: rx.0,
+                    gain,
+                    rx_dbm: rx.0,
                 });
-                channels.push(ls);
             }
         }
-        (out, channels)
     }
 
-    /// The link budget at `p`, with the expected loss.
-    fn link_budget(&self, p: PointM) -> LinkBudget {
-        let (sectors, channels) = self.budget(p);
-        let serving = best_server(&sectors);
-        let Some(i) = serving else {
-            return LinkBudget {
-                sectors,
-                serving: None,
-                noise_dbm: self.noise().0,
-                interference_dbm: None,
-                sinr_db: f64::NEG_INFINITY,
-                mcs: None,
-                p_loss: 1.0,
-            };
-        };
+    /// The serving link among the sectors of `scratch` (filled by [`Self::budget`]), with its
+    /// expected loss; `None` when no station is in range.
+    fn serving(&self, scratch: &Scratch) -> Option<Serving> {
+        let sectors = &scratch.sectors;
+        let i = best_of(sectors.iter().map(|s| s.rx_dbm))?;
         let s = &sectors[i];
-        let ls = &channels[i];
+        let ls = &scratch.channels[s.channel];
         let site = &self.sites[s.station];
-        let gain = Db(s.antenna_gain_db);
+        let gain = s.gain;
         // SINRs at the median path loss of each state, per direction.
         let up_n = self.uplink_noise;
         let up_tx = site.uplink_power + gain + self.uav_gain;
@@ -210,10 +233,10 @@ impl<'a> Context<'a> {
             .iter()
             .enumerate()
             .filter(|&(j, _)| j != i)
-            .map(|(_, o)| Dbm(o.rx_power_dbm).to_mw())
+            .map(|(_, o)| Dbm(o.rx_dbm).to_mw())
             .sum::<f64>()
             * self.cellular.load.get();
-        let down_n = Dbm::from_mw(self.cellular.downlink_noise.to_mw() + interference_mw);
+        let down_n = Dbm::from_mw(self.downlink_noise_mw + interference_mw);
         let down_tx = self.cellular.sector_power + gain + self.uav_gain;
         let mixture = |tx: Dbm, n: Dbm| SinrMixture {
             p_los: ls.p_los,
@@ -228,36 +251,79 @@ impl<'a> Context<'a> {
         };
         let up = mixture(up_tx, up_n);
         let down = mixture(down_tx, down_n);
-        let loss = |x: Db| self.loss(x);
+        let loss = |x: Db| self.curve.loss(x);
         let p_loss = match self.cellular.direction {
             LinkDirection::Uplink => expected_loss_piecewise(&up, &self.breaks, loss),
             LinkDirection::Downlink => expected_loss_piecewise(&down, &self.breaks, loss),
             LinkDirection::Both => {
+                // Each loss enters only as `1 - loss`: the negligible BLERs need no erfc.
+                let loss = |x: Db| self.curve.loss_in_product(x);
                 expected_loss_both(&up, &down, &self.breaks, &self.breaks, loss, loss)
             }
-        };
-        let (noise, interference, mean_rx) = match self.cellular.direction {
-            LinkDirection::Uplink => (up_n, None, Dbm(s.rx_power_dbm)),
-            _ => (
-                self.cellular.downlink_noise,
-                Some(Dbm::from_mw(interference_mw).0),
-                Dbm(s.rx_power_dbm),
-            ),
         };
         let n_total = match self.cellular.direction {
             LinkDirection::Uplink => up_n,
             _ => down_n,
         };
-        let sinr = mean_rx - n_total;
-        let outcome = evaluate_lte_link(sinr, &self.cellular.cqi_table);
+        let sinr = Dbm(s.rx_dbm) - n_total;
+        Some(Serving {
+            index: i,
+            interference_mw,
+            sinr,
+            mcs: select_mcs(&self.cellular.cqi_table, sinr),
+            p_loss: p_loss.clamp(0.0, 1.0),
+        })
+    }
+
+    /// The link budget at `p`, with the expected loss.
+    fn link_budget(&self, p: PointM) -> LinkBudget {
+        let mut scratch = Scratch::default();
+        self.budget(p, &mut scratch);
+        let serving = self.serving(&scratch);
+        let sectors = scratch
+            .sectors
+            .iter()
+            .map(|s| {
+                let ls = &scratch.channels[s.channel];
+                SectorBudget {
+                    station: s.station,
+                    sector: s.sector,
+                    azimuth_deg: self.sites[s.station].sectors[s.sector].sector().azimuth_deg,
+                    distance_m: ls.d3d_m,
+                    p_los: ls.p_los,
+                    pathloss_los_db: ls.los.loss_db.0,
+                    pathloss_nlos_db: ls.nlos.map(|n| n.loss_db.0),
+                    antenna_gain_db: s.gain.0,
+                    rx_power_dbm: s.rx_dbm,
+                }
+            })
+            .collect();
+        let Some(serving) = serving else {
+            return LinkBudget {
+                sectors,
+                serving: None,
+                noise_dbm: self.noise().0,
+                interference_dbm: None,
+                sinr_db: f64::NEG_INFINITY,
+                mcs: None,
+                p_loss: 1.0,
+            };
+        };
+        let (noise, interference) = match self.cellular.direction {
+            LinkDirection::Uplink => (self.uplink_noise, None),
+            _ => (
+                self.cellular.downlink_noise,
+                Some(Dbm::from_mw(serving.interference_mw).0),
+            ),
+        };
         LinkBudget {
             sectors,
-            serving: Some(i),
+            serving: Some(serving.index),
             noise_dbm: noise.0,
             interference_dbm: interference,
-            sinr_db: sinr.0,
-            mcs: outcome.mcs,
-            p_loss: p_loss.clamp(0.0, 1.0),
+            sinr_db: serving.sinr.0,
+            mcs: serving.mcs,
+            p_loss: serving.p_loss,
         }
     }
 
@@ -292,11 +358,11 @@ pub fn compute_until(
     let ctx = Context::new(scenario, cellular, altitude_m);
     (0..grid.len())
         .into_par_iter()
-        .map(|k| {
+        .map_init(Scratch::default, |scratch, k| {
             if deadline.is_some_and(|t| std::time::Instant::now() > t) {
                 return None;
             }
-            Some(ctx.cell(grid, AuId::new(k)))
+            Some(ctx.cell(grid, AuId::new(k), scratch))
         })
         .collect()
 }
@@ -309,16 +375,19 @@ pub fn cell(
     id: AuId,
     altitude_m: f64,
 ) -> AuCoverage {
-    Context::new(scenario, cellular, altitude_m).cell(grid, id)
+    Context::new(scenario, cellular, altitude_m).cell(grid, id, &mut Scratch::default())
 }
 
 impl Context<'_> {
-    fn cell(&self, grid: &HexGrid, id: AuId) -> AuCoverage {
+    fn cell(&self, grid: &HexGrid, id: AuId, scratch: &mut Scratch) -> AuCoverage {
         let centre = grid.centre(id);
         let axial = grid.axial(id);
-        let b = self.link_budget(centre);
-        let serving = b.serving.map(|i| &b.sectors[i]);
-        let bler = evaluate_lte_link(Db(b.sinr_db), &self.cellular.cqi_table).bler;
+        self.budget(centre, scratch);
+        let b = self.serving(scratch);
+        let serving = b.as_ref().map(|b| &scratch.sectors[b.index]);
+        let sinr = b.as_ref().map_or(Db(f64::NEG_INFINITY), |b| b.sinr);
+        let p_loss = b.as_ref().map_or(1.0, |b| b.p_loss);
+        let bler = evaluate_lte_link(sinr, &self.cellular.cqi_table).bler;
         AuCoverage {
             id,
             q: axial.q,
@@ -326,14 +395,14 @@ impl Context<'_> {
             x_m: centre.x_m,
             y_m: centre.y_m,
             serving_bs: serving.map_or(0, |s| s.station),
-            rx_power_dbm: serving.map_or(f64::NEG_INFINITY, |s| s.rx_power_dbm),
-            sinr_db: b.sinr_db,
-            mcs: b.mcs,
+            rx_power_dbm: serving.map_or(f64::NEG_INFINITY, |s| s.rx_dbm),
+            sinr_db: sinr.0,
+            mcs: b.as_ref().and_then(|b| b.mcs),
             ber: bler,
-            frame_success: 1.0 - b.p_loss,
-            p_loss: b.p_loss,
+            frame_success: 1.0 - p_loss,
+            p_loss,
             serving_sector: serving.map(|s| s.sector),
-            p_los: serving.map(|s| s.p_los),
+            p_los: serving.map(|s| scratch.channels[s.channel].p_los),
         }
     }
 }
