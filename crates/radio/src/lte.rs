@@ -237,10 +237,13 @@ pub fn evaluate_lte_link(sinr: Db, table: &[Mcs]) -> LteOutcome {
 /// [`CqiEntry::bler`] computes them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LteLossCurve {
-    /// Entries by ascending `(threshold, index)`: threshold, dB, and the curve `(b, √2 c)` of the
-    /// entry's CQI row (`None` for an entry that is no CQI code: loss 1).
-    entries: Vec<(f64, Option<(f64, f64)>)>,
+    /// Entries by ascending `(threshold, index)`: threshold, dB, and the curve of the entry's
+    /// CQI row (`None` for an entry that is no CQI code: loss 1).
+    entries: Vec<(f64, Option<BlerCurve>)>,
 }
+
+/// The constants `(b, √2 c)` of a BLER curve `½ erfc((γ - b) / (√2 c))`, dB.
+type BlerCurve = (f64, f64);
 
 /// Argument of `½ erfc` above which the BLER is below `2⁻⁵⁴` (`½ erfc(6) = 1.0e-17`), so that
 /// `1 - BLER` rounds to exactly 1 in `f64`: see [`LteLossCurve::loss_in_product`].
@@ -249,7 +252,7 @@ pub const NEGLIGIBLE_BLER_ERFC_ARGUMENT: f64 = 6.0;
 impl LteLossCurve {
     /// The curve of `table` (any table [`evaluate_lte_link`] accepts).
     pub fn new(table: &[Mcs]) -> LteLossCurve {
-        let mut entries: Vec<(usize, f64, Option<(f64, f64)>)> = table
+        let mut entries: Vec<(usize, f64, Option<BlerCurve>)> = table
             .iter()
             .enumerate()
             .map(|(i, m)| {
@@ -266,7 +269,7 @@ impl LteLossCurve {
 
     /// The curve of the entry selected at `sinr_db`: `None` below every threshold (or NaN),
     /// `Some(None)` for an entry that is no CQI code.
-    fn selected(&self, sinr_db: f64) -> Option<Option<(f64, f64)>> {
+    fn selected(&self, sinr_db: f64) -> Option<Option<BlerCurve>> {
         let k = self.entries.partition_point(|e| e.0 <= sinr_db);
         k.checked_sub(1).map(|k| self.entries[k].1)
     }
