@@ -237,13 +237,24 @@ pub fn evaluate_lte_link(sinr: Db, table: &[Mcs]) -> LteOutcome {
 /// [`CqiEntry::bler`] computes them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LteLossCurve {
-    /// Entries by ascending `(threshold, index)`: threshold, dB, and the curve of the entry's
-    /// CQI row (`None` for an entry that is no CQI code: loss 1).
-    entries: Vec<(f64, Option<BlerCurve>)>,
+    /// The thresholds by ascending `(threshold, index)`, dB.
+    thresholds: Vec<f64>,
+    /// For each, the curve of the entry's CQI row (`None` for an entry that is no CQI code:
+    /// loss 1).
+    curves: Vec<Option<BlerCurve>>,
 }
 
-/// The constants `(b, √2 c)` of a BLER curve `½ erfc((γ - b) / (√2 c))`, dB.
-type BlerCurve = (f64, f64);
+/// The constants of a BLER curve `½ erfc((γ - b) / (√2 c))`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct BlerCurve {
+    /// `b`, dB.
+    center_db: f64,
+    /// `√2 c`, dB.
+    scale_db: f64,
+    /// `b + 6 √2 c`, dB: from there on the BLER is negligible in a product
+    /// ([`LteLossCurve::loss_in_product`]).
+    negligible_from_db: f64,
+}
 
 /// Argument of `½ erfc` above which the BLER is below `2⁻⁵⁴` (`½ erfc(6) = 1.0e-17`), so that
 /// `1 - BLER` rounds to exactly 1 in `f64`: see [`LteLossCurve::loss_in_product`].
@@ -256,22 +267,35 @@ impl LteLossCurve {
             .iter()
             .enumerate()
             .map(|(i, m)| {
-                let curve =
-                    cqi_of(m).map(|e| (e.center_db(), std::f64::consts::SQRT_2 * e.width_db));
+                let curve = cqi_of(m).map(|e| {
+                    let (center_db, scale_db) =
+                        (e.center_db(), std::f64::consts::SQRT_2 * e.width_db);
+                    BlerCurve {
+                        center_db,
+                        scale_db,
+                        negligible_from_db: center_db + NEGLIGIBLE_BLER_ERFC_ARGUMENT * scale_db,
+                    }
+                });
                 (i, m.min_sinr_db, curve)
             })
             .collect();
         entries.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         LteLossCurve {
-            entries: entries.into_iter().map(|(_, t, c)| (t, c)).collect(),
+            thresholds: entries.iter().map(|e| e.1).collect(),
+            curves: entries.iter().map(|e| e.2).collect(),
         }
     }
 
     /// The curve of the entry selected at `sinr_db`: `None` below every threshold (or NaN),
     /// `Some(None)` for an entry that is no CQI code.
     fn selected(&self, sinr_db: f64) -> Option<Option<BlerCurve>> {
-        let k = self.entries.partition_point(|e| e.0 <= sinr_db);
-        k.checked_sub(1).map(|k| self.entries[k].1)
+        // The number of thresholds met (they are sorted): a branch-free count, not a search.
+        let met: usize = self
+            .thresholds
+            .iter()
+            .map(|&t| usize::from(t <= sinr_db))
+            .sum();
+        met.checked_sub(1).map(|k| self.curves[k])
     }
 
     /// The loss at `sinr`: [`evaluate_lte_link`]`(sinr, table).p_loss`, bit for bit.
@@ -280,7 +304,7 @@ impl LteLossCurve {
     /// `1` below every threshold, else `½ erfc((γ - b_k) / (√2 c_k))` for the selected entry `k`.
     pub fn loss(&self, sinr: Db) -> f64 {
         match self.selected(sinr.0) {
-            Some(Some((b, w))) => 0.5 * erfc((sinr.0 - b) / w),
+            Some(Some(c)) => 0.5 * erfc((sinr.0 - c.center_db) / c.scale_db),
             _ => 1.0,
         }
     }
@@ -290,18 +314,13 @@ impl LteLossCurve {
     /// unchanged to the bit, and saves the `erfc` there.
     ///
     /// # Formula
-    /// `0` where `(γ - b_k) / (√2 c_k) ≥ 6` ([`NEGLIGIBLE_BLER_ERFC_ARGUMENT`]:
-    /// `½ erfc(6) = 1.0e-17 < 2⁻⁵⁴ = 5.6e-17`), else [`Self::loss`].
+    /// `0` where `γ ≥ b_k + 6 √2 c_k`, i.e. `(γ - b_k) / (√2 c_k) ≥ 6` up to rounding
+    /// ([`NEGLIGIBLE_BLER_ERFC_ARGUMENT`]: `½ erfc(6) = 1.0e-17 < 2⁻⁵⁴ = 5.6e-17`, and still
+    /// `2.0e-17` at 5.9), else [`Self::loss`].
     pub fn loss_in_product(&self, sinr: Db) -> f64 {
         match self.selected(sinr.0) {
-            Some(Some((b, w))) => {
-                let x = (sinr.0 - b) / w;
-                if x >= NEGLIGIBLE_BLER_ERFC_ARGUMENT {
-                    0.0
-                } else {
-                    0.5 * erfc(x)
-                }
-            }
+            Some(Some(c)) if sinr.0 >= c.negligible_from_db => 0.0,
+            Some(Some(c)) => 0.5 * erfc((sinr.0 - c.center_db) / c.scale_db),
             _ => 1.0,
         }
     }
@@ -423,5 +442,6 @@ mod tests {
         assert!(curve.loss(Db(21.0)) > 0.0);
         // The bound of the docs: ½ erfc(6) < 2^-54.
         assert!(0.5 * erfc(NEGLIGIBLE_BLER_ERFC_ARGUMENT) < 2f64.powi(-54));
+        assert!(0.5 * erfc(5.9) < 2f64.powi(-54));
     }
 }

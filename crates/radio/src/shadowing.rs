@@ -214,7 +214,8 @@ pub fn expected_loss_piecewise<F: Fn(Db) -> f64>(
         expect_normal_piecewise(st.sinr_db.0, st.sigma_db.0, breaks_db, |s| loss(Db(s)))
     };
     let mut e = mix.p_los * term(&mix.los);
-    if let Some(n) = &mix.nlos {
+    if let Some(n) = mix.nlos.as_ref().filter(|_| mix.p_los < 1.0) {
+        // Where LoS is certain the NLoS term weighs 0 and adds nothing: not evaluated.
         e += (1.0 - mix.p_los) * term(n);
     }
     e
@@ -376,7 +377,10 @@ pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
     };
     let mut e = up.p_los * term(&up.los, &down.los);
     if let (Some(u), Some(d)) = (&up.nlos, down.nlos.as_ref().or(up.nlos.as_ref())) {
-        e += (1.0 - up.p_los) * term(u, d);
+        // Where LoS is certain the NLoS term weighs 0 and adds nothing: not evaluated.
+        if up.p_los < 1.0 {
+            e += (1.0 - up.p_los) * term(u, d);
+        }
     }
     e
 }
