@@ -131,12 +131,19 @@ pub fn vertical_array_factor_db(
 /// [`vertical_array_factor_db`] from the phase step `ψ` between elements (radians), `N ≥ 2`.
 ///
 /// # Formula
-/// `10 log10(|Σ_{m=0}^{N-1} exp(j m ψ)|² / N)`, floored at -30 dB; the `m = 0` term is `1`.
+/// `10 log10(|Σ_{m=0}^{N-1} exp(j m ψ)|² / N)`, floored at -30 dB. The terms `exp(j m ψ)` follow
+/// from `exp(j ψ)` by complex multiplication (one `sin_cos` instead of `N - 1`): each product
+/// adds about one rounding, so term `m` is within `m · 2⁻⁵²` of the exact value and the sum within
+/// `N² · 2⁻⁵³`; above the -30 dB floor (`|Σ|² ≥ N / 1000`) that is below 1e-10 dB for
+/// `N ≤ 64` (tested against the direct sum of `sin_cos(m ψ)`: at most 3e-11 dB apart, near
+/// the floor of a 64-element array).
 fn array_factor_of_phase_db(elements: u32, psi: f64) -> Db {
-    // The m = 0 term: sin_cos(±0) = (±0, 1), so the sums start at exactly (1, 0).
+    let (s1, c1) = psi.sin_cos();
+    // The m = 0 term is 1; (c, s) is exp(j m ψ).
     let (mut re, mut im) = (1.0, 0.0);
-    for m in 1..elements {
-        let (s, c) = (f64::from(m) * psi).sin_cos();
+    let (mut c, mut s) = (1.0, 0.0);
+    for _ in 1..elements {
+        (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
         re += c;
         im += s;
     }
@@ -546,5 +553,39 @@ mod tests {
             }
         }
         assert_eq!(n, 16_000);
+    }
+
+    #[test]
+    fn array_factor_recurrence_matches_the_direct_sum() {
+        // The direct sum of module docs, sin_cos(m ψ) term by term.
+        let direct = |n: u32, psi: f64| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for m in 0..n {
+                let (s, c) = (f64::from(m) * psi).sin_cos();
+                re += c;
+                im += s;
+            }
+            let af = (re * re + im * im) / f64::from(n);
+            (10.0 * af.log10()).max(-ELEMENT_MAX_ATTENUATION_DB)
+        };
+        let mut worst: f64 = 0.0;
+        for n in [2, 3, 8, 17, 64] {
+            for k in 0..20_000 {
+                // ψ over the whole range of 2 λ spacings, 2π d (cos θ' - cos θ_tilt) in ±8π, with
+                // the main lobe, the grating lobes (multiples of 2π) and the nulls.
+                let psi = -8.0 * std::f64::consts::PI
+                    + k as f64 * (16.0 * std::f64::consts::PI / 20_000.0);
+                for p in [
+                    psi,
+                    psi + 1e-9,
+                    (k % 9) as f64 * 2.0 * std::f64::consts::PI / f64::from(n),
+                ] {
+                    let d = (array_factor_of_phase_db(n, p).0 - direct(n, p)).abs();
+                    worst = worst.max(d);
+                }
+            }
+        }
+        assert!(worst < 1e-10, "{worst}");
+        assert_eq!(array_factor_of_phase_db(8, 0.0).0, 10.0 * 8f64.log10());
     }
 }
