@@ -242,6 +242,64 @@ pub struct LteLossCurve {
     /// For each, the curve of the entry's CQI row (`None` for an entry that is no CQI code:
     /// loss 1).
     curves: Vec<Option<BlerCurve>>,
+    /// `erfc` tabulated for [`Self::loss_in_product`].
+    erfc: ErfcTable,
+}
+
+/// Knots per unit of the `erfc` table of [`LteLossCurve::loss_in_product`].
+pub const ERFC_TABLE_KNOTS_PER_UNIT: f64 = 256.0;
+
+/// `erfc(x)` on `[0, 6)` by cubic Hermite interpolation between knots `h = 1/256` apart, from
+/// the values of `erfc` and of its derivative `-(2/√π) exp(-x²)` at the knots; `erfc` itself
+/// (statrs) elsewhere.
+///
+/// # Accuracy
+/// The cubic Hermite error is at most `h⁴/384 · max|erfc⁽⁴⁾|` (de Boor, *A Practical Guide to
+/// Splines*, ch. 2), with `erfc⁽⁴⁾(x) = (2/√π)(8x³ - 12x) exp(-x²)`, `|erfc⁽⁴⁾| ≤ 4.41`:
+/// `2.7e-12` absolute for a smooth function. statrs's `erfc` is not quite smooth: it jumps where
+/// its rational approximations meet, by 4.9e-11 at 0.5 and less elsewhere, so the table is within
+/// 5e-11 of it over `[0, 6)`, and within 1.2e-11 over `[0.5, 6)` (tested on a fine sweep).
+#[derive(Clone, Debug, PartialEq)]
+struct ErfcTable {
+    /// `(erfc(x_k), h erfc'(x_k))` at the knots `x_k = k h`, `k = 0..=6/h`.
+    knots: Vec<(f64, f64)>,
+}
+
+impl ErfcTable {
+    fn new() -> ErfcTable {
+        let h = 1.0 / ERFC_TABLE_KNOTS_PER_UNIT;
+        let n = (NEGLIGIBLE_BLER_ERFC_ARGUMENT * ERFC_TABLE_KNOTS_PER_UNIT) as usize;
+        let slope = -2.0 / std::f64::consts::PI.sqrt();
+        ErfcTable {
+            knots: (0..=n)
+                .map(|k| {
+                    let x = k as f64 * h;
+                    (erfc(x), h * slope * (-x * x).exp())
+                })
+                .collect(),
+        }
+    }
+
+    /// `erfc(x)` (type docs).
+    ///
+    /// # Formula
+    /// With `t = x / h`, `k = ⌊t⌋`, `u = t - k`:
+    /// `p(u) = f_k (2u³ - 3u² + 1) + m_k (u³ - 2u² + u) + f_{k+1} (3u² - 2u³) + m_{k+1} (u³ - u²)`,
+    /// `f` the values and `m = h f'` the scaled slopes at the knots.
+    fn erfc(&self, x: f64) -> f64 {
+        let t = x * ERFC_TABLE_KNOTS_PER_UNIT;
+        if !(t >= 0.0 && t < (self.knots.len() - 1) as f64) {
+            return erfc(x);
+        }
+        let k = t as usize;
+        let u = t - k as f64;
+        let ((f0, m0), (f1, m1)) = (self.knots[k], self.knots[k + 1]);
+        let (u2, u3) = (u * u, u * u * u);
+        f0 * (2.0 * u3 - 3.0 * u2 + 1.0)
+            + m0 * (u3 - 2.0 * u2 + u)
+            + f1 * (3.0 * u2 - 2.0 * u3)
+            + m1 * (u3 - u2)
+    }
 }
 
 /// The constants of a BLER curve `½ erfc((γ - b) / (√2 c))`.
@@ -283,6 +341,7 @@ impl LteLossCurve {
         LteLossCurve {
             thresholds: entries.iter().map(|e| e.1).collect(),
             curves: entries.iter().map(|e| e.2).collect(),
+            erfc: ErfcTable::new(),
         }
     }
 
@@ -310,17 +369,21 @@ impl LteLossCurve {
     }
 
     /// [`Self::loss`] for use only inside `1 - loss` (a success probability, as in a product of
-    /// the successes of two links): `0` where the BLER is below `2⁻⁵⁴`, which leaves `1 - loss`
-    /// unchanged to the bit, and saves the `erfc` there.
+    /// the successes of two links), where an absolute error of 2.5e-11 is immaterial: `0` where
+    /// the BLER is below `2⁻⁵⁴` (which leaves `1 - loss` unchanged to the bit), and `erfc` from a
+    /// table elsewhere (several times cheaper than statrs's).
     ///
     /// # Formula
-    /// `0` where `γ ≥ b_k + 6 √2 c_k`, i.e. `(γ - b_k) / (√2 c_k) ≥ 6` up to rounding
-    /// ([`NEGLIGIBLE_BLER_ERFC_ARGUMENT`]: `½ erfc(6) = 1.0e-17 < 2⁻⁵⁴ = 5.6e-17`, and still
-    /// `2.0e-17` at 5.9), else [`Self::loss`].
+    /// `1` below every threshold; `0` where `γ ≥ b_k + 6 √2 c_k`, i.e. `(γ - b_k) / (√2 c_k) ≥ 6`
+    /// up to rounding ([`NEGLIGIBLE_BLER_ERFC_ARGUMENT`]: `½ erfc(6) = 1.0e-17 < 2⁻⁵⁴ = 5.6e-17`,
+    /// and still `2.0e-17` at 5.9); else `½ erfc((γ - b_k) / (√2 c_k))` with `erfc` by cubic
+    /// Hermite interpolation on knots 1/256 apart (within 5e-11 of statrs's `erfc`, so 2.5e-11 in
+    /// the loss; 6e-12 for arguments above 0.5, as at every threshold of TS 36.213's CQIs,
+    /// where the argument is `Q⁻¹(0.1)/√2 = 0.91`).
     pub fn loss_in_product(&self, sinr: Db) -> f64 {
         match self.selected(sinr.0) {
             Some(Some(c)) if sinr.0 >= c.negligible_from_db => 0.0,
-            Some(Some(c)) => 0.5 * erfc((sinr.0 - c.center_db) / c.scale_db),
+            Some(Some(c)) => 0.5 * self.erfc.erfc((sinr.0 - c.center_db) / c.scale_db),
             _ => 1.0,
         }
     }
@@ -426,11 +489,8 @@ mod tests {
                 let want = evaluate_lte_link(s, table).p_loss;
                 assert_eq!(curve.loss(s).to_bits(), want.to_bits(), "{s:?}");
                 let p = curve.loss_in_product(s);
-                assert_eq!((1.0 - p).to_bits(), (1.0 - want).to_bits(), "{s:?}");
-                assert!(
-                    p == want || (p == 0.0 && want < 5.6e-17),
-                    "{s:?}: {p} {want}"
-                );
+                assert!((p - want).abs() < 2.5e-11, "{s:?}: {p} {want}");
+                assert!(p != 0.0 || want < 5.6e-17, "{s:?}: {p} {want}");
             }
             for s in [f64::NAN, f64::NEG_INFINITY, f64::INFINITY] {
                 assert_eq!(curve.loss(Db(s)), evaluate_lte_link(Db(s), table).p_loss);
@@ -443,5 +503,40 @@ mod tests {
         // The bound of the docs: ½ erfc(6) < 2^-54.
         assert!(0.5 * erfc(NEGLIGIBLE_BLER_ERFC_ARGUMENT) < 2f64.powi(-54));
         assert!(0.5 * erfc(5.9) < 2f64.powi(-54));
+    }
+
+    #[test]
+    fn tabulated_erfc_is_within_its_bound() {
+        let t = ErfcTable::new();
+        let mut worst: f64 = 0.0;
+        for k in 0..=600_000 {
+            let x = -0.5 + k as f64 * 1.1e-5;
+            worst = worst.max((t.erfc(x) - erfc(x)).abs());
+        }
+        assert!(worst < 5e-11, "{worst}");
+        // Away from statrs's largest seam, at 0.5 (where its erfc jumps by 4.9e-11): within 1e-11.
+        let seam = t.erfc(0.5) - erfc(0.5 - 1e-16);
+        assert!(seam.abs() > 4e-11 && seam.abs() < 5e-11, "{seam}");
+        let mut smooth: f64 = 0.0;
+        for k in 0..=500_000 {
+            let x = 0.5 + k as f64 * 1.1e-5;
+            smooth = smooth.max((t.erfc(x) - erfc(x)).abs());
+        }
+        assert!(smooth < 1.2e-11, "{smooth}");
+        assert!(worst > 0.0);
+        // Exact at the knots, and statrs outside the table.
+        assert_eq!(t.erfc(1.0), erfc(1.0));
+        assert_eq!(t.erfc(-0.25), erfc(-0.25));
+        assert_eq!(t.erfc(6.5), erfc(6.5));
+        assert!(t.erfc(f64::NAN).is_nan());
+        // The fourth-derivative bound of the docs.
+        let d4 = |x: f64| {
+            2.0 / std::f64::consts::PI.sqrt() * (8.0 * x.powi(3) - 12.0 * x) * (-x * x).exp()
+        };
+        let m = (0..6000)
+            .map(|k| d4(k as f64 * 1e-3).abs())
+            .fold(0.0, f64::max);
+        assert!(m < 4.41, "{m}");
+        assert!(ERFC_TABLE_KNOTS_PER_UNIT.powi(-4) / 384.0 * 4.41 < 2.7e-12);
     }
 }
