@@ -48,7 +48,7 @@ pub use link::{
 };
 pub use lte::{
     cqi_amc_table, evaluate_lte_link, lte_breakpoints_db, validate_amc_table_for_lte, CqiEntry,
-    LteLossCurve, LteOutcome, CQI_TABLE,
+    LteLossCursor, LteLossCurve, LteOutcome, CQI_TABLE,
 };
 pub use propagation::{
     crossover_distance_m, free_space_path_loss_db, fresnel_switch_distance_m, friis_gain,

@@ -381,11 +381,55 @@ impl LteLossCurve {
     /// the loss; 6e-12 for arguments above 0.5, as at every threshold of TS 36.213's CQIs,
     /// where the argument is `Q⁻¹(0.1)/√2 = 0.91`).
     pub fn loss_in_product(&self, sinr: Db) -> f64 {
-        match self.selected(sinr.0) {
-            Some(Some(c)) if sinr.0 >= c.negligible_from_db => 0.0,
-            Some(Some(c)) => 0.5 * self.erfc.erfc((sinr.0 - c.center_db) / c.scale_db),
+        self.product_loss(self.selected(sinr.0), sinr.0)
+    }
+
+    /// [`Self::loss_in_product`] given the selected entry's curve.
+    fn product_loss(&self, selected: Option<Option<BlerCurve>>, sinr_db: f64) -> f64 {
+        match selected {
+            Some(Some(c)) if sinr_db >= c.negligible_from_db => 0.0,
+            Some(Some(c)) => 0.5 * self.erfc.erfc((sinr_db - c.center_db) / c.scale_db),
             _ => 1.0,
         }
+    }
+
+    /// A cursor over this curve for SINRs that mostly come in ascending order, as the nodes of
+    /// one quadrature do: [`LteLossCursor::loss_in_product`] equals [`Self::loss_in_product`]
+    /// and finds the selected entry by stepping from the previous one.
+    pub fn cursor(&self) -> LteLossCursor<'_> {
+        LteLossCursor {
+            curve: self,
+            met: std::cell::Cell::new(0),
+        }
+    }
+}
+
+/// [`LteLossCurve::cursor`]: the curve and the number of thresholds met at the last SINR.
+#[derive(Clone, Debug)]
+pub struct LteLossCursor<'a> {
+    curve: &'a LteLossCurve,
+    met: std::cell::Cell<usize>,
+}
+
+impl LteLossCursor<'_> {
+    /// [`LteLossCurve::loss_in_product`] at `sinr` (the same value in any order of calls); the
+    /// thresholds met are found by stepping from those met at the previous call.
+    pub fn loss_in_product(&self, sinr: Db) -> f64 {
+        let s = sinr.0;
+        if s.is_nan() {
+            return 1.0;
+        }
+        let t = &self.curve.thresholds;
+        let mut k = self.met.get();
+        while k > 0 && t[k - 1] > s {
+            k -= 1;
+        }
+        while k < t.len() && t[k] <= s {
+            k += 1;
+        }
+        self.met.set(k);
+        let selected = k.checked_sub(1).map(|k| self.curve.curves[k]);
+        self.curve.product_loss(selected, s)
     }
 }
 
@@ -495,6 +539,23 @@ mod tests {
             for s in [f64::NAN, f64::NEG_INFINITY, f64::INFINITY] {
                 assert_eq!(curve.loss(Db(s)), evaluate_lte_link(Db(s), table).p_loss);
             }
+        }
+        // A cursor gives the same values in any order.
+        for table in [&t, &odd] {
+            let curve = LteLossCurve::new(table);
+            let cursor = curve.cursor();
+            for k in 0..20_000 {
+                let s = Db(-15.0 + ((k * 7919) % 20_000) as f64 * 0.002 + (k % 3) as f64 * 1e-3);
+                let s = if k % 5 == 0 {
+                    Db(-15.0 + k as f64 * 0.002)
+                } else {
+                    s
+                };
+                assert_eq!(cursor.loss_in_product(s), curve.loss_in_product(s), "{s:?}");
+            }
+            assert_eq!(cursor.loss_in_product(Db(f64::NAN)), 1.0);
+            assert_eq!(cursor.loss_in_product(Db(f64::INFINITY)), 0.0);
+            assert_eq!(cursor.loss_in_product(Db(f64::NEG_INFINITY)), 1.0);
         }
         // The saved region is real: well above CQI 15 the loss in a product is 0.
         let curve = LteLossCurve::new(&t);

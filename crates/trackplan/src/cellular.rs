@@ -256,9 +256,18 @@ impl<'a> Context<'a> {
             LinkDirection::Uplink => expected_loss_piecewise(&up, &self.breaks, loss),
             LinkDirection::Downlink => expected_loss_piecewise(&down, &self.breaks, loss),
             LinkDirection::Both => {
-                // Each loss enters only as `1 - loss`: the negligible BLERs need no erfc.
-                let loss = |x: Db| self.curve.loss_in_product(x);
-                expected_loss_both(&up, &down, &self.breaks, &self.breaks, loss, loss)
+                // Each loss enters only as `1 - loss` (so the negligible BLERs need no erfc, and
+                // the others take it from a table); each direction's nodes come in ascending
+                // order, so a cursor per direction finds the CQI by stepping.
+                let (up_curve, down_curve) = (self.curve.cursor(), self.curve.cursor());
+                expected_loss_both(
+                    &up,
+                    &down,
+                    &self.breaks,
+                    &self.breaks,
+                    |x| up_curve.loss_in_product(x),
+                    |x| down_curve.loss_in_product(x),
+                )
             }
         };
         let n_total = match self.cellular.direction {
