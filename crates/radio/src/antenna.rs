@@ -189,8 +189,7 @@ impl Direction {
 
 /// A [`Sector`] with the constants of its pattern computed once (the sine and cosine of its
 /// downtilt, the array's phase factor and steering cosine), for maps that evaluate it at many
-/// points. [`SectorPattern::gain_dbi`] equals [`Sector::gain_dbi_towards`] bit for bit: the same
-/// operations in the same order, with the constants hoisted.
+/// points; [`Sector::gain_dbi_towards`] and [`Sector::gain_dbi_at`] use it too.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SectorPattern {
     sector: Sector,
@@ -220,11 +219,23 @@ impl SectorPattern {
         &self.sector
     }
 
-    /// Gain towards `direction` ([`Direction::towards`] of the offset), dBi: the value of
-    /// [`Sector::gain_dbi_towards`] for that offset (module docs for the formulas).
+    /// Gain towards `direction` ([`Direction::towards`] of the offset; `None`: the horizon on
+    /// boresight), dBi.
+    ///
+    /// # Formula
+    /// `8 dBi + A(θ', φ') + 10 log10 AF(θ')` (module docs), `θ'`, `φ'` from
+    /// [`global_to_local_deg`]'s rotation with the direction's sine and cosine of zenith, and the
+    /// array factor of [`vertical_array_factor_db`] with `cos θ'` taken from the rotation (not
+    /// recomputed from `θ'`).
     pub fn gain_dbi(&self, direction: Option<&Direction>) -> Db {
         let Some(d) = direction else {
-            return self.sector.gain_dbi_at(90.0, self.sector.azimuth_deg);
+            let (sin_zenith, cos_zenith) = 90f64.to_radians().sin_cos();
+            let horizon = Direction {
+                azimuth_deg: self.sector.azimuth_deg,
+                sin_zenith,
+                cos_zenith,
+            };
+            return self.gain_dbi(Some(&horizon));
         };
         let (st, ct) = (d.sin_zenith, d.cos_zenith);
         let (sb, cb) = (self.sin_tilt, self.cos_tilt);
@@ -237,7 +248,8 @@ impl SectorPattern {
         let array = if self.sector.elements <= 1 {
             Db(0.0)
         } else {
-            let psi = self.phase_per_cos * (zl.to_radians().cos() - self.cos_steer);
+            // cos θ' is `c` itself (to the rounding of the arccos and back).
+            let psi = self.phase_per_cos * (c - self.cos_steer);
             array_factor_of_phase_db(self.sector.elements, psi)
         };
         element_gain_dbi(zl, al) + array
@@ -379,34 +391,22 @@ impl Sector {
         Db(ELEMENT_MAX_GAIN_DBI + 10.0 * f64::from(self.elements).log10())
     }
 
-    /// Gain towards the global direction `(θ, φ)`, dBi (module docs).
+    /// Gain towards the global direction `(θ, φ)`, dBi (module docs): [`SectorPattern::gain_dbi`].
     pub fn gain_dbi_at(&self, zenith_deg: f64, azimuth_deg: f64) -> Db {
-        let (zl, al) = global_to_local_deg(
-            zenith_deg,
+        let (sin_zenith, cos_zenith) = zenith_deg.to_radians().sin_cos();
+        let direction = Direction {
             azimuth_deg,
-            self.azimuth_deg,
-            self.mech_tilt_deg,
-        );
-        element_gain_dbi(zl, al)
-            + vertical_array_factor_db(
-                self.elements,
-                self.spacing_wavelengths,
-                zl,
-                self.elec_tilt_deg,
-            )
+            sin_zenith,
+            cos_zenith,
+        };
+        SectorPattern::new(self).gain_dbi(Some(&direction))
     }
 
     /// Gain towards a point at offset `[dx, dy, dz]` (metres, target minus antenna), dBi. The
     /// direction of a zero offset is undefined; it is taken as the horizon on boresight.
+    /// [`SectorPattern::gain_dbi`] of [`Direction::towards`] the offset.
     pub fn gain_dbi_towards(&self, offset_m: [f64; 3]) -> Db {
-        let [dx, dy, dz] = offset_m;
-        let r = (dx * dx + dy * dy + dz * dz).sqrt();
-        if r == 0.0 {
-            return self.gain_dbi_at(90.0, self.azimuth_deg);
-        }
-        let zen = (dz / r).clamp(-1.0, 1.0).acos().to_degrees();
-        let az = dy.atan2(dx).to_degrees();
-        self.gain_dbi_at(zen, az)
+        SectorPattern::new(self).gain_dbi(Direction::towards(offset_m).as_ref())
     }
 }
 
@@ -517,42 +517,48 @@ mod tests {
     }
 
     #[test]
-    fn hoisted_pattern_is_the_sector_gain_bit_for_bit() {
+    fn sector_gain_is_element_plus_array_at_the_local_angles() {
         let sectors = [
             Sector::new(30.0, 6.0, 6.0, 8, 0.5).unwrap(),
             Sector::new(150.0, 0.0, 0.0, 1, 0.5).unwrap(),
             Sector::new(270.0, -12.0, 3.5, 5, 0.8).unwrap(),
             Sector::new(359.0, 90.0, -90.0, 64, 2.0).unwrap(),
         ];
-        let mut n = 0;
+        // The formulas of the module docs, one by one.
+        let reference = |s: &Sector, [dx, dy, dz]: [f64; 3]| {
+            let r = (dx * dx + dy * dy + dz * dz).sqrt();
+            let (zen, az) = if r == 0.0 {
+                (90.0, s.azimuth_deg)
+            } else {
+                ((dz / r).acos().to_degrees(), dy.atan2(dx).to_degrees())
+            };
+            let (zl, al) = global_to_local_deg(zen, az, s.azimuth_deg, s.mech_tilt_deg);
+            element_gain_dbi(zl, al).0
+                + vertical_array_factor_db(s.elements, s.spacing_wavelengths, zl, s.elec_tilt_deg).0
+        };
+        let mut worst: f64 = 0.0;
         for s in &sectors {
             let p = SectorPattern::new(s);
             assert_eq!(p.sector(), s);
-            for i in 0..4000 {
-                let k = i as f64;
-                let offset = [
-                    (k * 7.31).sin() * 2000.0,
-                    (k * 3.17).cos() * 1500.0,
-                    [-20.0, 0.0, 5.0, 35.0, 95.0, 275.0][i % 6],
-                ];
-                let want = s.gain_dbi_towards(offset);
-                let got = p.gain_dbi(Direction::towards(offset).as_ref());
-                assert_eq!(got.0.to_bits(), want.0.to_bits(), "{s:?} {offset:?}");
-                n += 1;
-            }
-            let zero = [0.0, 0.0, 0.0];
-            assert!(Direction::towards(zero).is_none());
-            assert_eq!(p.gain_dbi(None), s.gain_dbi_towards(zero));
-            // Straight up and straight down.
-            for o in [[0.0, 0.0, 50.0], [0.0, 0.0, -50.0]] {
-                let d = Direction::towards(o);
-                assert_eq!(
-                    p.gain_dbi(d.as_ref()).0.to_bits(),
-                    s.gain_dbi_towards(o).0.to_bits()
-                );
+            let mut offsets: Vec<[f64; 3]> = (0..4000)
+                .map(|i| {
+                    let k = i as f64;
+                    [
+                        (k * 7.31).sin() * 2000.0,
+                        (k * 3.17).cos() * 1500.0,
+                        [-20.0, 0.0, 5.0, 35.0, 95.0, 275.0][i % 6],
+                    ]
+                })
+                .collect();
+            offsets.extend([[0.0, 0.0, 50.0], [0.0, 0.0, -50.0], [0.0, 0.0, 0.0]]);
+            for o in offsets {
+                let got = p.gain_dbi(Direction::towards(o).as_ref());
+                assert_eq!(got, s.gain_dbi_towards(o));
+                worst = worst.max((got.0 - reference(s, o)).abs());
             }
         }
-        assert_eq!(n, 16_000);
+        assert!(worst < 1e-9, "{worst}");
+        assert!(Direction::towards([0.0; 3]).is_none());
     }
 
     #[test]

@@ -281,15 +281,21 @@ impl ErfcTable {
     }
 
     /// `erfc(x)` (type docs).
+    #[cfg(test)]
+    fn erfc(&self, x: f64) -> f64 {
+        self.erfc_at(x * ERFC_TABLE_KNOTS_PER_UNIT, || x)
+    }
+
+    /// `erfc(x)` given `t = x / h` (type docs), computed by the caller without a division; `x()`
+    /// is called only outside the table.
     ///
     /// # Formula
     /// With `t = x / h`, `k = ⌊t⌋`, `u = t - k`:
     /// `p(u) = f_k (2u³ - 3u² + 1) + m_k (u³ - 2u² + u) + f_{k+1} (3u² - 2u³) + m_{k+1} (u³ - u²)`,
     /// `f` the values and `m = h f'` the scaled slopes at the knots.
-    fn erfc(&self, x: f64) -> f64 {
-        let t = x * ERFC_TABLE_KNOTS_PER_UNIT;
+    fn erfc_at(&self, t: f64, x: impl FnOnce() -> f64) -> f64 {
         if !(t >= 0.0 && t < (self.knots.len() - 1) as f64) {
-            return erfc(x);
+            return erfc(x());
         }
         let k = t as usize;
         let u = t - k as f64;
@@ -312,6 +318,8 @@ struct BlerCurve {
     /// `b + 6 √2 c`, dB: from there on the BLER is negligible in a product
     /// ([`LteLossCurve::loss_in_product`]).
     negligible_from_db: f64,
+    /// `1 / (√2 c h)`: knots of the `erfc` table per dB of SINR.
+    knots_per_db: f64,
 }
 
 /// Argument of `½ erfc` above which the BLER is below `2⁻⁵⁴` (`½ erfc(6) = 1.0e-17`), so that
@@ -332,6 +340,7 @@ impl LteLossCurve {
                         center_db,
                         scale_db,
                         negligible_from_db: center_db + NEGLIGIBLE_BLER_ERFC_ARGUMENT * scale_db,
+                        knots_per_db: ERFC_TABLE_KNOTS_PER_UNIT / scale_db,
                     }
                 });
                 (i, m.min_sinr_db, curve)
@@ -388,7 +397,10 @@ impl LteLossCurve {
     fn product_loss(&self, selected: Option<Option<BlerCurve>>, sinr_db: f64) -> f64 {
         match selected {
             Some(Some(c)) if sinr_db >= c.negligible_from_db => 0.0,
-            Some(Some(c)) => 0.5 * self.erfc.erfc((sinr_db - c.center_db) / c.scale_db),
+            Some(Some(c)) => {
+                let d = sinr_db - c.center_db;
+                0.5 * self.erfc.erfc_at(d * c.knots_per_db, || d / c.scale_db)
+            }
             _ => 1.0,
         }
     }
