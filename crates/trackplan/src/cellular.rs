@@ -415,3 +415,151 @@ impl Context<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Preset;
+    use trackplan_radio::antenna::{
+        element_gain_dbi, global_to_local_deg, vertical_array_factor_db,
+    };
+
+    /// The map's value at one AU from the formulas one by one, without any of the map's
+    /// shortcuts: the sector gain from the local angles, the array factor by its direct sum,
+    /// `evaluate_lte_link` for every loss. Returns (serving station and sector, their rx power,
+    /// the power of the runner-up, SINR, loss).
+    fn reference(
+        sc: &Scenario,
+        c: &Cellular,
+        p: PointM,
+        z: f64,
+    ) -> ((usize, usize), f64, f64, f64, f64) {
+        let channel = AerialChannel {
+            policy: RangePolicy::Clamp,
+            ..c.channel
+        };
+        let uav = sc.uav();
+        let downlink = c.direction != LinkDirection::Uplink;
+        let mut rows = Vec::new();
+        for (k, st) in sc.stations().iter().enumerate() {
+            let d2d = PointM::new(st.x_m, st.y_m).distance_m(p);
+            if d2d > channel.scenario.aerial_max_distance_m() {
+                continue;
+            }
+            let ls = channel.large_scale(d2d, st.height_m, z).unwrap();
+            let mean_db = 10.0 * ls.mean_gain_linear().log10();
+            let (dx, dy, dz) = (p.x_m - st.x_m, p.y_m - st.y_m, z - st.height_m);
+            let r = (dx * dx + dy * dy + dz * dz).sqrt();
+            let (zen, az) = ((dz / r).acos().to_degrees(), dy.atan2(dx).to_degrees());
+            let up_power = st.power.unwrap_or(uav.tx_power);
+            for (j, s) in st.sectors.iter().enumerate() {
+                let (zl, al) = global_to_local_deg(zen, az, s.azimuth_deg, s.mech_tilt_deg);
+                let gain = element_gain_dbi(zl, al).0
+                    + vertical_array_factor_db(
+                        s.elements,
+                        s.spacing_wavelengths,
+                        zl,
+                        s.elec_tilt_deg,
+                    )
+                    .0;
+                let tx = if downlink {
+                    c.sector_power.0
+                } else {
+                    up_power.0
+                };
+                rows.push((
+                    (k, j),
+                    gain,
+                    tx + gain + uav.antenna_gain.0 + mean_db,
+                    ls,
+                    up_power,
+                ));
+            }
+        }
+        let i = (0..rows.len()).fold(0, |b, i| if rows[i].2 > rows[b].2 { i } else { b });
+        let runner_up = (0..rows.len())
+            .filter(|&j| j != i)
+            .map(|j| rows[j].2)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let (id, gain, rx, ls, up_power) = rows[i];
+        let interference: f64 = (0..rows.len())
+            .filter(|&j| j != i)
+            .map(|j| 10f64.powf(rows[j].2 / 10.0))
+            .sum::<f64>()
+            * c.load.get();
+        let down_n = 10.0 * (c.downlink_noise.to_mw() + interference).log10();
+        let up_n = sc.radio().noise_plus_interference.0;
+        let mix = |tx: f64, n: f64| SinrMixture {
+            p_los: ls.p_los,
+            los: ShadowedSinr {
+                sinr_db: Db(tx - ls.los.loss_db.0 - n),
+                sigma_db: ls.los.sigma_db,
+            },
+            nlos: ls.nlos.map(|pl| ShadowedSinr {
+                sinr_db: Db(tx - pl.loss_db.0 - n),
+                sigma_db: pl.sigma_db,
+            }),
+        };
+        let up = mix(up_power.0 + gain + uav.antenna_gain.0, up_n);
+        let down = mix(c.sector_power.0 + gain + uav.antenna_gain.0, down_n);
+        let breaks = lte_breakpoints_db(&c.cqi_table);
+        let loss = |x: Db| evaluate_lte_link(x, &c.cqi_table).p_loss;
+        let (p_loss, n) = match c.direction {
+            LinkDirection::Uplink => (expected_loss_piecewise(&up, &breaks, loss), up_n),
+            LinkDirection::Downlink => (expected_loss_piecewise(&down, &breaks, loss), down_n),
+            LinkDirection::Both => (
+                expected_loss_both(&up, &down, &breaks, &breaks, loss, loss),
+                down_n,
+            ),
+        };
+        (id, rx, runner_up, rx - n, p_loss)
+    }
+
+    #[test]
+    fn map_matches_the_formulas_one_by_one() {
+        let sc = Scenario::preset(Preset::City, 0, 7).unwrap();
+        let mut variant = sc.clone();
+        // A second antenna: a bare element, tilted mechanically only.
+        for st in &mut variant.stations {
+            for s in &mut st.sectors {
+                *s = trackplan_radio::Sector::new(s.azimuth_deg, 10.0, 0.0, 1, 0.5).unwrap();
+            }
+        }
+        let grid = HexGrid::new(2000.0, 2000.0, 40.0);
+        let (mut worst_loss, mut worst_sinr, mut checked, mut ties): (f64, f64, usize, usize) =
+            (0.0, 0.0, 0, 0);
+        for scenario in [&sc, &variant] {
+            for direction in [
+                LinkDirection::Both,
+                LinkDirection::Downlink,
+                LinkDirection::Uplink,
+            ] {
+                let mut c = scenario.radio().cellular.clone().unwrap();
+                c.direction = direction;
+                // The terrestrial band, the aerial band, and LoS certain.
+                for z in [15.0, 45.0, 120.0] {
+                    let map = compute_until(scenario, &c, &grid, z, None).unwrap();
+                    for cell in map.iter().step_by(7) {
+                        let p = PointM::new(cell.x_m, cell.y_m);
+                        let (id, rx, runner_up, sinr, p_loss) = reference(scenario, &c, p, z);
+                        if (cell.serving_bs, cell.serving_sector.unwrap()) != id {
+                            // Only a tie to the rounding may be resolved otherwise.
+                            assert!(rx - runner_up < 1e-9, "{direction:?} z {z} AU {}", cell.id);
+                            ties += 1;
+                            continue;
+                        }
+                        assert!((cell.rx_power_dbm - rx).abs() < 1e-9);
+                        worst_sinr = worst_sinr.max((cell.sinr_db - sinr).abs());
+                        worst_loss = worst_loss.max((cell.p_loss - p_loss).abs());
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        // The map's shortcuts (array factor by recurrence, tabulated erfc) move the loss by at
+        // most 2.5e-11 by their bounds (measured here: 6e-14 in loss, 1.6e-13 dB in SINR).
+        assert!(worst_loss < 1e-10, "{worst_loss}");
+        assert!(worst_sinr < 1e-10, "{worst_sinr}");
+        assert!(checked > 2000 && ties < checked / 20, "{checked} {ties}");
+    }
+}
