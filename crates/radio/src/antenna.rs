@@ -138,6 +138,16 @@ pub fn vertical_array_factor_db(
 /// `N ≤ 64` (tested against the direct sum of `sin_cos(m ψ)`: at most 3e-11 dB apart, near
 /// the floor of a 64-element array).
 fn array_factor_of_phase_db(elements: u32, psi: f64) -> Db {
+    let af = array_factor_of_phase_linear(elements, psi);
+    Db((10.0 * af.log10()).max(-ELEMENT_MAX_ATTENUATION_DB))
+}
+
+/// The -30 dB floor of the array factor as a linear ratio.
+const ARRAY_FACTOR_FLOOR_LINEAR: f64 = 1e-3;
+
+/// The array factor `|Σ_{m=0}^{N-1} exp(j m ψ)|² / N`, linear and not floored, by the recurrence
+/// of [`array_factor_of_phase_db`].
+fn array_factor_of_phase_linear(elements: u32, psi: f64) -> f64 {
     let (s1, c1) = psi.sin_cos();
     // The m = 0 term is 1; (c, s) is exp(j m ψ).
     let (mut re, mut im) = (1.0, 0.0);
@@ -147,8 +157,7 @@ fn array_factor_of_phase_db(elements: u32, psi: f64) -> Db {
         re += c;
         im += s;
     }
-    let af = (re * re + im * im) / f64::from(elements);
-    Db((10.0 * af.log10()).max(-ELEMENT_MAX_ATTENUATION_DB))
+    (re * re + im * im) / f64::from(elements)
 }
 
 /// The direction from an antenna to a target, in the global angles of [`Sector::gain_dbi_at`]
@@ -228,6 +237,33 @@ impl SectorPattern {
     /// array factor of [`vertical_array_factor_db`] with `cos θ'` taken from the rotation (not
     /// recomputed from `θ'`).
     pub fn gain_dbi(&self, direction: Option<&Direction>) -> Db {
+        let (element, psi) = self.element_and_phase(direction);
+        let array = match psi {
+            Some(psi) => array_factor_of_phase_db(self.sector.elements, psi),
+            None => Db(0.0),
+        };
+        element + array
+    }
+
+    /// [`Self::gain_dbi`] as a linear power ratio, without a logarithm (for sums of powers).
+    ///
+    /// # Formula
+    /// `10^(G_element / 10) · max(AF, 10⁻³)`: the element's gain `8 dBi + A(θ', φ')` in linear
+    /// form (`exp(G ln 10 / 10)`) times the array factor `|Σ exp(j m ψ)|² / N` floored at -30 dB;
+    /// within a few units of 1e-16 (relative) of `10^(gain_dbi / 10)` (tested).
+    pub fn gain_linear(&self, direction: Option<&Direction>) -> f64 {
+        let (element, psi) = self.element_and_phase(direction);
+        let array = match psi {
+            Some(psi) => array_factor_of_phase_linear(self.sector.elements, psi)
+                .max(ARRAY_FACTOR_FLOOR_LINEAR),
+            None => 1.0,
+        };
+        (element.0 * (std::f64::consts::LN_10 / 10.0)).exp() * array
+    }
+
+    /// The element's gain towards `direction` (dBi) and the array's phase step `ψ` there (`None`
+    /// for a single element).
+    fn element_and_phase(&self, direction: Option<&Direction>) -> (Db, Option<f64>) {
         let Some(d) = direction else {
             let (sin_zenith, cos_zenith) = 90f64.to_radians().sin_cos();
             let horizon = Direction {
@@ -235,7 +271,7 @@ impl SectorPattern {
                 sin_zenith,
                 cos_zenith,
             };
-            return self.gain_dbi(Some(&horizon));
+            return self.element_and_phase(Some(&horizon));
         };
         let (st, ct) = (d.sin_zenith, d.cos_zenith);
         let (sb, cb) = (self.sin_tilt, self.cos_tilt);
@@ -245,14 +281,9 @@ impl SectorPattern {
         let c = (cb * ct + sb * cp * st).clamp(-1.0, 1.0);
         let zl = c.acos().to_degrees();
         let al = (sp * st).atan2(cb * st * cp - sb * ct).to_degrees();
-        let array = if self.sector.elements <= 1 {
-            Db(0.0)
-        } else {
-            // cos θ' is `c` itself (to the rounding of the arccos and back).
-            let psi = self.phase_per_cos * (c - self.cos_steer);
-            array_factor_of_phase_db(self.sector.elements, psi)
-        };
-        element_gain_dbi(zl, al) + array
+        // cos θ' is `c` itself (to the rounding of the arccos and back).
+        let psi = (self.sector.elements > 1).then_some(self.phase_per_cos * (c - self.cos_steer));
+        (element_gain_dbi(zl, al), psi)
     }
 }
 
@@ -536,7 +567,7 @@ mod tests {
             element_gain_dbi(zl, al).0
                 + vertical_array_factor_db(s.elements, s.spacing_wavelengths, zl, s.elec_tilt_deg).0
         };
-        let mut worst: f64 = 0.0;
+        let (mut worst, mut worst_linear): (f64, f64) = (0.0, 0.0);
         for s in &sectors {
             let p = SectorPattern::new(s);
             assert_eq!(p.sector(), s);
@@ -554,10 +585,14 @@ mod tests {
             for o in offsets {
                 let got = p.gain_dbi(Direction::towards(o).as_ref());
                 assert_eq!(got, s.gain_dbi_towards(o));
+                let lin = p.gain_linear(Direction::towards(o).as_ref());
+                let rel = lin / 10f64.powf(got.0 / 10.0) - 1.0;
+                worst_linear = worst_linear.max(rel.abs());
                 worst = worst.max((got.0 - reference(s, o)).abs());
             }
         }
         assert!(worst < 1e-9, "{worst}");
+        assert!(worst_linear < 1e-13, "{worst_linear}");
         assert!(Direction::towards([0.0; 3]).is_none());
     }
 

@@ -100,6 +100,8 @@ struct Site {
     /// Its sectors, with their patterns' constants.
     sectors: Vec<SectorPattern>,
     uplink_power: Dbm,
+    /// `P_t + G_uav` of the direction that decides the association, mW.
+    association_base_mw: f64,
 }
 
 /// One sector in range of a point: what the association and the SINR need.
@@ -109,15 +111,17 @@ struct SectorRx {
     station: usize,
     channel: usize,
     sector: usize,
-    gain: Db,
-    /// Mean received power in the direction that decides the association, dBm.
-    rx_dbm: f64,
+    /// Mean received power in the direction that decides the association, mW (computed in
+    /// linear form: no logarithm per sector; the dB figures are computed for the sectors that
+    /// are reported).
+    rx_mw: f64,
 }
 
 /// Buffers reused from AU to AU (one per thread), so that an AU allocates nothing.
 #[derive(Default)]
 struct Scratch {
-    channels: Vec<LargeScale>,
+    /// Per station in range: its large-scale channel and the direction to the drone.
+    channels: Vec<(LargeScale, Option<Direction>)>,
     sectors: Vec<SectorRx>,
 }
 
@@ -125,6 +129,8 @@ struct Scratch {
 struct Serving {
     /// Index into [`Scratch::sectors`].
     index: usize,
+    /// Its mean received power, dBm.
+    rx_dbm: f64,
     interference_mw: f64,
     sinr: Db,
     mcs: Option<usize>,
@@ -156,11 +162,20 @@ impl<'a> Context<'a> {
             sites: scenario
                 .stations()
                 .iter()
-                .map(|s| Site {
-                    position: PointM::new(s.x_m, s.y_m),
-                    height_m: s.height_m,
-                    sectors: s.sectors.iter().map(SectorPattern::new).collect(),
-                    uplink_power: s.power.unwrap_or(uav.tx_power),
+                .map(|s| {
+                    let uplink_power = s.power.unwrap_or(uav.tx_power);
+                    let tx = if cellular.direction == LinkDirection::Uplink {
+                        uplink_power
+                    } else {
+                        cellular.sector_power
+                    };
+                    Site {
+                        position: PointM::new(s.x_m, s.y_m),
+                        height_m: s.height_m,
+                        sectors: s.sectors.iter().map(SectorPattern::new).collect(),
+                        uplink_power,
+                        association_base_mw: (tx + uav.antenna_gain).to_mw(),
+                    }
                 })
                 .collect(),
             uav_gain: uav.antenna_gain,
@@ -172,13 +187,12 @@ impl<'a> Context<'a> {
         }
     }
 
-    /// The large-scale channel to every site in range, with each sector's gain and mean power,
-    /// into `scratch`.
+    /// The large-scale channel to every site in range, with each sector's mean power, into
+    /// `scratch`.
     fn budget(&self, p: PointM, scratch: &mut Scratch) {
         scratch.channels.clear();
         scratch.sectors.clear();
         let max_d = self.channel.scenario.aerial_max_distance_m();
-        let downlink = self.cellular.direction != LinkDirection::Uplink;
         for (k, site) in self.sites.iter().enumerate() {
             let d2d = site.position.distance_m(p);
             if d2d > max_d {
@@ -190,42 +204,50 @@ impl<'a> Context<'a> {
             else {
                 continue;
             };
-            let mean_gain_db = 10.0 * ls.mean_gain_linear().log10();
             let direction = Direction::towards([
                 p.x_m - site.position.x_m,
                 p.y_m - site.position.y_m,
                 self.altitude_m - site.height_m,
             ]);
+            // P_t G_uav E[g] in mW; times each sector's linear gain.
+            let base_mw = site.association_base_mw * ls.mean_gain_linear();
             let channel = scratch.channels.len();
-            scratch.channels.push(ls);
-            let tx = if downlink {
-                self.cellular.sector_power
-            } else {
-                site.uplink_power
-            };
             for (j, sector) in site.sectors.iter().enumerate() {
-                let gain = sector.gain_dbi(direction.as_ref());
-                let rx = tx + gain + self.uav_gain + Db(mean_gain_db);
                 scratch.sectors.push(SectorRx {
                     station: k,
                     channel,
                     sector: j,
-                    gain,
-                    rx_dbm: rx.0,
+                    rx_mw: base_mw * sector.gain_linear(direction.as_ref()),
                 });
             }
+            scratch.channels.push((ls, direction));
         }
+    }
+
+    /// The antenna gain (dBi) and mean received power (dBm) of one sector of `scratch`:
+    /// `P_t + G_sector + G_uav + 10 log10 E[g]`.
+    fn sector_db(&self, scratch: &Scratch, s: &SectorRx) -> (Db, f64) {
+        let (ls, direction) = &scratch.channels[s.channel];
+        let site = &self.sites[s.station];
+        let gain = site.sectors[s.sector].gain_dbi(direction.as_ref());
+        let tx = if self.cellular.direction == LinkDirection::Uplink {
+            site.uplink_power
+        } else {
+            self.cellular.sector_power
+        };
+        let mean_gain_db = 10.0 * ls.mean_gain_linear().log10();
+        (gain, (tx + gain + self.uav_gain + Db(mean_gain_db)).0)
     }
 
     /// The serving link among the sectors of `scratch` (filled by [`Self::budget`]), with its
     /// expected loss; `None` when no station is in range.
     fn serving(&self, scratch: &Scratch) -> Option<Serving> {
         let sectors = &scratch.sectors;
-        let i = best_of(sectors.iter().map(|s| s.rx_dbm))?;
+        let i = best_of(sectors.iter().map(|s| s.rx_mw))?;
         let s = &sectors[i];
-        let ls = &scratch.channels[s.channel];
+        let ls = &scratch.channels[s.channel].0;
         let site = &self.sites[s.station];
-        let gain = s.gain;
+        let (gain, rx_dbm) = self.sector_db(scratch, s);
         // SINRs at the median path loss of each state, per direction.
         let up_n = self.uplink_noise;
         let up_tx = site.uplink_power + gain + self.uav_gain;
@@ -233,7 +255,7 @@ impl<'a> Context<'a> {
             .iter()
             .enumerate()
             .filter(|&(j, _)| j != i)
-            .map(|(_, o)| Dbm(o.rx_dbm).to_mw())
+            .map(|(_, o)| o.rx_mw)
             .sum::<f64>()
             * self.cellular.load.get();
         let down_n = Dbm::from_mw(self.downlink_noise_mw + interference_mw);
@@ -274,9 +296,10 @@ impl<'a> Context<'a> {
             LinkDirection::Uplink => up_n,
             _ => down_n,
         };
-        let sinr = Dbm(s.rx_dbm) - n_total;
+        let sinr = Dbm(rx_dbm) - n_total;
         Some(Serving {
             index: i,
+            rx_dbm,
             interference_mw,
             sinr,
             mcs: select_mcs(&self.cellular.cqi_table, sinr),
@@ -293,7 +316,8 @@ impl<'a> Context<'a> {
             .sectors
             .iter()
             .map(|s| {
-                let ls = &scratch.channels[s.channel];
+                let ls = &scratch.channels[s.channel].0;
+                let (gain, rx_dbm) = self.sector_db(&scratch, s);
                 SectorBudget {
                     station: s.station,
                     sector: s.sector,
@@ -302,8 +326,8 @@ impl<'a> Context<'a> {
                     p_los: ls.p_los,
                     pathloss_los_db: ls.los.loss_db.0,
                     pathloss_nlos_db: ls.nlos.map(|n| n.loss_db.0),
-                    antenna_gain_db: s.gain.0,
-                    rx_power_dbm: s.rx_dbm,
+                    antenna_gain_db: gain.0,
+                    rx_power_dbm: rx_dbm,
                 }
             })
             .collect();
@@ -404,14 +428,14 @@ impl Context<'_> {
             x_m: centre.x_m,
             y_m: centre.y_m,
             serving_bs: serving.map_or(0, |s| s.station),
-            rx_power_dbm: serving.map_or(f64::NEG_INFINITY, |s| s.rx_dbm),
+            rx_power_dbm: b.as_ref().map_or(f64::NEG_INFINITY, |b| b.rx_dbm),
             sinr_db: sinr.0,
             mcs: b.as_ref().and_then(|b| b.mcs),
             ber: bler,
             frame_success: 1.0 - p_loss,
             p_loss,
             serving_sector: serving.map(|s| s.sector),
-            p_los: serving.map(|s| scratch.channels[s.channel].p_los),
+            p_los: serving.map(|s| scratch.channels[s.channel].0.p_los),
         }
     }
 }
