@@ -59,7 +59,7 @@ pub use shadowing::{
     expect_normal_piecewise, expected_loss, expected_loss_both, expected_loss_piecewise,
     ExpectedLossTable, GaussHermite, ShadowedSinr, SinrMixture, DEFAULT_GAUSS_HERMITE_ORDER,
 };
-pub use tr36777::{AerialChannel, AerialScenario, HeightBand, LargeScale};
+pub use tr36777::{AerialAtHeight, AerialChannel, AerialScenario, HeightBand, LargeScale};
 pub use tr38901::PathLoss;
 pub use units::{wavelength_m, Db, Dbm, SPEED_OF_LIGHT_M_PER_S};
 pub use validity::{Clamped, RangePolicy};

@@ -146,13 +146,106 @@ pub fn aerial_los_parameters_m(scenario: AerialScenario, h_ut_m: f64) -> (f64, f
     }
 }
 
+/// A path loss of the log-distance form `(a + b log10 d_3D) + c`, dB (`d_3D` in m): the annex's
+/// formulas with their height and frequency terms evaluated, so that a map at one height
+/// computes them once ([`AerialAtHeight`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LogDistanceDb {
+    /// Constant term, dB.
+    pub a: f64,
+    /// Slope, dB per decade of distance.
+    pub b: f64,
+    /// Frequency term, dB.
+    pub c: f64,
+}
+
+impl LogDistanceDb {
+    /// The loss at `log10(d_3D)`, dB: `(a + b log10 d_3D) + c`.
+    pub fn at(&self, log10_d3d: f64) -> f64 {
+        self.a + self.b * log10_d3d + self.c
+    }
+}
+
+/// `20 log10 f_c`, `f_c` in GHz: the frequency term of the UMa and UMi formulas, dB.
+fn ghz_term_db(frequency_hz: f64) -> f64 {
+    20.0 * (frequency_hz / 1e9).log10()
+}
+
+/// The terms of [`rma_av_los_db`]: `a = 0`, `b = max(23.9 - 1.8 log10 h_UT, 20)`,
+/// `c = 20 log10(40π f_c / 3)`.
+pub fn rma_av_los_terms(h_ut_m: f64, frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: 0.0,
+        b: (23.9 - 1.8 * h_ut_m.log10()).max(20.0),
+        c: free_space_intercept_db(frequency_hz),
+    }
+}
+
+/// The terms of the second argument of [`rma_av_nlos_db`]: `a = -12`,
+/// `b = 35 - 5.3 log10 h_UT`, `c = 20 log10(40π f_c / 3)`.
+pub fn rma_av_nlos_terms(h_ut_m: f64, frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: -12.0,
+        b: 35.0 - 5.3 * h_ut_m.log10(),
+        c: free_space_intercept_db(frequency_hz),
+    }
+}
+
+/// The terms of [`uma_av_los_db`]: `a = 28`, `b = 22`, `c = 20 log10 f_c`.
+pub fn uma_av_los_terms(frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: 28.0,
+        b: 22.0,
+        c: ghz_term_db(frequency_hz),
+    }
+}
+
+/// The terms of [`uma_av_nlos_db`]: `a = -17.5`, `b = 46 - 7 log10 h_UT`,
+/// `c = 20 log10(40π f_c / 3)`.
+pub fn uma_av_nlos_terms(h_ut_m: f64, frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: -17.5,
+        b: 46.0 - 7.0 * h_ut_m.log10(),
+        c: free_space_intercept_db(frequency_hz),
+    }
+}
+
+/// The terms of the free-space loss: `a = 20 log10(40π f_c / 3)`, `b = 20`, `c = 0`
+/// ([`free_space_db`]).
+pub fn free_space_terms(frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: free_space_intercept_db(frequency_hz),
+        b: 20.0,
+        c: 0.0,
+    }
+}
+
+/// The terms of the second argument of [`umi_av_los_db`]: `a = 30.9`,
+/// `b = 22.25 - 0.5 log10 h_UT`, `c = 20 log10 f_c`.
+pub fn umi_av_los_terms(h_ut_m: f64, frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: 30.9,
+        b: 22.25 - 0.5 * h_ut_m.log10(),
+        c: ghz_term_db(frequency_hz),
+    }
+}
+
+/// The terms of the second argument of [`umi_av_nlos_db`]: `a = 32.4`,
+/// `b = 43.2 - 7.6 log10 h_UT`, `c = 20 log10 f_c`.
+pub fn umi_av_nlos_terms(h_ut_m: f64, frequency_hz: f64) -> LogDistanceDb {
+    LogDistanceDb {
+        a: 32.4,
+        b: 43.2 - 7.6 * h_ut_m.log10(),
+        c: ghz_term_db(frequency_hz),
+    }
+}
+
 /// RMa-AV LoS path loss, TR 36.777 Table B-2 (10 m < h_UT ≤ 300 m, d_2D ≤ 10 km), dB.
 ///
 /// # Formula
 /// `max(23.9 - 1.8 log10 h_UT, 20) log10 d_3D + 20 log10(40π f_c / 3)`, `f_c` in GHz.
 pub fn rma_av_los_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
-    let slope = (23.9 - 1.8 * h_ut_m.log10()).max(20.0);
-    Db(slope * d3d_m.log10() + free_space_intercept_db(frequency_hz))
+    Db(rma_av_los_terms(h_ut_m, frequency_hz).at(d3d_m.log10()))
 }
 
 /// RMa-AV NLoS path loss, TR 36.777 Table B-2 (10 m < h_UT ≤ 300 m, d_2D ≤ 10 km), dB.
@@ -160,9 +253,7 @@ pub fn rma_av_los_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
 /// # Formula
 /// `max(PL_RMa-AV-LOS, -12 + (35 - 5.3 log10 h_UT) log10 d_3D + 20 log10(40π f_c / 3))`.
 pub fn rma_av_nlos_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
-    let nlos = -12.0
-        + (35.0 - 5.3 * h_ut_m.log10()) * d3d_m.log10()
-        + free_space_intercept_db(frequency_hz);
+    let nlos = rma_av_nlos_terms(h_ut_m, frequency_hz).at(d3d_m.log10());
     Db(rma_av_los_db(d3d_m, h_ut_m, frequency_hz).0.max(nlos))
 }
 
@@ -172,7 +263,7 @@ pub fn rma_av_nlos_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
 /// # Formula
 /// `28.0 + 22 log10 d_3D + 20 log10 f_c`, `f_c` in GHz.
 pub fn uma_av_los_db(d3d_m: f64, frequency_hz: f64) -> Db {
-    Db(28.0 + 22.0 * d3d_m.log10() + 20.0 * (frequency_hz / 1e9).log10())
+    Db(uma_av_los_terms(frequency_hz).at(d3d_m.log10()))
 }
 
 /// UMa-AV NLoS path loss, TR 36.777 Table B-2 (h_UT ≤ 100 m, d_2D ≤ 4 km), dB.
@@ -181,9 +272,7 @@ pub fn uma_av_los_db(d3d_m: f64, frequency_hz: f64) -> Db {
 /// `-17.5 + (46 - 7 log10 h_UT) log10 d_3D + 20 log10(40π f_c / 3)`, `f_c` in GHz. (The annex
 /// takes no maximum with the LoS loss here.)
 pub fn uma_av_nlos_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
-    Db(-17.5
-        + (46.0 - 7.0 * h_ut_m.log10()) * d3d_m.log10()
-        + free_space_intercept_db(frequency_hz))
+    Db(uma_av_nlos_terms(h_ut_m, frequency_hz).at(d3d_m.log10()))
 }
 
 /// UMi-AV LoS path loss, TR 36.777 Table B-2 (22.5 m < h_UT ≤ 300 m, d_2D ≤ 4 km), dB.
@@ -192,8 +281,7 @@ pub fn uma_av_nlos_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
 /// `max(PL_FS, 30.9 + (22.25 - 0.5 log10 h_UT) log10 d_3D + 20 log10 f_c)`, `PL_FS` the free-space
 /// loss (note 3; [`free_space_db`]).
 pub fn umi_av_los_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
-    let av =
-        30.9 + (22.25 - 0.5 * h_ut_m.log10()) * d3d_m.log10() + 20.0 * (frequency_hz / 1e9).log10();
+    let av = umi_av_los_terms(h_ut_m, frequency_hz).at(d3d_m.log10());
     Db(free_space_db(d3d_m, frequency_hz).0.max(av))
 }
 
@@ -202,8 +290,7 @@ pub fn umi_av_los_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
 /// # Formula
 /// `max(PL_UMi-AV-LOS, 32.4 + (43.2 - 7.6 log10 h_UT) log10 d_3D + 20 log10 f_c)`.
 pub fn umi_av_nlos_db(d3d_m: f64, h_ut_m: f64, frequency_hz: f64) -> Db {
-    let nlos =
-        32.4 + (43.2 - 7.6 * h_ut_m.log10()) * d3d_m.log10() + 20.0 * (frequency_hz / 1e9).log10();
+    let nlos = umi_av_nlos_terms(h_ut_m, frequency_hz).at(d3d_m.log10());
     Db(umi_av_los_db(d3d_m, h_ut_m, frequency_hz).0.max(nlos))
 }
 
@@ -246,10 +333,13 @@ impl LargeScale {
     /// `X ~ N(0, σ²)` in dB (the mean of a log-normal variable); states LoS (`p_los`) and NLoS
     /// (`1 - p_los`).
     pub fn mean_gain_linear(&self) -> f64 {
-        let term = |pl: &PathLoss| {
-            let s = pl.sigma_db.0 * std::f64::consts::LN_10 / 10.0;
-            (-pl.loss_db).to_linear() * (0.5 * s * s).exp()
-        };
+        self.mean_gain_linear_with(lognormal_mean_factor)
+    }
+
+    /// [`Self::mean_gain_linear`] with the log-normal factor `exp((σ ln10 / 10)² / 2)` of each
+    /// state given by `factor` ([`lognormal_mean_factor`], or a cached value of it).
+    pub fn mean_gain_linear_with(&self, factor: impl Fn(Db) -> f64) -> f64 {
+        let term = |pl: &PathLoss| (-pl.loss_db).to_linear() * factor(pl.sigma_db);
         let mut g = self.p_los * term(&self.los);
         if let Some(n) = &self.nlos {
             g += (1.0 - self.p_los) * term(n);
@@ -335,16 +425,99 @@ impl AerialChannel {
         h_bs_m: f64,
         h_ut_m: f64,
     ) -> Result<LargeScale, RadioError> {
+        self.at_height(h_ut_m)?.large_scale(d2d_m, h_bs_m)
+    }
+
+    /// The channel at UAV height `h_ut_m`, with the terms that depend only on the height and
+    /// the frequency evaluated once: [`AerialAtHeight::large_scale`] gives exactly (bit for bit)
+    /// what [`Self::large_scale`] gives at that height.
+    ///
+    /// # Errors
+    /// [`RadioError::OutOfRange`] on `h_ut_m` as [`Self::large_scale`].
+    pub fn at_height(&self, h_ut_m: f64) -> Result<AerialAtHeight, RadioError> {
         let s = self.scenario;
-        let model = s.name();
         let (h_ut, c_ut) = Range {
-            model,
+            model: s.name(),
             field: "h_ut_m",
             min: 1.5,
             max: 300.0,
             unit: "m",
         }
         .apply(h_ut_m, self.policy)?;
+        let band = self.band(h_ut);
+        let f = self.frequency_hz;
+        let (sigma_los, sigma_nlos) = aerial_shadow_sigmas_db(s, h_ut);
+        let (los, nlos) = match s {
+            AerialScenario::RmaAv => (rma_av_los_terms(h_ut, f), rma_av_nlos_terms(h_ut, f)),
+            AerialScenario::UmaAv => (uma_av_los_terms(f), uma_av_nlos_terms(h_ut, f)),
+            AerialScenario::UmiAv => (umi_av_los_terms(h_ut, f), umi_av_nlos_terms(h_ut, f)),
+        };
+        Ok(AerialAtHeight {
+            channel: *self,
+            h_ut,
+            c_ut,
+            band,
+            sigma_los,
+            sigma_nlos,
+            los_parameters: aerial_los_parameters_m(s, h_ut),
+            los,
+            nlos,
+            free_space: free_space_terms(f),
+            lognormal_factors: [
+                lognormal_mean_factor(sigma_los),
+                lognormal_mean_factor(sigma_nlos),
+            ],
+        })
+    }
+}
+
+/// `E[10^(-X/10)]` for `X ~ N(0, σ²)` in dB: the log-normal mean factor of
+/// [`LargeScale::mean_gain_linear`].
+///
+/// # Formula
+/// `exp((σ ln10 / 10)² / 2)`.
+pub fn lognormal_mean_factor(sigma: Db) -> f64 {
+    let s = sigma.0 * std::f64::consts::LN_10 / 10.0;
+    (0.5 * s * s).exp()
+}
+
+/// [`AerialChannel::at_height`]: an aerial channel at one UAV height.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AerialAtHeight {
+    channel: AerialChannel,
+    /// The height used (after clamping) and its clamp note.
+    h_ut: f64,
+    c_ut: Option<Clamped>,
+    band: HeightBand,
+    /// Shadow-fading σ of the aerial rows at this height.
+    sigma_los: Db,
+    sigma_nlos: Db,
+    /// `(p1, d1)` of the aerial LoS probability at this height.
+    los_parameters: (f64, f64),
+    /// The aerial LoS and NLoS formulas' terms at this height (for UMi-AV and RMa-AV NLoS, the
+    /// second argument of their maximum).
+    los: LogDistanceDb,
+    nlos: LogDistanceDb,
+    free_space: LogDistanceDb,
+    /// [`lognormal_mean_factor`] of the two aerial σ.
+    lognormal_factors: [f64; 2],
+}
+
+impl AerialAtHeight {
+    /// The height band at this height.
+    pub fn band(&self) -> HeightBand {
+        self.band
+    }
+
+    /// [`AerialChannel::large_scale`] at this height.
+    ///
+    /// # Errors
+    /// As [`AerialChannel::large_scale`], for `h_bs_m`, `d2d_m` and the 3-D distance.
+    pub fn large_scale(&self, d2d_m: f64, h_bs_m: f64) -> Result<LargeScale, RadioError> {
+        let s = self.channel.scenario;
+        let model = s.name();
+        let (h_ut, c_ut, band) = (self.h_ut, self.c_ut, self.band);
+        let policy = self.channel.policy;
         let (h_bs, c_bs) = Range {
             model,
             field: "h_bs_m",
@@ -352,8 +525,7 @@ impl AerialChannel {
             max: 150.0,
             unit: "m",
         }
-        .apply(h_bs_m, self.policy)?;
-        let band = self.band(h_ut);
+        .apply(h_bs_m, policy)?;
         let (dmin, dmax) = match band {
             HeightBand::Terrestrial => (10.0, 5_000.0),
             _ => (0.0, s.aerial_max_distance_m()),
@@ -365,8 +537,8 @@ impl AerialChannel {
             max: dmax,
             unit: "m",
         }
-        .apply(d2d_m, self.policy)?;
-        let f = self.frequency_hz;
+        .apply(d2d_m, policy)?;
+        let f = self.channel.frequency_hz;
         if band == HeightBand::Terrestrial {
             let (p_los, los, nlos) = match s {
                 AerialScenario::RmaAv => (
@@ -401,31 +573,29 @@ impl AerialChannel {
             max: f64::INFINITY,
             unit: "m",
         }
-        .apply(distance_3d_m(d2d, h_bs, h_ut), self.policy)?;
-        let (sigma_los, sigma_nlos) = aerial_shadow_sigmas_db(s, h_ut);
+        .apply(distance_3d_m(d2d, h_bs, h_ut), policy)?;
+        let l = d3d.log10();
         let los_db = match s {
-            AerialScenario::RmaAv => rma_av_los_db(d3d, h_ut, f),
-            AerialScenario::UmaAv => uma_av_los_db(d3d, f),
-            AerialScenario::UmiAv => umi_av_los_db(d3d, h_ut, f),
+            AerialScenario::RmaAv | AerialScenario::UmaAv => self.los.at(l),
+            AerialScenario::UmiAv => self.free_space.at(l).max(self.los.at(l)),
         };
         let los = PathLoss {
-            loss_db: los_db,
-            sigma_db: sigma_los,
+            loss_db: Db(los_db),
+            sigma_db: self.sigma_los,
         };
         let (p_los, nlos) = if band == HeightBand::AerialLosOnly {
             (1.0, None)
         } else {
-            let (p1, d1) = aerial_los_parameters_m(s, h_ut);
+            let (p1, d1) = self.los_parameters;
             let nlos_db = match s {
-                AerialScenario::RmaAv => rma_av_nlos_db(d3d, h_ut, f),
-                AerialScenario::UmaAv => uma_av_nlos_db(d3d, h_ut, f),
-                AerialScenario::UmiAv => umi_av_nlos_db(d3d, h_ut, f),
+                AerialScenario::RmaAv | AerialScenario::UmiAv => los_db.max(self.nlos.at(l)),
+                AerialScenario::UmaAv => self.nlos.at(l),
             };
             (
                 aerial_los_probability(d2d, p1, d1),
                 Some(PathLoss {
-                    loss_db: nlos_db,
-                    sigma_db: sigma_nlos,
+                    loss_db: Db(nlos_db),
+                    sigma_db: self.sigma_nlos,
                 }),
             )
         };
@@ -437,6 +607,21 @@ impl AerialChannel {
             nlos,
             clamped: [c_d2d, c_ut, c_bs, c_d3d],
         })
+    }
+
+    /// [`LargeScale::mean_gain_linear`] of a channel of this height, with the log-normal factors
+    /// of the aerial σ computed once (any other σ, as in the terrestrial rows, is computed).
+    pub fn mean_gain_linear(&self, ls: &LargeScale) -> f64 {
+        let factor = |sigma: Db| {
+            if sigma.0.to_bits() == self.sigma_los.0.to_bits() {
+                self.lognormal_factors[0]
+            } else if sigma.0.to_bits() == self.sigma_nlos.0.to_bits() {
+                self.lognormal_factors[1]
+            } else {
+                lognormal_mean_factor(sigma)
+            }
+        };
+        ls.mean_gain_linear_with(factor)
     }
 }
 
@@ -574,5 +759,76 @@ mod tests {
             assert_eq!(serde_json::to_string(&s).unwrap(), n);
             assert_eq!(serde_json::from_str::<AerialScenario>(n).unwrap(), s);
         }
+    }
+
+    #[test]
+    fn hoisted_terms_give_the_annex_expressions_bit_for_bit() {
+        // The annex's expressions as written (module docs), term by term, for every scenario.
+        let fs = |d: f64, f: f64| {
+            20.0 * (40.0 * std::f64::consts::PI * (f / 1e9) / 3.0).log10() + 20.0 * d.log10()
+        };
+        let annex = |s: AerialScenario, d: f64, h: f64, f: f64| -> (f64, f64) {
+            let i = free_space_intercept_db(f);
+            let g = 20.0 * (f / 1e9).log10();
+            match s {
+                AerialScenario::RmaAv => {
+                    let los = (23.9 - 1.8 * h.log10()).max(20.0) * d.log10() + i;
+                    (
+                        los,
+                        los.max(-12.0 + (35.0 - 5.3 * h.log10()) * d.log10() + i),
+                    )
+                }
+                AerialScenario::UmaAv => (
+                    28.0 + 22.0 * d.log10() + g,
+                    -17.5 + (46.0 - 7.0 * h.log10()) * d.log10() + i,
+                ),
+                AerialScenario::UmiAv => {
+                    let los = fs(d, f).max(30.9 + (22.25 - 0.5 * h.log10()) * d.log10() + g);
+                    (
+                        los,
+                        los.max(32.4 + (43.2 - 7.6 * h.log10()) * d.log10() + g),
+                    )
+                }
+            }
+        };
+        let mut n = 0;
+        for s in [
+            AerialScenario::RmaAv,
+            AerialScenario::UmaAv,
+            AerialScenario::UmiAv,
+        ] {
+            for f in [0.7e9, 2e9, 3.5e9] {
+                let c = AerialChannel::new(s, f, RangePolicy::Clamp).unwrap();
+                for h in [5.0, 15.0, 23.0, 30.0, 45.0, 60.0, 99.0, 120.0, 300.0] {
+                    let at = c.at_height(h).unwrap();
+                    for k in 0..400 {
+                        let d2d = k as f64 * 12.7;
+                        let ls = at.large_scale(d2d, 25.0).unwrap();
+                        assert_eq!(ls, c.large_scale(d2d, 25.0, h).unwrap());
+                        assert_eq!(
+                            at.mean_gain_linear(&ls).to_bits(),
+                            ls.mean_gain_linear().to_bits()
+                        );
+                        if ls.band == HeightBand::Terrestrial {
+                            continue;
+                        }
+                        let (los, nlos) = annex(s, ls.d3d_m, h, f);
+                        assert_eq!(ls.los.loss_db.0.to_bits(), los.to_bits(), "{s:?} {h} {d2d}");
+                        if let Some(pl) = ls.nlos {
+                            assert_eq!(pl.loss_db.0.to_bits(), nlos.to_bits(), "{s:?} {h} {d2d}");
+                        }
+                        n += 1;
+                    }
+                }
+            }
+        }
+        assert!(n > 15_000, "{n}");
+        // The height's errors come first, as in large_scale.
+        let strict = ch(AerialScenario::UmaAv, 2e9);
+        assert!(strict
+            .at_height(400.0)
+            .unwrap_err()
+            .to_string()
+            .contains("h_ut_m"));
     }
 }

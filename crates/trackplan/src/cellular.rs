@@ -26,8 +26,8 @@ use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid, PointM};
 use trackplan_radio::{
     evaluate_lte_link, expected_loss_both, expected_loss_piecewise, lte_breakpoints_db, select_mcs,
-    AerialChannel, Db, Dbm, Direction, LargeScale, LinkDirection, LteLossCurve, RangePolicy,
-    SectorPattern, ShadowedSinr, SinrMixture,
+    AerialAtHeight, AerialChannel, Db, Dbm, Direction, LargeScale, LinkDirection, LteLossCurve,
+    RangePolicy, SectorPattern, ShadowedSinr, SinrMixture,
 };
 
 use crate::coverage::AuCoverage;
@@ -140,6 +140,8 @@ struct Serving {
 struct Context<'a> {
     cellular: &'a Cellular,
     channel: AerialChannel,
+    /// The channel at the map's altitude (`None` if the altitude is refused: no link anywhere).
+    at_height: Option<AerialAtHeight>,
     sites: Vec<Site>,
     uav_gain: Db,
     uplink_noise: Dbm,
@@ -153,12 +155,14 @@ struct Context<'a> {
 impl<'a> Context<'a> {
     fn new(scenario: &'a Scenario, cellular: &'a Cellular, altitude_m: f64) -> Context<'a> {
         let uav = scenario.uav();
+        let channel = AerialChannel {
+            policy: RangePolicy::Clamp,
+            ..cellular.channel
+        };
         Context {
             cellular,
-            channel: AerialChannel {
-                policy: RangePolicy::Clamp,
-                ..cellular.channel
-            },
+            channel,
+            at_height: channel.at_height(altitude_m).ok(),
             sites: scenario
                 .stations()
                 .iter()
@@ -193,15 +197,15 @@ impl<'a> Context<'a> {
         scratch.channels.clear();
         scratch.sectors.clear();
         let max_d = self.channel.scenario.aerial_max_distance_m();
+        let Some(at_height) = &self.at_height else {
+            return;
+        };
         for (k, site) in self.sites.iter().enumerate() {
             let d2d = site.position.distance_m(p);
             if d2d > max_d {
                 continue;
             }
-            let Ok(ls) = self
-                .channel
-                .large_scale(d2d, site.height_m, self.altitude_m)
-            else {
+            let Ok(ls) = at_height.large_scale(d2d, site.height_m) else {
                 continue;
             };
             let direction = Direction::towards([
@@ -210,7 +214,7 @@ impl<'a> Context<'a> {
                 self.altitude_m - site.height_m,
             ]);
             // P_t G_uav E[g] in mW; times each sector's linear gain.
-            let base_mw = site.association_base_mw * ls.mean_gain_linear();
+            let base_mw = site.association_base_mw * at_height.mean_gain_linear(&ls);
             let channel = scratch.channels.len();
             for (j, sector) in site.sectors.iter().enumerate() {
                 scratch.sectors.push(SectorRx {
