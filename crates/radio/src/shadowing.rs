@@ -344,7 +344,7 @@ pub fn expected_loss<F: Fn(Db) -> f64>(mix: &SinrMixture, rule: &GaussHermite, l
 /// fading and interference). `down.nlos` is used when present, else `up.nlos`. Integrated by
 /// [`expect_normal_piecewise`] in `Z`, split where either loss jumps (`breaks_up_db`,
 /// `breaks_down_db`: the SINRs of the jumps, e.g. the AMC thresholds). The losses must lie in
-/// [0, 1]: where the uplink loss is 1 the downlink's is not evaluated. Each loss is used only in
+/// [0, 1]: where the loss of one direction is 1 the other's is not evaluated. Each loss is used only in
 /// `1 - loss`, so a loss below `2⁻⁵⁴` may be given as 0 (as
 /// [`crate::lte::LteLossCurve::loss_in_product`] does) without changing the result.
 pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
@@ -365,13 +365,24 @@ pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
             zb.extend(breaks_down_db.iter().map(|b| (b - d.sinr_db.0) / sd));
         }
         let sigma_z = if su > 0.0 || sd > 0.0 { 1.0 } else { 0.0 };
+        // A link that is lost loses the message whatever the other: `1 - 0 (1 - l)` is 1, so
+        // the other is not evaluated. The weaker link (lower mean SINR) is the one more often
+        // lost: it is evaluated first.
+        let down_first = d.sinr_db.0 < u.sinr_db.0;
         expect_normal_piecewise(0.0, sigma_z, &zb, |z| {
-            let lu = loss_up(Db(u.sinr_db.0 + su * z));
-            // A lost uplink loses the message whatever the downlink: `1 - 0 (1 - ld)` is 1.
-            if lu == 1.0 {
+            let up = || loss_up(Db(u.sinr_db.0 + su * z));
+            let down = || loss_down(Db(d.sinr_db.0 + sd * z));
+            let (first, second): (&dyn Fn() -> f64, &dyn Fn() -> f64) = if down_first {
+                (&down, &up)
+            } else {
+                (&up, &down)
+            };
+            let l1 = first();
+            if l1 == 1.0 {
                 return 1.0;
             }
-            let ld = loss_down(Db(d.sinr_db.0 + sd * z));
+            let l2 = second();
+            let (lu, ld) = if down_first { (l2, l1) } else { (l1, l2) };
             1.0 - (1.0 - lu) * (1.0 - ld)
         })
     };
