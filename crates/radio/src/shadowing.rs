@@ -344,8 +344,8 @@ pub fn expected_loss<F: Fn(Db) -> f64>(mix: &SinrMixture, rule: &GaussHermite, l
 /// fading and interference). `down.nlos` is used when present, else `up.nlos`. Integrated by
 /// [`expect_normal_piecewise`] in `Z`, split where either loss jumps (`breaks_up_db`,
 /// `breaks_down_db`: the SINRs of the jumps, e.g. the AMC thresholds). The losses must lie in
-/// [0, 1]: where the loss of one direction is 1 the other's is not evaluated. Each loss is used only in
-/// `1 - loss`, so a loss below `2⁻⁵⁴` may be given as 0 (as
+/// [0, 1]: where the loss of one direction is 1 the other's is not evaluated. Each loss is used
+/// only in `1 - loss`, so a loss below `2⁻⁵⁴` may be given as 0 (as
 /// [`crate::lte::LteLossCurve::loss_in_product`] does) without changing the result.
 pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
     up: &SinrMixture,

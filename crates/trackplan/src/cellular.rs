@@ -20,6 +20,17 @@
 //! evaluated at the AU's centre (the shadowing's 4-8 dB spread dwarfs the variation of the median
 //! over a hexagon); stations farther than the model's largest distance are left out; distances
 //! below the model's smallest are evaluated at it.
+//!
+//! # Speed and accuracy of the map
+//! A map evaluates the channel once per station and height ([`trackplan_radio::AerialAtHeight`]),
+//! the sector patterns with their constants hoisted and the direction once per station
+//! ([`trackplan_radio::SectorPattern`]), every sector's mean power in linear form (no logarithm
+//! per sector), the array factor by a recurrence (one `sin_cos` per sector), and, with `both`, the
+//! BLER inside the product of the two successes by a tabulated `erfc`
+//! ([`trackplan_radio::LteLossCurve::loss_in_product`]). Against the formulas evaluated one by one
+//! (array factor by its direct sum, `evaluate_lte_link` for every loss) the loss is within 1e-10
+//! and the SINR within 1e-10 dB (tested; measured 6e-14 and 1.6e-13 dB); an AU whose two best
+//! sectors are equal to the rounding may be given to either.
 
 use rayon::prelude::*;
 use serde::Serialize;
