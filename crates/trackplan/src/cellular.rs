@@ -580,6 +580,24 @@ mod tests {
                     let map = compute_until(scenario, &c, &grid, z, None).unwrap();
                     for cell in map.iter().step_by(7) {
                         let p = PointM::new(cell.x_m, cell.y_m);
+                        // One AU alone, and the link budget, give the map's value.
+                        if cell.id.index() % 5 == 0 {
+                            assert_eq!(&super::cell(scenario, &c, &grid, cell.id, z), cell);
+                            let b = link_budget(scenario, &c, p, z);
+                            assert_eq!(
+                                (b.p_loss, b.sinr_db, b.mcs),
+                                (cell.p_loss, cell.sinr_db, cell.mcs)
+                            );
+                            let s = &b.sectors[b.serving.unwrap()];
+                            assert_eq!(
+                                (s.station, s.sector, s.rx_power_dbm),
+                                (
+                                    cell.serving_bs,
+                                    cell.serving_sector.unwrap(),
+                                    cell.rx_power_dbm
+                                )
+                            );
+                        }
                         let (id, rx, runner_up, sinr, p_loss) = reference(scenario, &c, p, z);
                         if (cell.serving_bs, cell.serving_sector.unwrap()) != id {
                             // Only a tie to the rounding may be resolved otherwise.
