@@ -171,9 +171,26 @@ pub struct Direction {
     pub sin_zenith: f64,
     /// `cos θ`, likewise.
     pub cos_zenith: f64,
+    /// `sin φ` and `cos φ` of the azimuth.
+    pub sin_azimuth: f64,
+    /// `cos φ`.
+    pub cos_azimuth: f64,
 }
 
 impl Direction {
+    /// The direction of global angles `(θ, φ)`, degrees.
+    pub fn from_angles(zenith_deg: f64, azimuth_deg: f64) -> Direction {
+        let (sin_zenith, cos_zenith) = zenith_deg.to_radians().sin_cos();
+        let (sin_azimuth, cos_azimuth) = azimuth_deg.to_radians().sin_cos();
+        Direction {
+            azimuth_deg,
+            sin_zenith,
+            cos_zenith,
+            sin_azimuth,
+            cos_azimuth,
+        }
+    }
+
     /// The direction of the offset `[dx, dy, dz]` (metres, target minus antenna), `None` for a
     /// zero offset (whose direction each sector takes as its own boresight on the horizon).
     ///
@@ -187,12 +204,7 @@ impl Direction {
             return None;
         }
         let zen = (dz / r).clamp(-1.0, 1.0).acos().to_degrees();
-        let (sin_zenith, cos_zenith) = zen.to_radians().sin_cos();
-        Some(Direction {
-            azimuth_deg: dy.atan2(dx).to_degrees(),
-            sin_zenith,
-            cos_zenith,
-        })
+        Some(Direction::from_angles(zen, dy.atan2(dx).to_degrees()))
     }
 }
 
@@ -208,6 +220,21 @@ pub struct SectorPattern {
     phase_per_cos: f64,
     /// `cos θ_tilt`, `θ_tilt = 90° + electrical tilt`.
     cos_steer: f64,
+    /// `sin α`, `cos α` of the boresight azimuth.
+    sin_bearing: f64,
+    cos_bearing: f64,
+    /// [`back_lobe_tan`].
+    back_lobe_tan: f64,
+}
+
+/// `tan(180° - φ_floor)` with `φ_floor = 65° √(30/12) = 102.77°`, the local azimuth from which the
+/// horizontal cut alone reaches the element's 30 dB floor, plus 1e-9° so that rounding never
+/// puts a direction short of the floor beyond it: a direction `(x, y)` in the local horizontal
+/// plane with `x < 0` and `|y| ≤ -x` times this is on the floor, and the element's gain there is
+/// `8 - 30 = -22 dBi` whatever the zenith.
+fn back_lobe_tan() -> f64 {
+    let floor_deg = ELEMENT_HPBW_DEG * (ELEMENT_MAX_ATTENUATION_DB / 12.0).sqrt() + 1e-9;
+    (180.0 - floor_deg).to_radians().tan()
 }
 
 impl SectorPattern {
@@ -220,6 +247,9 @@ impl SectorPattern {
             cos_tilt,
             phase_per_cos: 2.0 * std::f64::consts::PI * sector.spacing_wavelengths,
             cos_steer: (90.0 + sector.elec_tilt_deg).to_radians().cos(),
+            sin_bearing: sector.azimuth_deg.to_radians().sin(),
+            cos_bearing: sector.azimuth_deg.to_radians().cos(),
+            back_lobe_tan: back_lobe_tan(),
         }
     }
 
@@ -265,25 +295,27 @@ impl SectorPattern {
     /// for a single element).
     fn element_and_phase(&self, direction: Option<&Direction>) -> (Db, Option<f64>) {
         let Some(d) = direction else {
-            let (sin_zenith, cos_zenith) = 90f64.to_radians().sin_cos();
-            let horizon = Direction {
-                azimuth_deg: self.sector.azimuth_deg,
-                sin_zenith,
-                cos_zenith,
-            };
+            let horizon = Direction::from_angles(90.0, self.sector.azimuth_deg);
             return self.element_and_phase(Some(&horizon));
         };
         let (st, ct) = (d.sin_zenith, d.cos_zenith);
         let (sb, cb) = (self.sin_tilt, self.cos_tilt);
-        let (sp, cp) = (d.azimuth_deg - self.sector.azimuth_deg)
-            .to_radians()
-            .sin_cos();
+        // sin and cos of φ - α by the difference formulas.
+        let sp = d.sin_azimuth * self.cos_bearing - d.cos_azimuth * self.sin_bearing;
+        let cp = d.cos_azimuth * self.cos_bearing + d.sin_azimuth * self.sin_bearing;
         let c = (cb * ct + sb * cp * st).clamp(-1.0, 1.0);
-        let zl = c.acos().to_degrees();
-        let al = (sp * st).atan2(cb * st * cp - sb * ct).to_degrees();
+        let (y, x) = (sp * st, cb * st * cp - sb * ct);
+        let element = if x < 0.0 && y.abs() <= -x * self.back_lobe_tan {
+            // Behind the panel, on the floor of the horizontal cut (see back_lobe_tan).
+            Db(ELEMENT_MAX_GAIN_DBI - ELEMENT_MAX_ATTENUATION_DB)
+        } else {
+            let zl = c.acos().to_degrees();
+            let al = y.atan2(x).to_degrees();
+            element_gain_dbi(zl, al)
+        };
         // cos θ' is `c` itself (to the rounding of the arccos and back).
         let psi = (self.sector.elements > 1).then_some(self.phase_per_cos * (c - self.cos_steer));
-        (element_gain_dbi(zl, al), psi)
+        (element, psi)
     }
 }
 
@@ -424,13 +456,7 @@ impl Sector {
 
     /// Gain towards the global direction `(θ, φ)`, dBi (module docs): [`SectorPattern::gain_dbi`].
     pub fn gain_dbi_at(&self, zenith_deg: f64, azimuth_deg: f64) -> Db {
-        let (sin_zenith, cos_zenith) = zenith_deg.to_radians().sin_cos();
-        let direction = Direction {
-            azimuth_deg,
-            sin_zenith,
-            cos_zenith,
-        };
-        SectorPattern::new(self).gain_dbi(Some(&direction))
+        SectorPattern::new(self).gain_dbi(Some(&Direction::from_angles(zenith_deg, azimuth_deg)))
     }
 
     /// Gain towards a point at offset `[dx, dy, dz]` (metres, target minus antenna), dBi. The
@@ -582,6 +608,14 @@ mod tests {
                 })
                 .collect();
             offsets.extend([[0.0, 0.0, 50.0], [0.0, 0.0, -50.0], [0.0, 0.0, 0.0]]);
+            // Around the edge of the back lobe's floor, 102.77° either side of boresight.
+            let edge = ELEMENT_HPBW_DEG * (ELEMENT_MAX_ATTENUATION_DB / 12.0).sqrt();
+            for k in -200..=200 {
+                for side in [-1.0, 1.0] {
+                    let a = (s.azimuth_deg + side * (edge + k as f64 * 1e-3)).to_radians();
+                    offsets.push([300.0 * a.cos(), 300.0 * a.sin(), (k % 7) as f64 * 10.0]);
+                }
+            }
             for o in offsets {
                 let got = p.gain_dbi(Direction::towards(o).as_ref());
                 assert_eq!(got, s.gain_dbi_towards(o));
