@@ -171,7 +171,7 @@ pub struct Direction {
     pub sin_zenith: f64,
     /// `cos θ`, likewise.
     pub cos_zenith: f64,
-    /// `sin φ` and `cos φ` of the azimuth.
+    /// `sin φ` of the azimuth `φ`.
     pub sin_azimuth: f64,
     /// `cos φ`.
     pub cos_azimuth: f64,
@@ -263,9 +263,11 @@ impl SectorPattern {
     ///
     /// # Formula
     /// `8 dBi + A(θ', φ') + 10 log10 AF(θ')` (module docs), `θ'`, `φ'` from
-    /// [`global_to_local_deg`]'s rotation with the direction's sine and cosine of zenith, and the
-    /// array factor of [`vertical_array_factor_db`] with `cos θ'` taken from the rotation (not
-    /// recomputed from `θ'`).
+    /// [`global_to_local_deg`]'s rotation with the direction's sines and cosines (those of
+    /// `φ - α` by the difference formulas), and the array factor of [`vertical_array_factor_db`]
+    /// with `cos θ'` taken from the rotation (not recomputed from `θ'`). Behind the panel, where
+    /// `|φ'| ≥ 65° √(30/12) = 102.77°`, the element is on its floor, -22 dBi, and `θ'`, `φ'` are
+    /// not computed. Within 1e-9 dB of the formulas evaluated one by one (tested).
     pub fn gain_dbi(&self, direction: Option<&Direction>) -> Db {
         let (element, psi) = self.element_and_phase(direction);
         let array = match psi {
