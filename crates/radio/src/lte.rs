@@ -227,6 +227,224 @@ pub fn evaluate_lte_link(sinr: Db, table: &[Mcs]) -> LteOutcome {
     }
 }
 
+/// [`evaluate_lte_link`]'s loss, with the table's search and each entry's CQI row and curve
+/// constants resolved once: for the expectations of a map, which evaluate the loss hundreds of
+/// times per AU.
+///
+/// [`LteLossCurve::loss`] returns exactly (bit for bit) the `p_loss` of [`evaluate_lte_link`] for
+/// the table it was built from: the same entry ([`select_mcs`]: the highest threshold met, ties to
+/// the later entry), and `½ erfc((γ - b) / (√2 c))` with `b` and `√2 c` computed as
+/// [`CqiEntry::bler`] computes them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LteLossCurve {
+    /// The thresholds by ascending `(threshold, index)`, dB.
+    thresholds: Vec<f64>,
+    /// For each, the curve of the entry's CQI row (`None` for an entry that is no CQI code:
+    /// loss 1).
+    curves: Vec<Option<BlerCurve>>,
+    /// `erfc` tabulated for [`Self::loss_in_product`].
+    erfc: ErfcTable,
+}
+
+/// Knots per unit of the `erfc` table of [`LteLossCurve::loss_in_product`].
+pub const ERFC_TABLE_KNOTS_PER_UNIT: f64 = 256.0;
+
+/// `erfc(x)` on `[0, 6)` by cubic Hermite interpolation between knots `h = 1/256` apart, from
+/// the values of `erfc` and of its derivative `-(2/√π) exp(-x²)` at the knots; `erfc` itself
+/// (statrs) elsewhere.
+///
+/// # Accuracy
+/// The cubic Hermite error is at most `h⁴/384 · max|erfc⁽⁴⁾|` (de Boor, *A Practical Guide to
+/// Splines*, ch. 2), with `erfc⁽⁴⁾(x) = (2/√π)(8x³ - 12x) exp(-x²)`, `|erfc⁽⁴⁾| ≤ 4.41`:
+/// `2.7e-12` absolute for a smooth function. statrs's `erfc` is not quite smooth: it jumps where
+/// its rational approximations meet, by 4.9e-11 at 0.5 and less elsewhere, so the table is within
+/// 5e-11 of it over `[0, 6)`, and within 1.2e-11 over `[0.5, 6)` (tested on a fine sweep).
+#[derive(Clone, Debug, PartialEq)]
+struct ErfcTable {
+    /// `(erfc(x_k), h erfc'(x_k))` at the knots `x_k = k h`, `k = 0..=6/h`.
+    knots: Vec<(f64, f64)>,
+}
+
+impl ErfcTable {
+    fn new() -> ErfcTable {
+        let h = 1.0 / ERFC_TABLE_KNOTS_PER_UNIT;
+        let n = (NEGLIGIBLE_BLER_ERFC_ARGUMENT * ERFC_TABLE_KNOTS_PER_UNIT) as usize;
+        let slope = -2.0 / std::f64::consts::PI.sqrt();
+        ErfcTable {
+            knots: (0..=n)
+                .map(|k| {
+                    let x = k as f64 * h;
+                    (erfc(x), h * slope * (-x * x).exp())
+                })
+                .collect(),
+        }
+    }
+
+    /// `erfc(x)` (type docs).
+    #[cfg(test)]
+    fn erfc(&self, x: f64) -> f64 {
+        self.erfc_at(x * ERFC_TABLE_KNOTS_PER_UNIT, || x)
+    }
+
+    /// `erfc(x)` given `t = x / h` (type docs), computed by the caller without a division; `x()`
+    /// is called only outside the table.
+    ///
+    /// # Formula
+    /// With `t = x / h`, `k = ⌊t⌋`, `u = t - k`:
+    /// `p(u) = f_k (2u³ - 3u² + 1) + m_k (u³ - 2u² + u) + f_{k+1} (3u² - 2u³) + m_{k+1} (u³ - u²)`,
+    /// `f` the values and `m = h f'` the scaled slopes at the knots.
+    fn erfc_at(&self, t: f64, x: impl FnOnce() -> f64) -> f64 {
+        if !(t >= 0.0 && t < (self.knots.len() - 1) as f64) {
+            return erfc(x());
+        }
+        let k = t as usize;
+        let u = t - k as f64;
+        let ((f0, m0), (f1, m1)) = (self.knots[k], self.knots[k + 1]);
+        let (u2, u3) = (u * u, u * u * u);
+        f0 * (2.0 * u3 - 3.0 * u2 + 1.0)
+            + m0 * (u3 - 2.0 * u2 + u)
+            + f1 * (3.0 * u2 - 2.0 * u3)
+            + m1 * (u3 - u2)
+    }
+}
+
+/// The constants of a BLER curve `½ erfc((γ - b) / (√2 c))`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct BlerCurve {
+    /// `b`, dB.
+    center_db: f64,
+    /// `√2 c`, dB.
+    scale_db: f64,
+    /// `b + 6 √2 c`, dB: from there on the BLER is negligible in a product
+    /// ([`LteLossCurve::loss_in_product`]).
+    negligible_from_db: f64,
+    /// `1 / (√2 c h)`: knots of the `erfc` table per dB of SINR.
+    knots_per_db: f64,
+}
+
+/// Argument of `½ erfc` above which the BLER is below `2⁻⁵⁴` (`½ erfc(6) = 1.0e-17`), so that
+/// `1 - BLER` rounds to exactly 1 in `f64`: see [`LteLossCurve::loss_in_product`].
+pub const NEGLIGIBLE_BLER_ERFC_ARGUMENT: f64 = 6.0;
+
+impl LteLossCurve {
+    /// The curve of `table` (any table [`evaluate_lte_link`] accepts).
+    pub fn new(table: &[Mcs]) -> LteLossCurve {
+        let mut entries: Vec<(usize, f64, Option<BlerCurve>)> = table
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let curve = cqi_of(m).map(|e| {
+                    let (center_db, scale_db) =
+                        (e.center_db(), std::f64::consts::SQRT_2 * e.width_db);
+                    BlerCurve {
+                        center_db,
+                        scale_db,
+                        negligible_from_db: center_db + NEGLIGIBLE_BLER_ERFC_ARGUMENT * scale_db,
+                        knots_per_db: ERFC_TABLE_KNOTS_PER_UNIT / scale_db,
+                    }
+                });
+                (i, m.min_sinr_db, curve)
+            })
+            .collect();
+        entries.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        LteLossCurve {
+            thresholds: entries.iter().map(|e| e.1).collect(),
+            curves: entries.iter().map(|e| e.2).collect(),
+            erfc: ErfcTable::new(),
+        }
+    }
+
+    /// The curve of the entry selected at `sinr_db`: `None` below every threshold (or NaN),
+    /// `Some(None)` for an entry that is no CQI code.
+    fn selected(&self, sinr_db: f64) -> Option<Option<BlerCurve>> {
+        // The number of thresholds met (they are sorted): a branch-free count, not a search.
+        let met: usize = self
+            .thresholds
+            .iter()
+            .map(|&t| usize::from(t <= sinr_db))
+            .sum();
+        met.checked_sub(1).map(|k| self.curves[k])
+    }
+
+    /// The loss at `sinr`: [`evaluate_lte_link`]`(sinr, table).p_loss`, bit for bit.
+    ///
+    /// # Formula
+    /// `1` below every threshold, else `½ erfc((γ - b_k) / (√2 c_k))` for the selected entry `k`.
+    pub fn loss(&self, sinr: Db) -> f64 {
+        match self.selected(sinr.0) {
+            Some(Some(c)) => 0.5 * erfc((sinr.0 - c.center_db) / c.scale_db),
+            _ => 1.0,
+        }
+    }
+
+    /// [`Self::loss`] for use only inside `1 - loss` (a success probability, as in a product of
+    /// the successes of two links), where an absolute error of 2.5e-11 is immaterial: `0` where
+    /// the BLER is below `2⁻⁵⁴` (which leaves `1 - loss` unchanged to the bit), and `erfc` from a
+    /// table elsewhere (several times cheaper than statrs's).
+    ///
+    /// # Formula
+    /// `1` below every threshold; `0` where `γ ≥ b_k + 6 √2 c_k`, i.e. `(γ - b_k) / (√2 c_k) ≥ 6`
+    /// up to rounding ([`NEGLIGIBLE_BLER_ERFC_ARGUMENT`]: `½ erfc(6) = 1.0e-17 < 2⁻⁵⁴ = 5.6e-17`,
+    /// and still `2.0e-17` at 5.9); else `½ erfc((γ - b_k) / (√2 c_k))` with `erfc` by cubic
+    /// Hermite interpolation on knots 1/256 apart (within 5e-11 of statrs's `erfc`, so 2.5e-11 in
+    /// the loss; 6e-12 for arguments above 0.5, as at every threshold of TS 36.213's CQIs,
+    /// where the argument is `Q⁻¹(0.1)/√2 = 0.91`).
+    pub fn loss_in_product(&self, sinr: Db) -> f64 {
+        self.product_loss(self.selected(sinr.0), sinr.0)
+    }
+
+    /// [`Self::loss_in_product`] given the selected entry's curve.
+    fn product_loss(&self, selected: Option<Option<BlerCurve>>, sinr_db: f64) -> f64 {
+        match selected {
+            Some(Some(c)) if sinr_db >= c.negligible_from_db => 0.0,
+            Some(Some(c)) => {
+                let d = sinr_db - c.center_db;
+                0.5 * self.erfc.erfc_at(d * c.knots_per_db, || d / c.scale_db)
+            }
+            _ => 1.0,
+        }
+    }
+
+    /// A cursor over this curve for SINRs that mostly come in ascending order, as the nodes of
+    /// one quadrature do: [`LteLossCursor::loss_in_product`] equals [`Self::loss_in_product`]
+    /// and finds the selected entry by stepping from the previous one.
+    pub fn cursor(&self) -> LteLossCursor<'_> {
+        LteLossCursor {
+            curve: self,
+            met: std::cell::Cell::new(0),
+        }
+    }
+}
+
+/// [`LteLossCurve::cursor`]: the curve and the number of thresholds met at the last SINR.
+#[derive(Clone, Debug)]
+pub struct LteLossCursor<'a> {
+    curve: &'a LteLossCurve,
+    met: std::cell::Cell<usize>,
+}
+
+impl LteLossCursor<'_> {
+    /// [`LteLossCurve::loss_in_product`] at `sinr` (the same value in any order of calls); the
+    /// thresholds met are found by stepping from those met at the previous call.
+    pub fn loss_in_product(&self, sinr: Db) -> f64 {
+        let s = sinr.0;
+        if s.is_nan() {
+            return 1.0;
+        }
+        let t = &self.curve.thresholds;
+        let mut k = self.met.get();
+        while k > 0 && t[k - 1] > s {
+            k -= 1;
+        }
+        while k < t.len() && t[k] <= s {
+            k += 1;
+        }
+        self.met.set(k);
+        let selected = k.checked_sub(1).map(|k| self.curve.curves[k]);
+        self.curve.product_loss(selected, s)
+    }
+}
+
 /// SINRs where [`evaluate_lte_link`]'s loss is not smooth, for
 /// [`crate::shadowing::expected_loss_piecewise`]: every threshold of `table`, and for each its
 /// curve's steep fall just above (threshold + 2 curve widths, where its BLER is below 1e-3).
@@ -311,5 +529,87 @@ mod tests {
         assert!(e.contains("entry 3") && e.contains("code_rate"), "{e}");
         assert_eq!(lte_resource_blocks(1.4e6).unwrap(), 6);
         assert_eq!(lte_breakpoints_db(&t).len(), 30);
+    }
+
+    #[test]
+    fn loss_curve_is_evaluate_lte_link_bit_for_bit() {
+        let t = cqi_amc_table(10e6).unwrap();
+        // A table with a non-CQI entry and a repeated threshold: the same choice as select_mcs.
+        let mut odd = t.clone();
+        odd[3].code_rate = 0.5;
+        odd[7].min_sinr_db = odd[6].min_sinr_db;
+        for table in [&t, &odd] {
+            let curve = LteLossCurve::new(table);
+            for k in 0..=60_000 {
+                let s = Db(-12.0 + k as f64 * 0.000_7);
+                let want = evaluate_lte_link(s, table).p_loss;
+                assert_eq!(curve.loss(s).to_bits(), want.to_bits(), "{s:?}");
+                let p = curve.loss_in_product(s);
+                assert!((p - want).abs() < 2.5e-11, "{s:?}: {p} {want}");
+                assert!(p != 0.0 || want < 5.6e-17, "{s:?}: {p} {want}");
+            }
+            for s in [f64::NAN, f64::NEG_INFINITY, f64::INFINITY] {
+                assert_eq!(curve.loss(Db(s)), evaluate_lte_link(Db(s), table).p_loss);
+            }
+        }
+        // A cursor gives the same values in any order.
+        for table in [&t, &odd] {
+            let curve = LteLossCurve::new(table);
+            let cursor = curve.cursor();
+            for k in 0..20_000 {
+                let s = Db(-15.0 + ((k * 7919) % 20_000) as f64 * 0.002 + (k % 3) as f64 * 1e-3);
+                let s = if k % 5 == 0 {
+                    Db(-15.0 + k as f64 * 0.002)
+                } else {
+                    s
+                };
+                assert_eq!(cursor.loss_in_product(s), curve.loss_in_product(s), "{s:?}");
+            }
+            assert_eq!(cursor.loss_in_product(Db(f64::NAN)), 1.0);
+            assert_eq!(cursor.loss_in_product(Db(f64::INFINITY)), 0.0);
+            assert_eq!(cursor.loss_in_product(Db(f64::NEG_INFINITY)), 1.0);
+        }
+        // The saved region is real: well above CQI 15 the loss in a product is 0.
+        let curve = LteLossCurve::new(&t);
+        assert_eq!(curve.loss_in_product(Db(25.0)), 0.0);
+        assert!(curve.loss(Db(21.0)) > 0.0);
+        // The bound of the docs: ½ erfc(6) < 2^-54.
+        assert!(0.5 * erfc(NEGLIGIBLE_BLER_ERFC_ARGUMENT) < 2f64.powi(-54));
+        assert!(0.5 * erfc(5.9) < 2f64.powi(-54));
+    }
+
+    #[test]
+    fn tabulated_erfc_is_within_its_bound() {
+        let t = ErfcTable::new();
+        let mut worst: f64 = 0.0;
+        for k in 0..=600_000 {
+            let x = -0.5 + k as f64 * 1.1e-5;
+            worst = worst.max((t.erfc(x) - erfc(x)).abs());
+        }
+        assert!(worst < 5e-11, "{worst}");
+        // Away from statrs's largest seam, at 0.5 (where its erfc jumps by 4.9e-11): within 1e-11.
+        let seam = t.erfc(0.5) - erfc(0.5 - 1e-16);
+        assert!(seam.abs() > 4e-11 && seam.abs() < 5e-11, "{seam}");
+        let mut smooth: f64 = 0.0;
+        for k in 0..=500_000 {
+            let x = 0.5 + k as f64 * 1.1e-5;
+            smooth = smooth.max((t.erfc(x) - erfc(x)).abs());
+        }
+        assert!(smooth < 1.2e-11, "{smooth}");
+        assert!(worst > 0.0);
+        // Exact at the knots, and statrs outside the table.
+        assert_eq!(t.erfc(1.0), erfc(1.0));
+        assert_eq!(t.erfc(-0.25), erfc(-0.25));
+        assert_eq!(t.erfc(6.5), erfc(6.5));
+        assert!(t.erfc(f64::NAN).is_nan());
+        // The fourth-derivative bound of the docs.
+        let d4 = |x: f64| {
+            2.0 / std::f64::consts::PI.sqrt() * (8.0 * x.powi(3) - 12.0 * x) * (-x * x).exp()
+        };
+        let m = (0..6000)
+            .map(|k| d4(k as f64 * 1e-3).abs())
+            .fold(0.0, f64::max);
+        assert!(m < 4.41, "{m}");
+        assert!(ERFC_TABLE_KNOTS_PER_UNIT.powi(-4) / 384.0 * 4.41 < 2.7e-12);
     }
 }

@@ -191,8 +191,12 @@ pub fn expect_normal_piecewise<F: Fn(f64) -> f64>(
             let mid = a + (k as f64 + 0.5) * h;
             for (x, wt) in rule.iter() {
                 let s = mid + 0.5 * h * x;
-                let z = (s - mean) / sigma;
-                sum += wt * 0.5 * h * f(s) * (-0.5 * z * z).exp();
+                let v = f(s);
+                // A zero term adds nothing (to the bit): skip its weight.
+                if v != 0.0 {
+                    let z = (s - mean) / sigma;
+                    sum += wt * 0.5 * h * v * (-0.5 * z * z).exp();
+                }
             }
         }
     }
@@ -210,7 +214,8 @@ pub fn expected_loss_piecewise<F: Fn(Db) -> f64>(
         expect_normal_piecewise(st.sinr_db.0, st.sigma_db.0, breaks_db, |s| loss(Db(s)))
     };
     let mut e = mix.p_los * term(&mix.los);
-    if let Some(n) = &mix.nlos {
+    if let Some(n) = mix.nlos.as_ref().filter(|_| mix.p_los < 1.0) {
+        // Where LoS is certain the NLoS term weighs 0 and adds nothing: not evaluated.
         e += (1.0 - mix.p_los) * term(n);
     }
     e
@@ -338,7 +343,10 @@ pub fn expected_loss<F: Fn(Db) -> f64>(mix: &SinrMixture, rule: &GaussHermite, l
 /// and their frame errors are independent given the large-scale state (separate noise, fast
 /// fading and interference). `down.nlos` is used when present, else `up.nlos`. Integrated by
 /// [`expect_normal_piecewise`] in `Z`, split where either loss jumps (`breaks_up_db`,
-/// `breaks_down_db`: the SINRs of the jumps, e.g. the AMC thresholds).
+/// `breaks_down_db`: the SINRs of the jumps, e.g. the AMC thresholds). The losses must lie in
+/// [0, 1]: where the loss of one direction is 1 the other's is not evaluated. Each loss is used
+/// only in `1 - loss`, so a loss below `2⁻⁵⁴` may be given as 0 (as
+/// [`crate::lte::LteLossCurve::loss_in_product`] does) without changing the result.
 pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
     up: &SinrMixture,
     down: &SinrMixture,
@@ -357,15 +365,33 @@ pub fn expected_loss_both<F: Fn(Db) -> f64, G: Fn(Db) -> f64>(
             zb.extend(breaks_down_db.iter().map(|b| (b - d.sinr_db.0) / sd));
         }
         let sigma_z = if su > 0.0 || sd > 0.0 { 1.0 } else { 0.0 };
+        // A link that is lost loses the message whatever the other: `1 - 0 (1 - l)` is 1, so
+        // the other is not evaluated. The weaker link (lower mean SINR) is the one more often
+        // lost: it is evaluated first.
+        let down_first = d.sinr_db.0 < u.sinr_db.0;
         expect_normal_piecewise(0.0, sigma_z, &zb, |z| {
-            let lu = loss_up(Db(u.sinr_db.0 + su * z));
-            let ld = loss_down(Db(d.sinr_db.0 + sd * z));
+            let up = || loss_up(Db(u.sinr_db.0 + su * z));
+            let down = || loss_down(Db(d.sinr_db.0 + sd * z));
+            let (first, second): (&dyn Fn() -> f64, &dyn Fn() -> f64) = if down_first {
+                (&down, &up)
+            } else {
+                (&up, &down)
+            };
+            let l1 = first();
+            if l1 == 1.0 {
+                return 1.0;
+            }
+            let l2 = second();
+            let (lu, ld) = if down_first { (l2, l1) } else { (l1, l2) };
             1.0 - (1.0 - lu) * (1.0 - ld)
         })
     };
     let mut e = up.p_los * term(&up.los, &down.los);
     if let (Some(u), Some(d)) = (&up.nlos, down.nlos.as_ref().or(up.nlos.as_ref())) {
-        e += (1.0 - up.p_los) * term(u, d);
+        // Where LoS is certain the NLoS term weighs 0 and adds nothing: not evaluated.
+        if up.p_los < 1.0 {
+            e += (1.0 - up.p_los) * term(u, d);
+        }
     }
     e
 }
