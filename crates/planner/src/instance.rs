@@ -116,12 +116,12 @@ fn field_err(field: String, value: impl ToString, problem: &str) -> InstanceErro
     }
 }
 
-fn check_unit(field: String, v: f64) -> Result<(), InstanceError> {
+fn check_unit(field: impl FnOnce() -> String, v: f64) -> Result<(), InstanceError> {
     if v.is_nan() {
-        return Err(field_err(field, v, "is not a number"));
+        return Err(field_err(field(), v, "is not a number"));
     }
     if !(0.0..=1.0).contains(&v) {
-        return Err(field_err(field, v, "is outside [0, 1]"));
+        return Err(field_err(field(), v, "is outside [0, 1]"));
     }
     Ok(())
 }
@@ -203,7 +203,7 @@ impl Instance {
                     return Err(field_err(format!("nodes[{i}].{name}"), v, "is not finite"));
                 }
             }
-            check_unit(format!("nodes[{i}].p_loss"), n.p_loss)?;
+            check_unit(|| format!("nodes[{i}].p_loss"), n.p_loss)?;
         }
         let known = |id: u64| index_in(&ids, id).is_some();
         for (i, m) in self.moves.iter().enumerate() {
@@ -230,7 +230,7 @@ impl Instance {
                     "must be finite and > 0",
                 ));
             }
-            check_unit(format!("moves[{i}].p_ij"), m.p_ij)?;
+            check_unit(|| format!("moves[{i}].p_ij"), m.p_ij)?;
             if let Some(n) = m.messages {
                 if !(n.is_finite() && n > 0.0) {
                     return Err(field_err(

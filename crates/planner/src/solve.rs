@@ -380,8 +380,9 @@ pub fn solve(problem: &Problem, budget: &Budget) -> Solution {
 
 /// [`solve`] with the time budget counted from `started` (an instant before the call) rather
 /// than from the call: a caller that builds the graph first charges that work to the same
-/// budget. The reported `solve_ms` counts from `started` too.
+/// budget. The reported `solve_ms` is the solve's own time, from the call.
 pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solution {
+    let called = Instant::now();
     let mut meter = Meter {
         start: started,
         labels: 0,
@@ -406,6 +407,7 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
             };
         }
     }
+    sol.stats.solve_ms = called.elapsed().as_secs_f64() * 1000.0;
     sol
 }
 
@@ -418,6 +420,10 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
 /// exactly in a few linear passes, and the search runs only if its best path breaks the energy
 /// budget or the gap limit.
 fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) -> (Path, bool) {
+    if path.hops() == 0 || path.delivery_ratio() + RATIO_TOL > 1.0 {
+        // nothing can deliver more
+        return (path, true);
+    }
     if let TightAnswer::Best(best) = best_ratio_among_shortest(problem, &path, RATIO_TOL) {
         if best.feasible(problem) {
             return (best, true);

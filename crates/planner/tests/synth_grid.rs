@@ -186,7 +186,8 @@ fn a_budget_spent_before_the_solve_starts_ends_it_with_a_valid_bound() {
     };
     let late = solve_since(&p, &budget, started);
     check_path_and_bound(&p, &late);
-    assert!(late.stats.solve_ms >= 5_000.0);
+    // the solve's own time is reported, not the caller's
+    assert!(late.stats.solve_ms < 5_000.0);
     match (&exact.status, &late.status) {
         // the screens before the search may still prove the answer
         (Status::Infeasible(a), Status::Infeasible(b)) => assert_eq!(a, b),
