@@ -158,14 +158,10 @@ fn bench_planner(quick: bool) -> Result<()> {
             }
         }
         println!(
-            "preset {}: {}/{} proven, {} feasible; solve median {:.2} ms, worst {:.1} ms ({}) (targets: all proven, median < 20 ms, worst < 2000 ms)",
+            "preset {}: {} ({} feasible) (targets: all proven, median < 20 ms, worst < 2000 ms)",
             preset.name(),
-            tally.proven,
-            tally.total,
-            tally.feasible,
-            median(&mut tally.times),
-            tally.worst.0,
-            tally.worst.1
+            tally.summary(),
+            tally.feasible
         );
     }
     Ok(())
@@ -328,13 +324,13 @@ fn bench_flight(quick: bool) -> Result<()> {
             }
         }
         println!(
-            "{}: {}/{} proven; solve median {:.1} ms, worst {:.0} ms ({}) (targets: all proven, median < 50 ms, worst < 5000 ms)",
-            if battery.is_some() { "battery at 1.2 x the least energy to D" } else { "no battery" },
-            tally.proven,
-            tally.total,
-            median(&mut tally.times),
-            tally.worst.0,
-            tally.worst.1
+            "{}: {} (targets: all proven, median < 50 ms, worst < 5000 ms)",
+            if battery.is_some() {
+                "battery at 1.2 x the least energy to D"
+            } else {
+                "no battery"
+            },
+            tally.summary()
         );
     }
     Ok(())
@@ -380,6 +376,18 @@ impl Tally {
             self.worst = (t, format!("{what}: {}", report.status()));
         }
         self.times.push(t);
+    }
+
+    /// `P/N proven; solve median M ms, worst W ms (what)`.
+    fn summary(&mut self) -> String {
+        format!(
+            "{}/{} proven; solve median {:.2} ms, worst {:.1} ms ({})",
+            self.proven,
+            self.total,
+            median(&mut self.times),
+            self.worst.0,
+            self.worst.1
+        )
     }
 }
 
@@ -494,12 +502,8 @@ fn bench_flight_city(quick: bool) -> Result<()> {
         }
     }
     println!(
-        "{}/{} proven, worst gap to the bound {worst_gap:.2}%; solve median {:.0} ms, worst {:.0} ms ({}) (target: proven or within 1% in 30 s)",
-        tally.proven,
-        tally.total,
-        median(&mut tally.times),
-        tally.worst.0,
-        tally.worst.1
+        "{}; worst gap to the bound {worst_gap:.2}% (target: proven or within 1% in 30 s)",
+        tally.summary()
     );
     Ok(())
 }
