@@ -349,3 +349,36 @@ fn a_3d_sweep_resumes_its_own_rows() {
     let text = String::from_utf8(first).unwrap();
     assert_eq!(text.lines().count(), 1 + 4, "{text}");
 }
+
+#[test]
+fn the_memory_estimate_counts_every_layer_and_speed() {
+    let d = tempdir();
+    let big = |name: &str, extra: &str| {
+        flight_scenario(d.path(), name, extra, "");
+        let text = read_text(&d.path().join(name))
+            .replace("width_m = 250.0", "width_m = 5000.0")
+            .replace("height_m = 250.0", "height_m = 5000.0")
+            .replace(
+                "destination_m = [250.0, 250.0]",
+                "destination_m = [5000.0, 5000.0]",
+            );
+        std::fs::write(d.path().join(name), text).unwrap();
+    };
+    big("flat.toml", "");
+    big(
+        "layers.toml",
+        "altitudes_m = [10.0, 30.0, 60.0, 90.0]\nspeeds_m_per_s = [5.0, 10.0, 15.0]",
+    );
+    let refused = |name: &str| {
+        let (code, _, err) = run_in(d.path(), &["plan", name, "--max-memory", "100M"]);
+        assert_eq!(code, 3, "{err}");
+        err
+    };
+    let flat = refused("flat.toml");
+    let layers = refused("layers.toml");
+    assert!(flat.contains("MiB of memory for 96752 AUs"), "{flat}");
+    assert!(!flat.contains("time table"), "{flat}");
+    // 4 layers x 3 speeds: a node per AU and layer, 18 moves and 2 vertical ones per node
+    assert!(layers.contains("GiB of memory for 96752 AUs"), "{layers}");
+    assert!(layers.contains("planner time table"), "{layers}");
+}

@@ -27,6 +27,13 @@ const MOVES_PER_AU: u64 = 6;
 const GRAPH_BYTES_PER_MOVE: u64 = 80;
 /// Bytes per node of the planner's per-node tables (distances, bounds, labels' heads, id index).
 const PLANNER_BYTES_PER_NODE: u64 = 320;
+/// The planner's tables for moves of several durations, at their largest: the time table
+/// (4 M entries of 20 bytes) and the dominance cache (12 MB).
+const SEVERAL_MOVES_TABLE_BYTES: u64 = 96 << 20;
+/// Bytes per move of the per-move arrays of the bounds and the heuristic with moves of several
+/// durations (measured: 5 km x 5 km at a = 10 m, 4 layers x 3 speeds, 7.3 M moves, peaks at
+/// 1.43 GB at delta 0.5 and 1.94 GB at delta 0.9 within 20 s).
+const SEVERAL_MOVES_BYTES_PER_MOVE: u64 = 64;
 /// Measured output sizes per AU (the largest seen, rounded up), bytes.
 const COVERAGE_CSV_BYTES_PER_AU: u64 = 180;
 /// JSON loss map, bytes per AU.
@@ -93,27 +100,45 @@ impl Estimate {
     }
 }
 
-/// Estimates the peak memory of `work` on `aus` AUs.
+/// Estimates the peak memory of `work` on `aus` AUs at one altitude and one speed.
 pub fn estimate(aus: u64, work: Work) -> Estimate {
+    estimate_flight(aus, 1, 1, work)
+}
+
+/// Estimates the peak memory of `work` on `aus` AUs flown on `layers` altitude layers at `speeds`
+/// speeds: a node per AU and layer, a move per neighbour and speed, and two vertical moves per
+/// node between layers.
+pub fn estimate_flight(aus: u64, layers: u64, speeds: u64, work: Work) -> Estimate {
+    let layers = layers.max(1);
+    let speeds = speeds.max(1);
+    let nodes = aus * layers;
+    let moves_per_node = MOVES_PER_AU * speeds + if layers > 1 { 2 } else { 0 };
     let mut parts = vec![("grid", aus * 8)];
     if work.coverage {
-        parts.push(("loss map", aus * size_of::<AuCoverage>() as u64));
+        parts.push(("loss map", nodes * size_of::<AuCoverage>() as u64));
     }
     if work.instance {
         parts.push((
             "planning instance",
-            aus * (size_of::<InstanceNode>() as u64
-                + MOVES_PER_AU * size_of::<InstanceMove>() as u64),
+            nodes
+                * (size_of::<InstanceNode>() as u64
+                    + moves_per_node * size_of::<InstanceMove>() as u64),
         ));
     }
     if work.plan {
         parts.push((
             "planner graph and tables",
-            aus * (MOVES_PER_AU * GRAPH_BYTES_PER_MOVE + PLANNER_BYTES_PER_NODE),
+            nodes * (moves_per_node * GRAPH_BYTES_PER_MOVE + PLANNER_BYTES_PER_NODE),
         ));
+        if layers > 1 || speeds > 1 {
+            parts.push((
+                "planner time table, dominance cache and per-move bounds",
+                SEVERAL_MOVES_TABLE_BYTES + nodes * moves_per_node * SEVERAL_MOVES_BYTES_PER_MOVE,
+            ));
+        }
     }
     if work.text_bytes_per_au > 0 {
-        parts.push(("output text", aus * work.text_bytes_per_au));
+        parts.push(("output text", nodes * work.text_bytes_per_au));
     }
     Estimate { aus, parts }
 }
@@ -304,5 +329,14 @@ mod tests {
         )
         .total();
         assert!(plan > cov && cov > BASE_BYTES);
+        let work = Work {
+            coverage: true,
+            instance: true,
+            plan: true,
+            text_bytes_per_au: 0,
+        };
+        // one layer and one speed is the 2-D estimate; four layers at three speeds far more
+        assert_eq!(estimate_flight(1_000_000, 1, 1, work).total(), plan);
+        assert!(estimate_flight(1_000_000, 4, 3, work).total() > 10 * plan);
     }
 }

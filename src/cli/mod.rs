@@ -438,7 +438,13 @@ fn check_scenario_memory(
     work: Work,
     max_memory: Option<u64>,
 ) -> Result<()> {
-    let est = limits::estimate(limits::au_count(sc), work);
+    let fl = sc.flight();
+    let est = limits::estimate_flight(
+        limits::au_count(sc),
+        fl.altitudes_m.len() as u64,
+        fl.speeds_m_per_s.len() as u64,
+        work,
+    );
     limits::check_memory(what, &est, max_memory)
 }
 

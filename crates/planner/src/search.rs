@@ -250,8 +250,11 @@ impl Label {
     #[inline]
     fn dominates(&self, other: &Label) -> bool {
         let tol = |x: f64, y: f64| DOMINANCE_TOL * x.abs().max(y.abs()).max(1.0);
+        // the slack's tolerance is also capped far below the feasibility tolerance, so that a
+        // completion feasible from `other` stays feasible from `self` (within FEAS_TOL)
+        let s_tol = tol(self.s, other.s).min(1e-3 * FEAS_TOL);
         self.cost <= other.cost + tol(self.cost, other.cost)
-            && self.s >= other.s - tol(self.s, other.s)
+            && self.s >= other.s - s_tol
             && self.energy_j <= other.energy_j + tol(self.energy_j, other.energy_j)
             && self.run_s <= other.run_s + tol(self.run_s, other.run_s)
     }

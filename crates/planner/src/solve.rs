@@ -424,7 +424,11 @@ fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) 
         // nothing can deliver more
         return (path, true);
     }
-    if let TightAnswer::Best(best) = best_ratio_among_shortest(problem, &path, RATIO_TOL) {
+    if meter.check_clock() {
+        return (path, false);
+    }
+    let tight = best_ratio_among_shortest(problem, &path, RATIO_TOL, meter.deadline());
+    if let TightAnswer::Best(best) = tight {
         if best.feasible(problem) {
             return (best, true);
         }
@@ -486,9 +490,10 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     // delivery ratio among them (exact, on the DAG of tight moves) settles it, or proves that
     // every feasible path is slower, so that the search need not try the shortest time.
     let mut slower_than_shortest = false;
-    if let TightAnswer::Best(best) = best_ratio_among_shortest(problem, &shortest, RATIO_TOL) {
+    let tight = best_ratio_among_shortest(problem, &shortest, RATIO_TOL, meter.deadline());
+    if let TightAnswer::Best(best) = tight {
         if best.feasible(problem) {
-            let lb = (sc.hopdist[o], best.cost_s);
+            let lb = (sc.hopdist[o], shortest.cost_s);
             return done(Status::Optimal, Some(best), Some(lb), meter, 0);
         }
         let n_min = g

@@ -1,12 +1,14 @@
 //! The delivery tie-break when the least time is the shortest time: exact and polynomial.
 //!
 //! Let `T` be the least o-d time over all paths (Dijkstra on `cost_s`). When the optimal path of
-//! the constrained problem takes `T` as well, the paths that tie with it are exactly the o-d
-//! paths of the *tight* moves, those with `dist(o, u) + c_e + dist(v, d) = T`: every move of a
-//! path of time `T` is tight (each prefix and suffix of such a path is itself a shortest path),
-//! and every chain of tight moves from o to d takes `T`. Times are positive, so `dist(o, ·)`
-//! strictly increases along a tight move: the tight moves form a DAG, and its paths are
-//! elementary.
+//! the constrained problem takes `T` as well, the paths that tie with it use only *tight* moves,
+//! those with `dist(o, u) + c_e + dist(v, d) = T`: each prefix and suffix of a path of time `T`
+//! is itself a shortest path. Times are positive, so `dist(o, ·)` strictly increases along a
+//! tight move: the tight moves form a DAG, and its paths are elementary. In floating point a
+//! move counts as tight within a tolerance `eps = 1e-9 T`, so the DAG holds every path of time
+//! `T` and perhaps a few slower by a tolerance per move: it is a relaxation, and an answer
+//! drawn from it is kept only when its own time is within `eps` of `T` (the solver's tolerance
+//! on equal times); otherwise the method declines and the caller searches.
 //!
 //! The highest delivery ratio `sum n_e s_e / sum n_e` over the paths of that DAG is a ratio
 //! objective: Dinkelbach's method (Dinkelbach 1967) solves it with a longest-path pass per
@@ -18,9 +20,10 @@
 //! The energy budget and the gap limit are not part of the DAG: the best path found is checked
 //! against them, and when it violates one, the caller falls back to the general search.
 
-use crate::dijkstra::{dijkstra, distances_to, Dir, Opts};
+use crate::dijkstra::{dijkstra, distances_to_until, Dir, Opts};
 use crate::path::Path;
 use crate::problem::Problem;
+use std::time::Instant;
 
 /// Iterations of Dinkelbach's method before giving up (it converges superlinearly; a handful
 /// are the rule).
@@ -28,8 +31,9 @@ const MAX_ITERATIONS: usize = 100;
 
 /// The answer of [`best_ratio_among_shortest`].
 pub(crate) enum TightAnswer {
-    /// `path`'s time is not the least o-d time, or the moves are too short for the tolerance:
-    /// the method does not apply.
+    /// `path`'s time is not the least o-d time, the moves are too short for the tolerance, the
+    /// best path of the DAG is slower than `T` by more than the tolerance, the iterations ran
+    /// out, or the deadline passed: nothing is proven, and the caller searches.
     NotApplicable,
     /// The path of the highest delivery ratio among the paths of time `T` (within `tol`); it
     /// may break the energy budget or the gap limit, which the caller checks.
@@ -40,19 +44,25 @@ pub(crate) enum TightAnswer {
 /// ratio, starting from `path` (which must take `T`): a path is replaced only by one whose ratio
 /// is higher by more than `tol`, and the last pass proves that none is. Ties between equal
 /// ratios are broken by the lowest move index at each node, so the answer is deterministic.
-pub(crate) fn best_ratio_among_shortest(problem: &Problem, path: &Path, tol: f64) -> TightAnswer {
+///
+/// `until`: give up (`NotApplicable`) once this instant has passed.
+pub(crate) fn best_ratio_among_shortest(
+    problem: &Problem,
+    path: &Path,
+    tol: f64,
+    until: Option<Instant>,
+) -> TightAnswer {
     let g = problem.graph();
     let (o, d) = (problem.o_index(), problem.d_index());
-    let from_o = dijkstra(
-        g,
-        &[o],
-        Dir::Forward,
-        |e| g.move_cost(e),
-        |_| false,
-        &Opts::ALL,
-    )
-    .dist;
-    let to_d = distances_to(g, &[d], |e| g.move_cost(e));
+    let opts = Opts { until, ..Opts::ALL };
+    let forward = dijkstra(g, &[o], Dir::Forward, |e| g.move_cost(e), |_| false, &opts);
+    if forward.interrupted {
+        return TightAnswer::NotApplicable;
+    }
+    let from_o = forward.dist;
+    let Ok(to_d) = distances_to_until(g, &[d], |e| g.move_cost(e), until) else {
+        return TightAnswer::NotApplicable;
+    };
     let t_s = to_d[o];
     let eps = 1e-9 * t_s.max(1.0);
     if !t_s.is_finite() || path.cost_s > t_s + eps {
@@ -79,7 +89,10 @@ pub(crate) fn best_ratio_among_shortest(problem: &Problem, path: &Path, tol: f64
     for _ in 0..MAX_ITERATIONS {
         let lambda = best.delivery_ratio() + tol;
         if lambda > 1.0 {
-            break;
+            return TightAnswer::Best(best);
+        }
+        if until.is_some_and(|t| Instant::now() >= t) {
+            return TightAnswer::NotApplicable;
         }
         value.fill(f64::NEG_INFINITY);
         value[o] = 0.0;
@@ -100,7 +113,8 @@ pub(crate) fn best_ratio_among_shortest(problem: &Problem, path: &Path, tol: f64
             }
         }
         if value[d] <= 0.0 {
-            break;
+            // no path of the DAG, hence none of time T, has a ratio above lambda
+            return TightAnswer::Best(best);
         }
         let mut moves = Vec::new();
         let mut x = d;
@@ -111,13 +125,17 @@ pub(crate) fn best_ratio_among_shortest(problem: &Problem, path: &Path, tol: f64
         }
         moves.reverse();
         let candidate = Path::from_internal(problem, &moves);
+        if candidate.cost_s > t_s + eps {
+            // slower than T by the tolerances of its moves: the relaxation proves nothing
+            return TightAnswer::NotApplicable;
+        }
         if candidate.delivery_ratio() <= best.delivery_ratio() + tol {
             // rounding: the pass claimed a gain that the path's own sums do not show
-            break;
+            return TightAnswer::NotApplicable;
         }
         best = candidate;
     }
-    TightAnswer::Best(best)
+    TightAnswer::NotApplicable
 }
 
 #[cfg(test)]
@@ -204,7 +222,7 @@ mod tests {
                 .iter()
                 .min_by(|a, b| a.delivery_ratio().total_cmp(&b.delivery_ratio()))
                 .unwrap();
-            let TightAnswer::Best(found) = best_ratio_among_shortest(&p, start, 1e-12) else {
+            let TightAnswer::Best(found) = best_ratio_among_shortest(&p, start, 1e-12, None) else {
                 panic!("applies: the start takes the least time");
             };
             assert!((found.cost_s - t).abs() < 1e-9);
@@ -231,8 +249,37 @@ mod tests {
         let slow = Path::new(&p, NodeId(0), vec![crate::MoveId(1), crate::MoveId(2)]).unwrap();
         assert_eq!(slow.cost_s, 2.0);
         assert!(matches!(
-            best_ratio_among_shortest(&p, &slow, 1e-8),
+            best_ratio_among_shortest(&p, &slow, 1e-8, None),
             TightAnswer::NotApplicable
         ));
+    }
+
+    #[test]
+    fn moves_tight_only_within_their_tolerance_do_not_make_a_slow_path_optimal() {
+        // a ladder of 16 rungs, each a fast move that delivers nothing and a parallel one slower
+        // by 0.9 of the per-move tolerance that delivers all: every slow move is "tight", but a
+        // path of them is slower than T by 14.4 tolerances
+        let rungs = 16;
+        let eps = 1e-9 * rungs as f64;
+        let mut moves = Vec::new();
+        for v in 0..rungs {
+            moves.push(Move::flat(v, v + 1, 1.0, 0.0));
+            moves.push(Move::flat(v, v + 1, 1.0 + 0.9 * eps, 1.0));
+        }
+        let g = Graph::from_moves(rungs + 1, &moves).unwrap();
+        let p = Problem::new(&g, NodeId(0), NodeId(rungs), 0.5)
+            .unwrap()
+            .with_ties(Ties::MostDelivered);
+        let sol = crate::solve(&p, &crate::Budget::default());
+        let path = sol.path.expect("feasible");
+        crate::check_path(&p, &path).unwrap();
+        // half the rungs slow: the fastest feasible path
+        let fastest_feasible = rungs as f64 + (rungs / 2) as f64 * 0.9 * eps;
+        assert!(
+            path.cost_s <= fastest_feasible * (1.0 + 1e-9),
+            "{}",
+            path.cost_s
+        );
+        assert!(sol.lower_bound_cost_s.unwrap() <= fastest_feasible + 1e-12);
     }
 }

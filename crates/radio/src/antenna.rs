@@ -282,7 +282,7 @@ impl SectorPattern {
     /// # Formula
     /// `10^(G_element / 10) · max(AF, 10⁻³)`: the element's gain `8 dBi + A(θ', φ')` in linear
     /// form (`exp(G ln 10 / 10)`) times the array factor `|Σ exp(j m ψ)|² / N` floored at -30 dB;
-    /// within a few units of 1e-16 (relative) of `10^(gain_dbi / 10)` (tested).
+    /// within 1e-13 (relative) of `10^(gain_dbi / 10)` (tested; measured 2.6e-15).
     pub fn gain_linear(&self, direction: Option<&Direction>) -> f64 {
         let (element, psi) = self.element_and_phase(direction);
         let array = match psi {

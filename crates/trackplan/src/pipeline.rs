@@ -423,8 +423,9 @@ pub fn plan(instance: &Instance, budget: &Budget) -> Result<Plan, PlanningError>
 /// constraint, `n_f (1 - P_f - delta) >= n_e (1 - P_e - delta)`, and is strictly better in one of
 /// them (or equal and listed first). Swapping `e` for `f` in any path keeps it feasible (the gap
 /// run only shortens) and no slower, and among least-time paths delivers no less, so dropping
-/// `e` changes no answer. For a move that loses more than `1 - delta`, the fastest speed usually
-/// dominates the slower ones.
+/// `e` changes no answer. (At equal times the two must carry as many messages: a path's ratio
+/// could otherwise prefer either.) For a move that loses more than `1 - delta`, the fastest speed
+/// usually dominates the slower ones.
 fn without_dominated_moves(instance: &Instance) -> Option<Instance> {
     // the moves grouped by their two nodes: one sort, no allocation per group
     let mut order: Vec<(u64, u64, usize)> = instance
@@ -450,12 +451,15 @@ fn without_dominated_moves(instance: &Instance) -> Option<Instance> {
             m.energy_j.unwrap_or(0.0),
             m.p_ij,
             n * (1.0 - m.p_ij - delta),
+            n,
         )
     };
     let dominates = |f: usize, e: usize| {
-        let (tf, ef, pf, wf) = key(f);
-        let (te, ee, pe, we) = key(e);
-        let no_worse = tf <= te && ef <= ee && pf <= pe && wf >= we;
+        let (tf, ef, pf, wf, nf) = key(f);
+        let (te, ee, pe, we, ne) = key(e);
+        // at equal times the tie rule compares ratios, which only equal message counts keep in
+        // order (trackplan's moves carry t / T messages, so equal times have equal counts)
+        let no_worse = tf <= te && ef <= ee && pf <= pe && wf >= we && (tf < te || nf == ne);
         let better = tf < te || ef < ee || pf < pe || wf > we;
         no_worse && (better || f < e)
     };
