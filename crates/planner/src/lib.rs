@@ -114,9 +114,11 @@
 //!    falling back to the levels only when that path breaks the energy or gap limit. The planner knows no
 //!    geometry, so the last tie-break of a pilot (fewest straight legs) is the caller's: a
 //!    smoothing pass over the path's cells that keeps its time and delivery.
-//! 5. **Budgets**: labels and time are checked throughout, the preprocessing included: the
-//!    Dijkstra passes behind the bounds read the clock every few thousand nodes and give up at
-//!    the deadline, which on a graph of a million nodes is seconds earlier than their end.
+//! 5. **Budgets**: labels and time are checked throughout, most of the preprocessing included:
+//!    the Dijkstra passes behind the bounds and the tie-break read the clock every few thousand
+//!    nodes and give up at the deadline, which on a graph of a million nodes is seconds earlier
+//!    than their end. The screens (reachability, the energy and gap passes) and the time table
+//!    are not interrupted; they are linear or bounded in size.
 //!    [`solve_since`] counts the time from an earlier instant, so that a caller's own work
 //!    (building the graph) is charged to the same budget. On exhaustion the answer carries the
 //!    best path found (if any) and the proven lower bound (the current level's cap, or before
