@@ -391,7 +391,10 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
         exhausted: false,
     };
     let mut sol = least_time(problem, budget, &mut meter);
-    if problem.ties() == Ties::MostDelivered && sol.status == Status::Optimal {
+    if problem.ties() == Ties::MostDelivered
+        && sol.status == Status::Optimal
+        && !sol.best_ratio_proven
+    {
         if let Some(p) = sol.path.take() {
             let (p, proven) = most_delivered(problem, p, &mut meter);
             sol = Solution {
@@ -493,8 +496,12 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     let tight = best_ratio_among_shortest(problem, &shortest, RATIO_TOL, meter.deadline());
     if let TightAnswer::Best(best) = tight {
         if best.feasible(problem) {
+            // the best ratio among all least-time paths: the tie rule holds already
             let lb = (sc.hopdist[o], shortest.cost_s);
-            return done(Status::Optimal, Some(best), Some(lb), meter, 0);
+            return Solution {
+                best_ratio_proven: problem.ties() == Ties::MostDelivered,
+                ..done(Status::Optimal, Some(best), Some(lb), meter, 0)
+            };
         }
         let n_min = g
             .moves()
