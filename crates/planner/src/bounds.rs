@@ -1,8 +1,9 @@
 //! Completion bounds used by the exact search (see the crate docs for the argument).
 //!
 //! With `w_e = s_e - delta` for each move:
-//! - [`HopTable`]: the layered dynamic program by hop count, `P[h][v]` = the largest w-sum of a
-//!   walk from `v` to `d` with at most `h` moves (walks may repeat nodes: a relaxation).
+//! - [`HopTable`]: the layered dynamic program by hop count, the largest w-sum of a walk from
+//!   `v` to `d` with at most `h` moves and no 2-cycle (walks may repeat nodes: a relaxation),
+//!   indexed by the slack `h - hd(v)`.
 //! - [`Lagrange`]: for `lambda >= max_e w_e`, `pen_lambda(v)` = least sum of `(lambda - w_e)` over
 //!   walks `v -> d` (Dijkstra); every walk with at most `h` moves has w-sum
 //!   `<= h * lambda - pen_lambda(v)`. Used beyond the table's height.
@@ -17,95 +18,142 @@ use crate::dijkstra::{distances_to_until, Interrupted};
 use crate::graph::Graph;
 use std::time::Instant;
 
-/// Maximum number of f64 entries of the hop table (64 MB).
-const TABLE_MAX_ENTRIES: usize = 8_000_000;
+/// Maximum number of entries of the hop table (20 bytes each: 120 MB).
+const HOP_TABLE_MAX_ENTRIES: usize = 6_000_000;
 
-/// The layered DP `P[h][v]` (prefix maximum over hop counts), grown on demand.
+/// The layered DP by hop count, indexed by *hop slack* and without 2-cycles: with `hd(v)` the
+/// least number of moves from `v` to `d`, `F[k][v]` = the largest w-sum of a walk from `v` to
+/// `d` with at most `hd(v) + k` moves that never goes straight back to the node it just left,
+/// never enters `o` and stops at its first visit of `d`. Every elementary completion of a
+/// partial path is such a walk, so `F[h - hd(v)][v]` (with the node before `v` excluded as the
+/// first move, see [`TimeTable`]) bounds what it collects with at most `h` moves.
+///
+/// It is the [`TimeTable`] with every move lasting one unit (`tau = hd`, reduced durations
+/// `1 - hd(v) + hd(u)` in {0, 1, 2} exact on the lattice of step 1), so it keeps that table's
+/// 2-cycle elimination (Christofides, Mingozzi and Toth 1981: per entry the best value, its
+/// first node and the best value of walks starting towards another node). Compared with the
+/// plain walk DP `P[h][v]` it is tighter (a walk bouncing between two covered cells is not
+/// counted) and smaller: a search whose hop budget at `o` is `H` needs only the slacks up to
+/// `H - hd(o)` (a partial path at `v` has used at least `ho(v)` moves and
+/// `ho(v) + hd(v) >= hd(o)`), not `H` layers. Beyond its height the caller falls back on
+/// [`Lagrange`].
 pub(crate) struct HopTable {
-    n: usize,
-    max_h: usize,
-    /// `exact[h]` for the last computed layer (walks of exactly h moves)
-    last_exact: Vec<f64>,
-    /// prefix maxima, layer-major
-    prefix: Vec<f64>,
+    core: Option<TimeTable>,
+    hd: Vec<usize>,
+    hd_o: usize,
+    d: usize,
 }
 
 impl HopTable {
-    pub(crate) fn new(g: &Graph, d: usize, relevant: &[bool]) -> HopTable {
-        let n = g.n_nodes();
-        let max_h = (TABLE_MAX_ENTRIES / n.max(1)).min(n.saturating_sub(1));
-        let mut layer0 = vec![f64::NEG_INFINITY; n];
-        if relevant[d] {
-            layer0[d] = 0.0;
-        }
+    /// The table for the walks from the relevant nodes to `d` (avoiding `o`), with `hd` the
+    /// least hop counts to d (`usize::MAX` when d is out of reach).
+    pub(crate) fn new(
+        g: &Graph,
+        (o, d): (usize, usize),
+        w: &[f64],
+        relevant: &[bool],
+        hd: &[usize],
+    ) -> HopTable {
+        let tau: Vec<f64> = hd
+            .iter()
+            .map(|&h| {
+                if h == usize::MAX {
+                    f64::INFINITY
+                } else {
+                    h as f64
+                }
+            })
+            .collect();
+        let core = TimeTable::build(
+            g,
+            (o, d),
+            w,
+            relevant,
+            &tau,
+            |_| 1.0,
+            &[1],
+            HOP_TABLE_MAX_ENTRIES,
+        );
         HopTable {
-            n,
-            max_h,
-            last_exact: layer0.clone(),
-            prefix: layer0,
+            core,
+            hd: hd.to_vec(),
+            hd_o: hd[o],
+            d,
         }
     }
 
-    /// Height currently computed.
+    /// Hop budget at `o` currently covered: `hd(o)` plus the computed slack layers.
     pub(crate) fn height(&self) -> usize {
-        self.prefix.len() / self.n.max(1) - 1
+        self.hd_o
+            .saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.height()))
     }
 
-    /// Largest height the table may reach.
+    /// Largest hop budget at `o` the table may cover.
     pub(crate) fn max_height(&self) -> usize {
-        self.max_h
+        self.hd_o
+            .saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.max_k))
     }
 
-    /// Extends the table to height `min(h, max_height)`.
-    pub(crate) fn ensure(&mut self, g: &Graph, w: &[f64], relevant: &[bool], h: usize) {
-        let target = h.min(self.max_h);
-        let n = self.n;
-        while self.height() < target {
-            let base = self.height() * n;
-            let mut next = vec![f64::NEG_INFINITY; n];
-            for (v, slot) in next.iter_mut().enumerate() {
-                if !relevant[v] {
-                    continue;
-                }
-                let mut best = f64::NEG_INFINITY;
-                for s in g.successors(v) {
-                    let b = self.last_exact[s.to];
-                    if b > f64::NEG_INFINITY {
-                        best = best.max(w[s.id] + b);
-                    }
-                }
-                *slot = best;
-            }
-            for (v, &nv) in next.iter().enumerate() {
-                let p = self.prefix[base + v].max(nv);
-                self.prefix.push(p);
-            }
-            self.last_exact = next;
+    /// Largest hop budget at `v` the computed layers cover (`hd(v)` plus their height).
+    pub(crate) fn covered(&self, v: usize) -> usize {
+        self.hd[v].saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.height()))
+    }
+
+    /// Extends the table to cover hop budgets up to `min(h, max_height)` at `o`.
+    pub(crate) fn ensure(&mut self, h: usize) {
+        let k = h.saturating_sub(self.hd_o);
+        if let Some(c) = self.core.as_mut() {
+            c.ensure_layers(k);
         }
     }
 
-    /// `P[h][v]`; `h` must be <= height.
+    /// Upper bound on the w-sum of a walk as above from `v` (entered from `prev`, or
+    /// `usize::MAX`) with at most `h` moves; `None` beyond the computed height.
     #[inline]
-    pub(crate) fn get(&self, h: usize, v: usize) -> f64 {
-        self.prefix[h * self.n + v]
+    pub(crate) fn bound(&self, v: usize, prev: usize, h: usize) -> Option<f64> {
+        if self.hd[v] == usize::MAX || h < self.hd[v] {
+            return Some(f64::NEG_INFINITY);
+        }
+        let k = h - self.hd[v];
+        match &self.core {
+            // no move joins two relevant nodes: only d itself reaches d
+            None => Some(if v == self.d { 0.0 } else { f64::NEG_INFINITY }),
+            Some(c) if k > c.height() => None,
+            Some(c) => Some(c.value_avoiding(k * c.n + v, hop_of(prev))),
+        }
     }
 
-    /// Smallest `h` in `lo..=height` with `P[h][v] >= need`, by binary search (P is nondecreasing in h).
-    pub(crate) fn first_at_least(&self, v: usize, lo: usize, need: f64) -> Option<usize> {
-        let hi = self.height();
-        if lo > hi || self.get(hi, v) < need {
+    /// Smallest `h >= lo` (with `h <= hd(v)` plus the computed height) whose bound from `v`
+    /// (entered from `prev`) is `>= need`, by binary search (the bound is nondecreasing in h).
+    pub(crate) fn first_at_least(
+        &self,
+        v: usize,
+        prev: usize,
+        lo: usize,
+        need: f64,
+    ) -> Option<usize> {
+        let hv = self.hd[v];
+        if hv == usize::MAX {
             return None;
         }
-        let (mut a, mut b) = (lo, hi);
+        let Some(c) = &self.core else {
+            return (v == self.d && need <= 0.0).then_some(lo.max(hv));
+        };
+        let x = hop_of(prev);
+        let get = |k: usize| c.value_avoiding(k * c.n + v, x);
+        let (mut a, mut b) = (lo.saturating_sub(hv), c.height());
+        if a > b || get(b) < need {
+            return None;
+        }
         while a < b {
             let mid = (a + b) / 2;
-            if self.get(mid, v) >= need {
+            if get(mid) >= need {
                 b = mid;
             } else {
                 a = mid + 1;
             }
         }
-        Some(a)
+        Some(hv + a)
     }
 }
 
@@ -194,6 +242,34 @@ impl TimeTable {
         relevant: &[bool],
         tau: &[f64],
     ) -> Option<TimeTable> {
+        TimeTable::build(
+            g,
+            (o, d),
+            w,
+            relevant,
+            tau,
+            |e| g.move_cost(e),
+            &TIME_STEP_DIVISORS,
+            TIME_TABLE_MAX_ENTRIES,
+        )
+    }
+
+    /// The table for the move durations `cost(e)` (per internal move), with `tau` the least
+    /// duration to d, the step divisor the first of `divisors` whose rounding loses at most
+    /// [`TIME_STEP_MAX_LOSS`], and at most `max_entries` entries; `None` when no move joins two
+    /// relevant nodes. Any divisor `m >= 1` keeps the recursion well founded: a move of zero
+    /// units has `t'_e < c_min / m <= t_e`, so it leads to a node of smaller `tau`.
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        g: &Graph,
+        (o, d): (usize, usize),
+        w: &[f64],
+        relevant: &[bool],
+        tau: &[f64],
+        cost: impl Fn(usize) -> f64,
+        divisors: &[u32],
+        max_entries: usize,
+    ) -> Option<TimeTable> {
         let n = g.n_nodes();
         let keep = |v: usize, u: usize| {
             relevant[v]
@@ -206,7 +282,7 @@ impl TimeTable {
         let mut cmin = f64::INFINITY;
         for v in 0..n {
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                cmin = cmin.min(s.cost_s);
+                cmin = cmin.min(cost(s.id));
             }
         }
         if !cmin.is_finite() || cmin <= 0.0 {
@@ -226,18 +302,18 @@ impl TimeTable {
             let (mut lost, mut total) = (0.0f64, 0.0f64);
             for v in 0..n {
                 for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                    let r = reduced(v, s.to, s.cost_s);
+                    let r = reduced(v, s.to, cost(s.id));
                     lost += r - units_of(r, step) as f64 * step;
                     total += r;
                 }
             }
             lost / total.max(f64::MIN_POSITIVE)
         };
-        let m = TIME_STEP_DIVISORS
+        let m = divisors
             .iter()
             .copied()
             .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
-            .unwrap_or(TIME_STEP_DIVISORS[TIME_STEP_DIVISORS.len() - 1]);
+            .unwrap_or(divisors[divisors.len() - 1]);
         let step_s = cmin / m as f64 * (1.0 - TIME_STEP_SHRINK);
         let mut start = Vec::with_capacity(n + 1);
         let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
@@ -245,7 +321,7 @@ impl TimeTable {
             start.push(head.len());
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
                 head.push(s.to as u32);
-                units.push(units_of(reduced(v, s.to, s.cost_s), step_s));
+                units.push(units_of(reduced(v, s.to, cost(s.id)), step_s));
                 weight.push(w[s.id]);
             }
         }
@@ -261,7 +337,7 @@ impl TimeTable {
             n,
             d,
             step_s,
-            max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
+            max_k: max_entries / n.max(1),
             tau: tau.to_vec(),
             order,
             start,
@@ -353,7 +429,12 @@ impl TimeTable {
 
     /// Extends the table to cover slacks up to `slack_s` (at most its maximum size).
     pub(crate) fn ensure(&mut self, slack_s: f64) {
-        let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
+        self.ensure_layers(self.layer_of(slack_s, 0.0).unwrap_or(0));
+    }
+
+    /// Extends the table to `min(k, max_k)` layers above layer 0.
+    fn ensure_layers(&mut self, k: usize) {
+        let target = k.min(self.max_k);
         while self.height() < target {
             let k = self.height() + 1;
             let layer = (k - 1) * self.n..k * self.n;
@@ -895,23 +976,96 @@ mod tests {
         best
     }
 
+    /// Max w-sum of an elementary path `v -> d` with at most `h` moves avoiding `seen`
+    /// (brute force).
+    fn best_path_within(
+        g: &Graph,
+        w: &[f64],
+        v: usize,
+        d: usize,
+        seen: &mut [bool],
+        h: usize,
+    ) -> f64 {
+        if v == d {
+            return 0.0;
+        }
+        let mut best = f64::NEG_INFINITY;
+        if h == 0 {
+            return best;
+        }
+        for s in g.successors(v) {
+            if !seen[s.to] {
+                seen[s.to] = true;
+                let b = best_path_within(g, w, s.to, d, seen, h - 1);
+                seen[s.to] = false;
+                if b > f64::NEG_INFINITY {
+                    best = best.max(w[s.id] + b);
+                }
+            }
+        }
+        best
+    }
+
     #[test]
-    fn hop_table_equals_brute_force_and_lagrange_bounds_it() {
+    fn hop_table_lies_between_the_best_elementary_path_and_the_best_walk() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut tighter = 0usize;
+        for _ in 0..60 {
+            let n = 6;
+            let g = random_graph(&mut rng, n);
+            let (o, d) = (0, n - 1);
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let relevant = vec![true; n];
+            let hd = crate::dijkstra::hops_to(&g, d);
+            if hd[o] == usize::MAX {
+                continue;
+            }
+            let mut table = HopTable::new(&g, (o, d), &w, &relevant, &hd);
+            table.ensure(hd[o] + n);
+            for v in 1..n {
+                for prev in [usize::MAX, 0, 1, 2, 3, 4] {
+                    if prev == v {
+                        continue;
+                    }
+                    for h in 0..=n {
+                        let Some(b) = table.bound(v, prev, h) else {
+                            assert!(h > table.covered(v), "v {v} h {h}");
+                            continue;
+                        };
+                        // the completion of a partial path o .. prev -> v
+                        let mut seen = vec![false; n];
+                        seen[o] = true;
+                        seen[v] = true;
+                        if prev != usize::MAX {
+                            seen[prev] = true;
+                        }
+                        let path = best_path_within(&g, &w, v, d, &mut seen, h);
+                        assert!(b >= path - 1e-9, "v {v} prev {prev} h {h}: {b} < {path}");
+                        let walk = best_walk(&g, &w, v, d, h);
+                        assert!(b <= walk + 1e-9, "v {v} prev {prev} h {h}: {b} > {walk}");
+                        tighter += usize::from(b < walk - 1e-9);
+                        if path > f64::NEG_INFINITY {
+                            let f = table.first_at_least(v, prev, 0, path).expect("covered");
+                            assert!(f <= h, "v {v} prev {prev} h {h}: first {f}");
+                        }
+                    }
+                }
+            }
+        }
+        // the 2-cycle elimination and the exclusion of o bite on these graphs
+        assert!(tighter > 0);
+    }
+
+    #[test]
+    fn lagrange_bounds_every_walk() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for _ in 0..40 {
             let g = random_graph(&mut rng, 5);
             let d = 4;
             let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
-            let relevant = vec![true; 5];
-            let mut table = HopTable::new(&g, d, &relevant);
-            table.ensure(&g, &w, &relevant, 4);
             let w_max = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let lag = Lagrange::new(&g, d, &w, w_max, None).unwrap();
             for v in 0..5 {
-                for h in 0..=table.height() {
-                    let brute = best_walk(&g, &w, v, d, h);
-                    assert_eq!(table.get(h, v), brute, "v {v} h {h}");
-                }
                 for h in 0..7 {
                     let brute = best_walk(&g, &w, v, d, h);
                     assert!(lag.bound(v, h) >= brute - 1e-9, "v {v} h {h}");

@@ -59,28 +59,48 @@ pub(crate) struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    /// Upper bound on the w-sum of any walk from v to d with at most h moves.
+    /// Upper bound on the w-sum of any elementary path from v to d with at most h moves.
     #[inline]
     pub(crate) fn bound(&self, v: usize, h: usize) -> f64 {
+        self.bound_from(v, usize::MAX, h)
+    }
+
+    /// [`Ctx::bound`] for a remainder entering `v` from `prev` (`usize::MAX`: none), whose
+    /// first move cannot go back to `prev`.
+    #[inline]
+    pub(crate) fn bound_from(&self, v: usize, prev: usize, h: usize) -> f64 {
         if h < self.hopdist[v] {
             f64::NEG_INFINITY
-        } else if h <= self.table.height() {
-            self.table.get(h, v)
         } else {
-            self.lag.bound(v, h)
+            self.table
+                .bound(v, prev, h)
+                .unwrap_or_else(|| self.lag.bound(v, h))
         }
     }
 
     /// Smallest h > `after` (or >= 0 when `after` is None) with `s + bound(v, h) >= -PRUNE_TOL`.
     pub(crate) fn first_h(&self, v: usize, s: f64, after: Option<usize>) -> usize {
+        self.first_h_from(v, usize::MAX, s, after)
+    }
+
+    /// [`Ctx::first_h`] with [`Ctx::bound_from`].
+    pub(crate) fn first_h_from(
+        &self,
+        v: usize,
+        prev: usize,
+        s: f64,
+        after: Option<usize>,
+    ) -> usize {
         let lo = after.map_or(0, |a| a + 1).max(self.hopdist[v]);
         let need = -PRUNE_TOL - s;
-        if lo <= self.table.height() {
-            if let Some(h) = self.table.first_at_least(v, lo, need) {
+        // hop budgets the table covers at v
+        let covered = self.table.covered(v);
+        if lo <= covered {
+            if let Some(h) = self.table.first_at_least(v, prev, lo, need) {
                 return h;
             }
             let h = self.lag.first_at_least(v, need);
-            return h.max(self.table.height() + 1);
+            return h.max(covered + 1);
         }
         self.lag.first_at_least(v, need).max(lo)
     }
@@ -101,7 +121,7 @@ impl Ctx<'_> {
 
     /// Grows the hop table to `h` layers (at most its maximum).
     pub(crate) fn grow_table(&mut self, h: usize) {
-        self.table.ensure(self.g, &self.w, &self.relevant, h);
+        self.table.ensure(h);
     }
 
     /// Grows the time tables to cover paths of time `cap` (at most their maximum); beyond
@@ -370,6 +390,66 @@ pub(crate) enum Mode {
     First,
 }
 
+/// Labels a level runs before it tries to [`tighten`] its incumbent.
+const TIGHTEN_AFTER_LABELS: u64 = 10_000;
+/// Largest number of inner nodes [`tighten`] removes at once.
+const TIGHTEN_MAX_SKIP: usize = 2;
+
+/// Shortens a feasible path: while some run of at most [`TIGHTEN_MAX_SKIP`] consecutive inner
+/// nodes can be skipped by a single move (`a -> b -> c` becomes `a -> c`) so that the path
+/// stays feasible (delta, energy budget and gap limit, by [`Path::feasible`]) and gets
+/// cheaper, applies the one leaving the largest slack `sum n_e s_e - delta sum n_e` (then the
+/// cheapest, then the earliest). Removing nodes keeps the path elementary. `None` when no
+/// such move exists. Each round costs `O(L^2)` for a path of `L` moves.
+///
+/// The exact search uses it on the incumbent once a level has run [`TIGHTEN_AFTER_LABELS`]
+/// labels: an incumbent that is one skip away from a path at the level's cap then closes the
+/// level at once (on hex
+/// grids a sharp turn `a -> b -> c` with `a`, `c` adjacent inside coverage is such a skip,
+/// trading two covered moves for one).
+pub(crate) fn tighten(problem: &Problem, path: &Path) -> Option<Path> {
+    let g = problem.graph();
+    let o = problem.o();
+    let delta = problem.delta();
+    let mut cur = path.clone();
+    let mut changed = false;
+    loop {
+        let nodes: Vec<usize> = cur.nodes.iter().map(|v| v.index()).collect();
+        let mut best: Option<(f64, f64, Path)> = None;
+        for skip in 1..=TIGHTEN_MAX_SKIP {
+            for i in 0..nodes.len().saturating_sub(skip + 1) {
+                let (a, c) = (nodes[i], nodes[i + skip + 1]);
+                for m in g.moves_between(a, c) {
+                    let mut moves = Vec::with_capacity(cur.moves.len() - skip);
+                    moves.extend_from_slice(&cur.moves[..i]);
+                    moves.push(g.public_id(m.id));
+                    moves.extend_from_slice(&cur.moves[i + skip + 1..]);
+                    let Some(q) = Path::new(problem, o, moves) else {
+                        continue;
+                    };
+                    if q.cost_s >= cur.cost_s || !q.feasible(problem) {
+                        continue;
+                    }
+                    let slack = q.slack(delta);
+                    let better = best
+                        .as_ref()
+                        .is_none_or(|(bs, bc, _)| slack > *bs || (slack == *bs && q.cost_s < *bc));
+                    if better {
+                        best = Some((slack, q.cost_s, q));
+                    }
+                }
+            }
+        }
+        match best {
+            Some((_, _, q)) => {
+                cur = q;
+                changed = true;
+            }
+            None => return changed.then_some(cur),
+        }
+    }
+}
+
 /// Depth-first branch and bound over elementary paths with cost <= `cap` (and < incumbent);
 /// returns the least cost a feasible path not enumerated may have (`INFINITY` when none).
 pub(crate) fn run_level(
@@ -393,6 +473,9 @@ pub(crate) fn run_level(
         None => cap,
     };
     let ctol = 1e-9 * cap.max(1.0);
+    // the incumbent is tightened once the level has run a while (quick levels keep the path
+    // their own search order finds)
+    let tighten_at = (mode == Mode::Exact).then(|| meter.labels + TIGHTEN_AFTER_LABELS);
     let mut dominance = (!is_dive && ctx.use_dominance).then(Dominance::new);
     let cb = &ctx.clusters;
     let mut frames: Vec<Frame> = Vec::new();
@@ -449,7 +532,10 @@ pub(crate) fn run_level(
                 let hrem = ctx
                     .hops_allowed(limit - c2)
                     .min(ctx.n_rel.saturating_sub(depth + 1));
-                let key = s2 + ctx.bound(u, hrem).min(ctx.time_bound(u, top.v, limit - c2));
+                let key = s2
+                    + ctx
+                        .bound_from(u, top.v, hrem)
+                        .min(ctx.time_bound(u, top.v, limit - c2));
                 let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
                 let (key, deg) = if is_dive {
                     dive::order(ctx, top, sc.id, u, s2, deg)
@@ -549,9 +635,9 @@ pub(crate) fn run_level(
         let h_cap = ctx.hops_allowed(limit - c2);
         let h_elem = ctx.n_rel.saturating_sub(depth + 1);
         let hrem = h_cap.min(h_elem);
-        if s2 + ctx.bound(c.u, hrem) < -PRUNE_TOL {
+        if s2 + ctx.bound_from(c.u, top.v, hrem) < -PRUNE_TOL {
             if h_cap < h_elem {
-                let h = ctx.first_h(c.u, s2, Some(hrem));
+                let h = ctx.first_h_from(c.u, top.v, s2, Some(hrem));
                 if h <= h_elem {
                     need = need.min((c2 + h as f64 * ctx.cmin).max(lb_cost));
                 }
@@ -572,6 +658,12 @@ pub(crate) fn run_level(
         }
         if meter.tick() {
             break;
+        }
+        if tighten_at == Some(meter.labels) {
+            if let Some(q) = best.as_ref().and_then(|p| tighten(&ctx.problem, p)) {
+                // the move `c` stays admitted: its subtree is pruned against the new limit
+                *best = Some(q);
+            }
         }
         visited[c.u] = true;
         if let Some(walls) = walls.as_mut() {

@@ -320,7 +320,7 @@ fn context<'a>(
         }
     }
     let costdist = distances_to_until(g, &[d], |e| g.move_cost(e), until)?;
-    let table = HopTable::new(g, d, &relevant);
+    let table = HopTable::new(g, (o, d), &w, &relevant, &sc.hopdist);
     let lag = Lagrange::new(g, d, &w, w_max, until)?;
     let clusters = ClusterBound::new(g, o, d, &w, &relevant, until)?;
     let n_rel = relevant.iter().filter(|&&r| r).count();
