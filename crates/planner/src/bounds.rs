@@ -18,8 +18,53 @@ use crate::dijkstra::{distances_to_until, Interrupted};
 use crate::graph::Graph;
 use std::time::Instant;
 
-/// Maximum number of entries of the hop table (20 bytes each: 120 MB).
-const HOP_TABLE_MAX_ENTRIES: usize = 6_000_000;
+/// Most bytes of the hop table (256 MiB). It grows by layers of slack as the levels need
+/// them; with at least [`HOP_EXACT_MIN_LAYERS`] slack layers within it, it stores f64 values
+/// (20 bytes an entry), otherwise f32 values rounded up (12 bytes): 4 km x 4 km at 5 m
+/// (246,708 cells) then gets 90 slack layers instead of 54.
+const HOP_TABLE_MAX_BYTES: usize = 1 << 28;
+/// Least number of slack layers the exact (f64) hop table must fit in
+/// [`HOP_TABLE_MAX_BYTES`]: the least hop count from o to d, but at least this.
+const HOP_EXACT_MIN_LAYERS: usize = 128;
+
+/// The table of a [`HopTable`], exact or compact.
+enum HopCore {
+    Exact(TimeTable<f64>),
+    Compact(TimeTable<f32>),
+}
+
+impl HopCore {
+    #[inline]
+    fn height(&self) -> usize {
+        match self {
+            HopCore::Exact(t) => t.height(),
+            HopCore::Compact(t) => t.height(),
+        }
+    }
+
+    fn max_k(&self) -> usize {
+        match self {
+            HopCore::Exact(t) => t.max_k,
+            HopCore::Compact(t) => t.max_k,
+        }
+    }
+
+    fn ensure_layers(&mut self, k: usize) {
+        match self {
+            HopCore::Exact(t) => t.ensure_layers(k),
+            HopCore::Compact(t) => t.ensure_layers(k),
+        }
+    }
+
+    /// `F[k][v]` over walks whose first node after `v` is not `x`.
+    #[inline]
+    fn value(&self, k: usize, v: usize, x: u32) -> f64 {
+        match self {
+            HopCore::Exact(t) => t.value_avoiding(k * t.n + v, x),
+            HopCore::Compact(t) => t.value_avoiding(k * t.n + v, x),
+        }
+    }
+}
 
 /// The layered DP by hop count, indexed by *hop slack* and without 2-cycles: with `hd(v)` the
 /// least number of moves from `v` to `d`, `F[k][v]` = the largest w-sum of a walk from `v` to
@@ -38,7 +83,7 @@ const HOP_TABLE_MAX_ENTRIES: usize = 6_000_000;
 /// `ho(v) + hd(v) >= hd(o)`), not `H` layers. Beyond its height the caller falls back on
 /// [`Lagrange`].
 pub(crate) struct HopTable {
-    core: Option<TimeTable>,
+    core: Option<HopCore>,
     hd: Vec<usize>,
     hd_o: usize,
     d: usize,
@@ -64,16 +109,17 @@ impl HopTable {
                 }
             })
             .collect();
-        let core = TimeTable::build(
-            g,
-            (o, d),
-            w,
-            relevant,
-            &tau,
-            |_| 1.0,
-            &[1],
-            HOP_TABLE_MAX_ENTRIES,
-        );
+        let n = g.n_nodes().max(1);
+        let exact_layers = HOP_TABLE_MAX_BYTES / (n * <f64 as Stored>::ENTRY_BYTES);
+        let core = if exact_layers >= hd[o].max(HOP_EXACT_MIN_LAYERS) {
+            let max_entries = HOP_TABLE_MAX_BYTES / <f64 as Stored>::ENTRY_BYTES;
+            TimeTable::<f64>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
+                .map(HopCore::Exact)
+        } else {
+            let max_entries = HOP_TABLE_MAX_BYTES / <f32 as Stored>::ENTRY_BYTES;
+            TimeTable::<f32>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
+                .map(HopCore::Compact)
+        };
         HopTable {
             core,
             hd: hd.to_vec(),
@@ -91,7 +137,7 @@ impl HopTable {
     /// Largest hop budget at `o` the table may cover.
     pub(crate) fn max_height(&self) -> usize {
         self.hd_o
-            .saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.max_k))
+            .saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.max_k()))
     }
 
     /// Largest hop budget at `v` the computed layers cover (`hd(v)` plus their height).
@@ -119,7 +165,7 @@ impl HopTable {
             // no move joins two relevant nodes: only d itself reaches d
             None => Some(if v == self.d { 0.0 } else { f64::NEG_INFINITY }),
             Some(c) if k > c.height() => None,
-            Some(c) => Some(c.value_avoiding(k * c.n + v, hop_of(prev))),
+            Some(c) => Some(c.value(k, v, hop_of(prev))),
         }
     }
 
@@ -140,7 +186,7 @@ impl HopTable {
             return (v == self.d && need <= 0.0).then_some(lo.max(hv));
         };
         let x = hop_of(prev);
-        let get = |k: usize| c.value_avoiding(k * c.n + v, x);
+        let get = |k: usize| c.value(k, v, x);
         let (mut a, mut b) = (lo.saturating_sub(hv), c.height());
         if a > b || get(b) < need {
             return None;
@@ -206,7 +252,7 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 /// it the weight of the slowest parallel move, this charges each move its own time: with
 /// several speeds (`n_e = t_e / T`, so a slow move's larger weight costs a longer time) it is the
 /// bound that is nearly tight. Cost: `O(m)` per layer.
-pub(crate) struct TimeTable {
+pub(crate) struct TimeTable<V: Stored = f64> {
     n: usize,
     d: usize,
     step_s: f64,
@@ -221,11 +267,58 @@ pub(crate) struct TimeTable {
     units: Vec<u32>,
     weight: Vec<f64>,
     /// `F[k][v]`, layer-major: the best value,
-    table: Vec<f64>,
+    table: Vec<V>,
     /// the first node after v of a walk reaching it (`NO_HOP` at d),
     hop: Vec<u32>,
     /// and the best value of walks whose first node after v is another one
-    second: Vec<f64>,
+    second: Vec<V>,
+}
+
+/// How a table stores its values: exactly (`f64`), or rounded up to `f32` (half the memory;
+/// still an upper bound, since every stored value is at least the exact one and the recursion
+/// is monotone).
+pub(crate) trait Stored: Copy {
+    /// Bytes per entry of a table with this storage (two values and a `u32`).
+    const ENTRY_BYTES: usize;
+    /// The stored value of `x`: `x` itself or the least representable value `>= x`.
+    fn up(x: f64) -> Self;
+    /// The value as f64.
+    fn get(self) -> f64;
+}
+
+impl Stored for f64 {
+    const ENTRY_BYTES: usize = 20;
+    #[inline]
+    fn up(x: f64) -> f64 {
+        x
+    }
+    #[inline]
+    fn get(self) -> f64 {
+        self
+    }
+}
+
+impl Stored for f32 {
+    const ENTRY_BYTES: usize = 12;
+    #[inline]
+    fn up(x: f64) -> f32 {
+        let y = x as f32;
+        if (y as f64) >= x || x.is_nan() {
+            y
+        } else if y == 0.0 {
+            // the least positive f32
+            f32::from_bits(1)
+        } else if y > 0.0 {
+            f32::from_bits(y.to_bits() + 1)
+        } else {
+            // negative (-inf becomes f32::MIN)
+            f32::from_bits(y.to_bits() - 1)
+        }
+    }
+    #[inline]
+    fn get(self) -> f64 {
+        self as f64
+    }
 }
 
 /// "No first node" (at d).
@@ -253,7 +346,9 @@ impl TimeTable {
             TIME_TABLE_MAX_ENTRIES,
         )
     }
+}
 
+impl<V: Stored> TimeTable<V> {
     /// The table for the move durations `cost(e)` (per internal move), with `tau` the least
     /// duration to d, the step divisor the first of `divisors` whose rounding loses at most
     /// [`TIME_STEP_MAX_LOSS`], and at most `max_entries` entries; `None` when no move joins two
@@ -269,7 +364,7 @@ impl TimeTable {
         cost: impl Fn(usize) -> f64,
         divisors: &[u32],
         max_entries: usize,
-    ) -> Option<TimeTable> {
+    ) -> Option<TimeTable<V>> {
         let n = g.n_nodes();
         let keep = |v: usize, u: usize| {
             relevant[v]
@@ -331,8 +426,8 @@ impl TimeTable {
             .map(|v| v as u32)
             .collect();
         order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
-        let mut layer0 = vec![f64::NEG_INFINITY; n];
-        layer0[d] = 0.0;
+        let mut layer0 = vec![V::up(f64::NEG_INFINITY); n];
+        layer0[d] = V::up(0.0);
         let mut tt = TimeTable {
             n,
             d,
@@ -349,7 +444,7 @@ impl TimeTable {
             second: Vec::new(),
         };
         let hop0 = vec![NO_HOP; n];
-        let second0 = vec![f64::NEG_INFINITY; n];
+        let second0 = vec![V::up(f64::NEG_INFINITY); n];
         tt.push_layer(&layer0, &hop0, &second0, 0);
         Some(tt)
     }
@@ -358,9 +453,9 @@ impl TimeTable {
     #[inline]
     fn value_avoiding(&self, at: usize, x: u32) -> f64 {
         if x != NO_HOP && self.hop[at] == x {
-            self.second[at]
+            self.second[at].get()
         } else {
-            self.table[at]
+            self.table[at].get()
         }
     }
 
@@ -368,7 +463,7 @@ impl TimeTable {
     /// values with distinct first nodes, the second among walks whose first node differs from
     /// the best's (2-cycle elimination: a move `v -> u` continues only with walks from `u`
     /// whose first node is not `v`).
-    fn push_layer(&mut self, prev: &[f64], prev_hop: &[u32], prev_second: &[f64], k: usize) {
+    fn push_layer(&mut self, prev: &[V], prev_hop: &[u32], prev_second: &[V], k: usize) {
         let n = self.n;
         let base = k * n;
         self.table.extend_from_slice(prev);
@@ -380,9 +475,9 @@ impl TimeTable {
                 continue;
             }
             let (mut b1, mut h1, mut b2) = (
-                self.table[base + v],
+                self.table[base + v].get(),
                 self.hop[base + v],
-                self.second[base + v],
+                self.second[base + v].get(),
             );
             for i in self.start[v]..self.start[v + 1] {
                 let q = self.units[i] as usize;
@@ -401,9 +496,9 @@ impl TimeTable {
                     b2 = val;
                 }
             }
-            self.table[base + v] = b1;
+            self.table[base + v] = V::up(b1);
             self.hop[base + v] = h1;
-            self.second[base + v] = b2;
+            self.second[base + v] = V::up(b2);
         }
     }
 
@@ -1022,6 +1117,29 @@ mod tests {
             }
             let mut table = HopTable::new(&g, (o, d), &w, &relevant, &hd);
             table.ensure(hd[o] + n);
+            // the compact storage bounds the exact one from above, within f32 rounding
+            let tau: Vec<f64> = hd
+                .iter()
+                .map(|&h| {
+                    if h == usize::MAX {
+                        f64::INFINITY
+                    } else {
+                        h as f64
+                    }
+                })
+                .collect();
+            let build32 =
+                TimeTable::<f32>::build(&g, (o, d), &w, &relevant, &tau, |_| 1.0, &[1], 1000);
+            if let (Some(mut t32), Some(HopCore::Exact(t64))) = (build32, table.core.as_ref()) {
+                t32.ensure_layers(t64.height());
+                for at in 0..t64.table.len() {
+                    for x in [NO_HOP, 0, 1, 2] {
+                        let (a, b) = (t32.value_avoiding(at, x), t64.value_avoiding(at, x));
+                        let close = a == b || (a > b && a <= b + 1e-5 * b.abs().max(1.0));
+                        assert!(close, "{a} vs {b}");
+                    }
+                }
+            }
             for v in 1..n {
                 for prev in [usize::MAX, 0, 1, 2, 3, 4] {
                     if prev == v {
@@ -1054,6 +1172,32 @@ mod tests {
         }
         // the 2-cycle elimination and the exclusion of o bite on these graphs
         assert!(tighter > 0);
+    }
+
+    #[test]
+    fn compact_values_round_up_to_the_next_f32() {
+        for x in [
+            0.1,
+            -0.1,
+            1.0 / 3.0,
+            -2.0 / 3.0,
+            1e-50,
+            -1e-50,
+            0.0,
+            5.0,
+            -1e300,
+            1e300,
+        ] {
+            let y = <f32 as Stored>::up(x).get();
+            assert!(y >= x, "{x} -> {y}");
+            // within one f32 ulp (in the f32 range)
+            if x.abs() < 1e30 {
+                assert!(y - x <= (x.abs() * 1.2e-7).max(1.5e-45), "{x} -> {y}");
+            }
+        }
+        assert_eq!(<f32 as Stored>::up(f64::NEG_INFINITY), f32::NEG_INFINITY);
+        assert_eq!(<f32 as Stored>::up(-1e300), f32::MIN);
+        assert_eq!(<f32 as Stored>::up(0.25), 0.25);
     }
 
     #[test]
