@@ -464,11 +464,16 @@ impl<V: Stored> TimeTable<V> {
     /// the best's (2-cycle elimination: a move `v -> u` continues only with walks from `u`
     /// whose first node is not `v`).
     fn push_layer(&mut self, prev: &[V], prev_hop: &[u32], prev_second: &[V], k: usize) {
-        let n = self.n;
-        let base = k * n;
         self.table.extend_from_slice(prev);
         self.hop.extend_from_slice(prev_hop);
         self.second.extend_from_slice(prev_second);
+        self.compute_layer(k);
+    }
+
+    /// Computes layer `k` in place, its entries holding layer `k - 1` (or the seed).
+    fn compute_layer(&mut self, k: usize) {
+        let n = self.n;
+        let base = k * n;
         for &v in &self.order {
             let v = v as usize;
             if v == self.d {
@@ -530,13 +535,20 @@ impl<V: Stored> TimeTable<V> {
     /// Extends the table to `min(k, max_k)` layers above layer 0.
     fn ensure_layers(&mut self, k: usize) {
         let target = k.min(self.max_k);
+        if self.height() >= target {
+            return;
+        }
+        let more = (target - self.height()) * self.n;
+        self.table.reserve_exact(more);
+        self.hop.reserve_exact(more);
+        self.second.reserve_exact(more);
         while self.height() < target {
             let k = self.height() + 1;
             let layer = (k - 1) * self.n..k * self.n;
-            let prev = self.table[layer.clone()].to_vec();
-            let prev_hop = self.hop[layer.clone()].to_vec();
-            let prev_second = self.second[layer].to_vec();
-            self.push_layer(&prev, &prev_hop, &prev_second, k);
+            self.table.extend_from_within(layer.clone());
+            self.hop.extend_from_within(layer.clone());
+            self.second.extend_from_within(layer);
+            self.compute_layer(k);
         }
     }
 
