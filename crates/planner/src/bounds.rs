@@ -49,6 +49,14 @@ impl HopCore {
         }
     }
 
+    /// Lowers the most layers the table may grow to.
+    fn cap_layers(&mut self, k: usize) {
+        match self {
+            HopCore::Exact(t) => t.max_k = t.max_k.min(k),
+            HopCore::Compact(t) => t.max_k = t.max_k.min(k),
+        }
+    }
+
     fn ensure_layers(&mut self, k: usize) {
         match self {
             HopCore::Exact(t) => t.ensure_layers(k),
@@ -120,6 +128,13 @@ impl HopTable {
             TimeTable::<f32>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
                 .map(HopCore::Compact)
         };
+        // an elementary path has fewer moves than there are relevant nodes: slacks beyond that
+        // are never asked for by the search, and growing to them would only cost memory
+        let n_rel = relevant.iter().filter(|&&r| r).count();
+        let core = core.map(|mut c| {
+            c.cap_layers(n_rel);
+            c
+        });
         HopTable {
             core,
             hd: hd.to_vec(),
