@@ -49,14 +49,6 @@ impl HopCore {
         }
     }
 
-    /// Lowers the most layers the table may grow to.
-    fn cap_layers(&mut self, k: usize) {
-        match self {
-            HopCore::Exact(t) => t.max_k = t.max_k.min(k),
-            HopCore::Compact(t) => t.max_k = t.max_k.min(k),
-        }
-    }
-
     fn ensure_layers(&mut self, k: usize) {
         match self {
             HopCore::Exact(t) => t.ensure_layers(k),
@@ -118,23 +110,21 @@ impl HopTable {
             })
             .collect();
         let n = g.n_nodes().max(1);
+        // an elementary path has fewer moves than there are relevant nodes: slacks beyond that
+        // are never asked for by the search
+        let n_rel = relevant.iter().filter(|&&r| r).count();
+        let needed = (n_rel + 1).saturating_mul(n);
         let exact_layers = HOP_TABLE_MAX_BYTES / (n * <f64 as Stored>::ENTRY_BYTES);
-        let core = if exact_layers >= hd[o].max(HOP_EXACT_MIN_LAYERS) {
-            let max_entries = HOP_TABLE_MAX_BYTES / <f64 as Stored>::ENTRY_BYTES;
+        let core = if exact_layers >= hd[o].max(HOP_EXACT_MIN_LAYERS).min(n_rel) {
+            let max_entries = (HOP_TABLE_MAX_BYTES / <f64 as Stored>::ENTRY_BYTES).min(needed);
             TimeTable::<f64>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
                 .map(HopCore::Exact)
         } else {
-            let max_entries = HOP_TABLE_MAX_BYTES / <f32 as Stored>::ENTRY_BYTES;
+            let max_entries = (HOP_TABLE_MAX_BYTES / <f32 as Stored>::ENTRY_BYTES).min(needed);
             TimeTable::<f32>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
                 .map(HopCore::Compact)
         };
-        // an elementary path has fewer moves than there are relevant nodes: slacks beyond that
-        // are never asked for by the search, and growing to them would only cost memory
-        let n_rel = relevant.iter().filter(|&&r| r).count();
-        let core = core.map(|mut c| {
-            c.cap_layers(n_rel);
-            c
-        });
+
         HopTable {
             core,
             hd: hd.to_vec(),
@@ -443,20 +433,24 @@ impl<V: Stored> TimeTable<V> {
         order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
         let mut layer0 = vec![V::up(f64::NEG_INFINITY); n];
         layer0[d] = V::up(0.0);
+        let max_k = max_entries / n.max(1);
+        let cap = (max_k + 1) * n;
         let mut tt = TimeTable {
             n,
             d,
             step_s,
-            max_k: max_entries / n.max(1),
+            max_k,
             tau: tau.to_vec(),
             order,
             start,
             head,
             units,
             weight,
-            table: Vec::new(),
-            hop: Vec::new(),
-            second: Vec::new(),
+            // room for the largest table at once: growing never copies it, and the pages
+            // are only committed as the layers are computed
+            table: Vec::with_capacity(cap),
+            hop: Vec::with_capacity(cap),
+            second: Vec::with_capacity(cap),
         };
         let hop0 = vec![NO_HOP; n];
         let second0 = vec![V::up(f64::NEG_INFINITY); n];
