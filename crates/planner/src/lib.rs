@@ -53,9 +53,16 @@
 //!    - *Backward Dijkstra on time and on energy*: the least time and the least energy to d.
 //!    - *Gap need*: the least outage time a remainder must fly before its first covered move;
 //!      a partial path with current run `r` at `v` needs `r + need(v) <= G`.
-//!    - *Layered DP by hop count*: `P[h][v]` = max w-sum of a walk `v -> d` with at most `h`
-//!      moves, `P[h][v] = max(P[h-1][v], max_e w_e + B[h-1][head])`; grown on demand, at most
-//!      8 M entries. Beyond its height, the *Lagrangian hop bound* `h * lambda - pen_lambda(v)`,
+//!    - *Layered DP by hop slack* (the hop table): with `hd(v)` the least hop count from `v`
+//!      to d, `F[k][v]` = max w-sum of a walk `v -> d` with at most `hd(v) + k` moves that never
+//!      goes straight back to the node it came from (2-cycle elimination, as in the time table
+//!      below: it is that table with every move lasting one unit). Indexing by slack, a search
+//!      with hop budget `H` at o needs only `H - hd(o)` layers, not `H`. Grown on demand, never
+//!      beyond as many layers as relevant nodes, at most 256 MiB: f64 entries when 128 layers
+//!      fit, else f32 rounded up (still an upper bound; 4 km x 4 km at 5 m gets 90 layers).
+//!      Without the 2-cycle elimination a walk bouncing between two covered cells collects
+//!      twice what any path can, and the 1 km and 4 km delta-0.9 benches stay unproven.
+//!      Beyond its height, the *Lagrangian hop bound* `h * lambda - pen_lambda(v)`,
 //!      `pen_lambda` = least `sum (lambda - w_e)` over `v -> d` (Dijkstra, `lambda >= max w`).
 //!      Both hold for elementary paths because elementary paths are walks.
 //!    - *Time table* (outside the flat model: several speeds, unequal message weights, an
@@ -88,7 +95,7 @@
 //!    `L` enumerates elementary paths of time `<= L` (and below the incumbent), pruning a
 //!    partial path when it cannot finish within the energy budget or the gap limit, when the
 //!    cluster bound is negative, when its time plus the least time to d exceeds `L`, or when
-//!    `S + P[h][v] < 0` for the `h = min(floor((L - C) / c_min), unvisited nodes)` moves still
+//!    `S + F[h - hd(v)][v] < 0` for the `h = min(floor((L - C) / c_min), unvisited nodes)` moves still
 //!    allowed, or when the time table or a Lagrangian bound on time or energy says that the
 //!    time or energy left cannot collect `-S`. Outside the flat model a partial path is also
 //!    skipped when *dominated*: an explored one with the same visited set and last node had no more
@@ -104,7 +111,10 @@
 //!    index: deterministic.
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
 //!    search; a dive when those fail) provides incumbents; if one meets the proven bound it is
-//!    optimal at once.
+//!    optimal at once. Once a level has run 10,000 labels, its incumbent is *tightened*: runs
+//!    of one or two inner nodes that a single move can skip while the path stays feasible are
+//!    cut (on hex grids a sharp turn `a -> b -> c` with `a` and `c` adjacent trades two covered
+//!    moves for one), which can bring the incumbent down to the level's cap and close it.
 //! 4. **Ties** ([`Ties::MostDelivered`]): once the least time `C*` is proven, one more level
 //!    with cap `C*` and the threshold raised to the current path's ratio (plus 1e-8) seeks a
 //!    least-time path of higher ratio, repeatedly, until none exists (Dinkelbach 1967): the

@@ -735,6 +735,33 @@ mod tests {
     }
 
     #[test]
+    fn tighten_cuts_a_sharp_turn_only_while_the_path_stays_feasible() {
+        use crate::graph::{Graph, Move, MoveId, NodeId};
+        // a -> b -> c -> d, with a -> c one move: cutting b keeps the ratio above delta
+        // when a -> c is covered, and breaks it when it is not
+        for (score_ac, cut) in [(1.0, true), (0.0, false)] {
+            let moves = [
+                Move::flat(0, 1, 1.0, 1.0),
+                Move::flat(1, 2, 1.0, 1.0),
+                Move::flat(0, 2, 1.0, score_ac),
+                Move::flat(2, 3, 1.0, 0.9),
+            ];
+            let g = Graph::from_moves(4, &moves).unwrap();
+            let p = Problem::new(&g, NodeId(0), NodeId(3), 0.9).unwrap();
+            let path = Path::new(&p, NodeId(0), vec![MoveId(0), MoveId(1), MoveId(3)]).unwrap();
+            match tighten(&p, &path) {
+                Some(q) => {
+                    assert!(cut);
+                    assert_eq!(q.moves, vec![MoveId(2), MoveId(3)]);
+                    assert!(q.feasible(&p));
+                    assert!((q.cost_s - 2.0).abs() < 1e-12);
+                }
+                None => assert!(!cut, "the cut keeps the ratio at 0.95"),
+            }
+        }
+    }
+
+    #[test]
     fn dominance_cache_grows_and_still_answers() {
         let mut dom = Dominance::new();
         for v in 0..20_000usize {
