@@ -87,6 +87,9 @@ pub(crate) struct HopTable {
     hd: Vec<usize>,
     hd_o: usize,
     d: usize,
+    /// how far the threshold was raised above the delta the table was computed for (see
+    /// [`HopTable::raised`])
+    raise: f64,
 }
 
 impl HopTable {
@@ -130,7 +133,18 @@ impl HopTable {
             hd: hd.to_vec(),
             hd_o: hd[o],
             d,
+            raise: 0.0,
         }
+    }
+
+    /// The table for the threshold `delta + by` (`by >= 0`), from this one computed for
+    /// `delta`: every move's weight `(n_e / n_min)(s_e - delta)` drops by at least `by`, and a
+    /// walk from `v` has at least `hd(v)` moves, so each bound drops by `by * hd(v)`. With equal
+    /// message weights it is looser than a table computed afresh by at most `by` per move
+    /// beyond `hd(v)`, and it costs nothing.
+    pub(crate) fn raised(mut self, by: f64) -> HopTable {
+        self.raise += by.max(0.0);
+        self
     }
 
     /// Hop budget at `o` currently covered: `hd(o)` plus the computed slack layers.
@@ -170,7 +184,7 @@ impl HopTable {
             // no move joins two relevant nodes: only d itself reaches d
             None => Some(if v == self.d { 0.0 } else { f64::NEG_INFINITY }),
             Some(c) if k > c.height() => None,
-            Some(c) => Some(c.value(k, v, hop_of(prev))),
+            Some(c) => Some(c.value(k, v, hop_of(prev)) - self.raise * self.hd[v] as f64),
         }
     }
 
@@ -191,7 +205,8 @@ impl HopTable {
             return (v == self.d && need <= 0.0).then_some(lo.max(hv));
         };
         let x = hop_of(prev);
-        let get = |k: usize| c.value(k, v, x);
+        let shift = self.raise * hv as f64;
+        let get = |k: usize| c.value(k, v, x) - shift;
         let (mut a, mut b) = (lo.saturating_sub(hv), c.height());
         if a > b || get(b) < need {
             return None;
@@ -1193,6 +1208,68 @@ mod tests {
         }
         // the 2-cycle elimination and the exclusion of o bite on these graphs
         assert!(tighter > 0);
+    }
+
+    #[test]
+    fn a_raised_hop_table_bounds_the_table_of_the_raised_threshold() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let mut checked = 0usize;
+        for _ in 0..60 {
+            let n = 6;
+            let g = random_graph(&mut rng, n);
+            let (o, d) = (0, n - 1);
+            let delta = [0.3, 0.6, 0.9][rng.random_range(0..3)];
+            let by = [1e-8, 0.01, 0.1][rng.random_range(0..3)];
+            let relevant = vec![true; n];
+            let hd = crate::dijkstra::hops_to(&g, d);
+            if hd[o] == usize::MAX {
+                continue;
+            }
+            let mut table = HopTable::new(&g, (o, d), &weights(&g, delta), &relevant, &hd);
+            table.ensure(hd[o] + n);
+            let raised = table.raised(by);
+            let w = weights(&g, delta + by);
+            let mut fresh = HopTable::new(&g, (o, d), &w, &relevant, &hd);
+            fresh.ensure(hd[o] + n);
+            for v in 1..n {
+                for prev in [usize::MAX, 0, 1, 2] {
+                    if prev == v {
+                        continue;
+                    }
+                    for h in 0..=n {
+                        let (Some(a), Some(b)) =
+                            (raised.bound(v, prev, h), fresh.bound(v, prev, h))
+                        else {
+                            continue;
+                        };
+                        assert!(a >= b - 1e-9, "v {v} prev {prev} h {h}: {a} < {b}");
+                        // and looser by at most `by` per message weight beyond hd(v) moves
+                        // (weights 1..=2 here)
+                        let slack = (2 * h).saturating_sub(hd[v]) as f64;
+                        assert!(
+                            a <= b + by * slack + 1e-9,
+                            "v {v} prev {prev} h {h}: {a} > {b}"
+                        );
+                        let mut seen = vec![false; n];
+                        seen[o] = true;
+                        seen[v] = true;
+                        if prev != usize::MAX {
+                            seen[prev] = true;
+                        }
+                        let path = best_path_within(&g, &w, v, d, &mut seen, h);
+                        assert!(a >= path - 1e-9, "v {v} prev {prev} h {h}: {a} < {path}");
+                        if path > f64::NEG_INFINITY {
+                            let f = raised
+                                .first_at_least(v, prev, 0, path - 1e-9)
+                                .expect("covered");
+                            assert!(f <= h, "v {v} prev {prev} h {h}: first {f}");
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100);
     }
 
     #[test]

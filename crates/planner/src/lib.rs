@@ -118,7 +118,10 @@
 //! 4. **Ties** ([`Ties::MostDelivered`]): once the least time `C*` is proven, one more level
 //!    with cap `C*` and the threshold raised to the current path's ratio (plus 1e-8) seeks a
 //!    least-time path of higher ratio, repeatedly, until none exists (Dinkelbach 1967): the
-//!    answer then has the highest ratio among least-time paths, proven. When `C*` is the
+//!    answer then has the highest ratio among least-time paths, proven. A pass whose threshold
+//!    is at most 1e-6 above the last one's takes over that search's grown hop table, every
+//!    bound lowered by the raise times `hd(v)` (a walk from `v` has at least `hd(v)` moves,
+//!    each weighing at least the raise less), instead of computing it again. When `C*` is the
 //!    shortest o-d time, the least-time paths are the paths of a DAG (the tight moves), and
 //!    module `ties` finds the best ratio with one longest-path pass per Dinkelbach step,
 //!    falling back to the levels only when that path breaks the energy or gap limit. The planner knows no

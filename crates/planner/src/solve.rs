@@ -390,13 +390,14 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
         max_labels: budget.max_labels,
         exhausted: false,
     };
-    let mut sol = least_time(problem, budget, &mut meter);
+    let mut searched = None;
+    let mut sol = least_time(problem, budget, &mut meter, &mut searched);
     if problem.ties() == Ties::MostDelivered
         && sol.status == Status::Optimal
         && !sol.best_ratio_proven
     {
         if let Some(p) = sol.path.take() {
-            let (p, proven) = most_delivered(problem, p, &mut meter);
+            let (p, proven) = most_delivered(problem, p, &mut meter, searched);
             sol = Solution {
                 best_ratio_proven: proven,
                 ..finish(
@@ -414,6 +415,10 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
     sol
 }
 
+/// Largest raise of the threshold at which a tie pass reuses the hop table of the search before
+/// it: the shifted table is then looser than a fresh one by at most this much per move.
+const REUSE_MAX_RAISE: f64 = 1e-6;
+
 /// The tie-breaking passes: while some path of cost <= that of `path` has a delivery ratio
 /// above `path`'s (by more than [`RATIO_TOL`]), take it. Each pass is one exact level with the
 /// threshold raised to the current ratio, stopped at its first path (Dinkelbach's scheme for a
@@ -422,7 +427,16 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
 /// When `path` takes the least o-d time of all, the tight-move DAG of [`crate::ties`] answers
 /// exactly in a few linear passes, and the search runs only if its best path breaks the energy
 /// budget or the gap limit.
-fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) -> (Path, bool) {
+///
+/// `searched` is the least-time search's context, if it ended in one: a pass whose threshold is
+/// within [`REUSE_MAX_RAISE`] of the last one takes over its grown hop table, shifted
+/// ([`HopTable::raised`]), instead of computing it again.
+fn most_delivered<'a>(
+    problem: &Problem<'a>,
+    mut path: Path,
+    meter: &mut Meter,
+    mut searched: Option<Ctx<'a>>,
+) -> (Path, bool) {
     if path.hops() == 0 || path.delivery_ratio() + RATIO_TOL > 1.0 {
         // nothing can deliver more
         return (path, true);
@@ -453,6 +467,13 @@ fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) 
         let Ok(mut ctx) = context(raised, sc, w, meter.deadline()) else {
             return (path, false);
         };
+        if let Some(prior) = searched.take() {
+            let by = target - prior.problem.delta();
+            if by <= REUSE_MAX_RAISE {
+                // the grown hop table of the search (or of the last pass), shifted
+                ctx.table = prior.table.raised(by);
+            }
+        }
         let hneed = ctx.hops_allowed(cap) + 1;
         ctx.grow_table(hneed);
         ctx.grow_time(cap);
@@ -467,11 +488,19 @@ fn most_delivered<'a>(problem: &Problem<'a>, mut path: Path, meter: &mut Meter) 
             Some(p) if p.delivery_ratio() > path.delivery_ratio() => path = p,
             _ => return (path, true),
         }
+        searched = Some(ctx);
     }
 }
 
 /// The least-time search (steps 1-4 of the crate docs).
-fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution {
+///
+/// When the search proves a path optimal, its context is left in `searched` (for the tie pass).
+fn least_time<'a>(
+    problem: &Problem<'a>,
+    budget: &Budget,
+    meter: &mut Meter,
+    searched: &mut Option<Ctx<'a>>,
+) -> Solution {
     let g = problem.graph();
     let (o, d) = (problem.o_index(), problem.d_index());
     let done = |status, path, lb, meter: &Meter, it| finish(problem, status, path, lb, meter, it);
@@ -599,6 +628,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     let mut best: Option<Path> = heuristic(probing, &ctx, lb, HEURISTIC_TIME_SHARE);
     let mut full_heuristic_done = false;
     if let Some(lbv) = meets_bound(&best, lb) {
+        *searched = Some(ctx);
         return done(Status::Optimal, best, Some(lbv), meter, 0);
     }
     let mut visited = vec![false; g.n_nodes()];
@@ -629,6 +659,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
                 full_heuristic_done = true;
                 keep_cheaper(&mut best, heuristic(false, &ctx, lb, HEURISTIC_TIME_SHARE));
                 if let Some(lbv) = meets_bound(&best, lb) {
+                    *searched = Some(ctx);
                     return done(Status::Optimal, best, Some(lbv), meter, iterations);
                 }
                 if best.is_none() {
@@ -647,6 +678,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
             let eps = 1e-9 * p.cost_s.max(1.0);
             if p.cost_s <= cap + eps || need >= p.cost_s - eps {
                 let lbv = (p.hops(), p.cost_s);
+                *searched = Some(ctx);
                 return done(Status::Optimal, best, Some(lbv), meter, iterations);
             }
         }
