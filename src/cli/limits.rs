@@ -31,10 +31,12 @@ const PLANNER_BYTES_PER_NODE: u64 = 320;
 /// (4 M entries of 20 bytes) and the dominance cache (12 MB).
 const SEVERAL_MOVES_TABLE_BYTES: u64 = 96 << 20;
 /// The planner's hop table at its largest (it grows by layers of hop slack as the search needs
-/// them, up to 256 MiB, or 20 bytes per node and layer when every layer fits).
-const HOP_TABLE_MAX_BYTES: u64 = 256 << 20;
+/// them, up to 256 MiB and one layer, or 20 bytes per node and layer when every layer fits).
+const HOP_TABLE_MAX_BYTES: u64 = (256 << 20) + (32 << 20);
 /// Bytes per entry (node and layer) of the hop table stored exactly.
 const HOP_TABLE_BYTES_PER_ENTRY: u64 = 20;
+/// Bytes per move of the hop table's own adjacency (head, units, weight).
+const HOP_TABLE_BYTES_PER_MOVE: u64 = 16;
 /// Bytes per move of the per-move arrays of the bounds and the heuristic with moves of several
 /// durations (measured: 5 km x 5 km at a = 10 m, 4 layers x 3 speeds, 7.3 M moves, peaks at
 /// 1.43 GB at delta 0.5 and 1.94 GB at delta 0.9 within 20 s).
@@ -138,10 +140,10 @@ pub fn estimate_flight(aus: u64, layers: u64, speeds: u64, work: Work) -> Estima
         parts.push((
             "planner hop table",
             HOP_TABLE_MAX_BYTES.min(
-                nodes
+                (nodes + 2)
                     .saturating_mul(nodes)
                     .saturating_mul(HOP_TABLE_BYTES_PER_ENTRY),
-            ),
+            ) + nodes * moves_per_node * HOP_TABLE_BYTES_PER_MOVE,
         ));
         if layers > 1 || speeds > 1 {
             parts.push((

@@ -137,13 +137,18 @@ impl HopTable {
         }
     }
 
-    /// The table for the threshold `delta + by` (`by >= 0`), from this one computed for
-    /// `delta`: every move's weight `(n_e / n_min)(s_e - delta)` drops by at least `by`, and a
+    /// The table for the threshold `delta + by` (`by >= 0`; any earlier raise is replaced),
+    /// from this one computed for `delta`: every move's weight `(n_e / n_min)(s_e - delta)`
+    /// drops by at least `by`, and a
     /// walk from `v` has at least `hd(v)` moves, so each bound drops by `by * hd(v)`. With equal
     /// message weights it is looser than a table computed afresh by at most `by` per move
     /// beyond `hd(v)`, and it costs nothing.
     pub(crate) fn raised(mut self, by: f64) -> HopTable {
-        self.raise += by.max(0.0);
+        debug_assert!(
+            by >= 0.0,
+            "a table bounds only thresholds at or above its own"
+        );
+        self.raise = by.max(0.0);
         self
     }
 
@@ -294,8 +299,8 @@ pub(crate) struct TimeTable<V: Stored = f64> {
     second: Vec<V>,
 }
 
-/// How a table stores its values: exactly (`f64`), or rounded up to `f32` (half the memory;
-/// still an upper bound, since every stored value is at least the exact one and the recursion
+/// How a table stores its values: exactly (`f64`, 20 bytes an entry), or rounded up to `f32`
+/// (12 bytes; still an upper bound, since every stored value is at least the exact one and the recursion
 /// is monotone).
 pub(crate) trait Stored: Copy {
     /// Bytes per entry of a table with this storage (two values and a `u32`).

@@ -58,8 +58,9 @@
 //!      goes straight back to the node it came from (2-cycle elimination, as in the time table
 //!      below: it is that table with every move lasting one unit). Indexing by slack, a search
 //!      with hop budget `H` at o needs only `H - hd(o)` layers, not `H`. Grown on demand, never
-//!      beyond as many layers as relevant nodes, at most 256 MiB: f64 entries when 128 layers
-//!      fit, else f32 rounded up (still an upper bound; 4 km x 4 km at 5 m gets 90 layers).
+//!      beyond as many layers as relevant nodes, at most 256 MiB: f64 entries when
+//!      `max(hd(o), 128)` layers (or as many as relevant nodes, if fewer) fit, else f32 rounded
+//!      up (still an upper bound; 4 km x 4 km at 5 m gets 90 layers).
 //!      Without the 2-cycle elimination a walk bouncing between two covered cells collects
 //!      twice what any path can, and the 1 km and 4 km delta-0.9 benches stay unproven.
 //!      Beyond its height, the *Lagrangian hop bound* `h * lambda - pen_lambda(v)`,
@@ -111,7 +112,7 @@
 //!    index: deterministic.
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
 //!    search; a dive when those fail) provides incumbents; if one meets the proven bound it is
-//!    optimal at once. Once a level has run 10,000 labels, its incumbent is *tightened*: runs
+//!    optimal at once. When a level reaches 10,000 labels, the incumbent it has is *tightened*: runs
 //!    of one or two inner nodes that a single move can skip while the path stays feasible are
 //!    cut (on hex grids a sharp turn `a -> b -> c` with `a` and `c` adjacent trades two covered
 //!    moves for one), which can bring the incumbent down to the level's cap and close it.

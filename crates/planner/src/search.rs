@@ -100,7 +100,7 @@ impl Ctx<'_> {
                 return h;
             }
             let h = self.lag.first_at_least(v, need);
-            return h.max(covered + 1);
+            return h.max(covered.saturating_add(1));
         }
         self.lag.first_at_least(v, need).max(lo)
     }
@@ -399,55 +399,85 @@ const TIGHTEN_MAX_SKIP: usize = 2;
 /// nodes can be skipped by a single move (`a -> b -> c` becomes `a -> c`) so that the path
 /// stays feasible (delta, energy budget and gap limit, by [`Path::feasible`]) and gets
 /// cheaper, applies the one leaving the largest slack `sum n_e s_e - delta sum n_e` (then the
-/// cheapest, then the earliest). Removing nodes keeps the path elementary. `None` when no
-/// such move exists. Each round costs `O(L^2)` for a path of `L` moves.
+/// cheapest, then the fewest nodes skipped, then the earliest). Removing nodes keeps the path
+/// elementary. `None` when no such skip exists or `until` has passed before the first.
+///
+/// Each round scores every skip from the change of the path's sums (`O(L)` for a path of `L`
+/// moves, without building it), then builds and checks the best ones in that order until one is
+/// feasible (a skip can lengthen a tracking gap, which only the check sees); the clock is read
+/// before each check.
 ///
 /// The exact search uses it on the incumbent once a level has run [`TIGHTEN_AFTER_LABELS`]
 /// labels: an incumbent that is one skip away from a path at the level's cap then closes the
-/// level at once (on hex
-/// grids a sharp turn `a -> b -> c` with `a`, `c` adjacent inside coverage is such a skip,
-/// trading two covered moves for one).
-pub(crate) fn tighten(problem: &Problem, path: &Path) -> Option<Path> {
+/// level at once (on hex grids a sharp turn `a -> b -> c` with `a`, `c` adjacent inside coverage
+/// is such a skip, trading two covered moves for one).
+pub(crate) fn tighten(problem: &Problem, path: &Path, until: Option<Instant>) -> Option<Path> {
     let g = problem.graph();
     let o = problem.o();
     let delta = problem.delta();
+    let budget_j = problem.energy_budget_j();
     let mut cur = path.clone();
     let mut changed = false;
-    loop {
+    'round: loop {
         let nodes: Vec<usize> = cur.nodes.iter().map(|v| v.index()).collect();
-        let mut best: Option<(f64, f64, Path)> = None;
+        // (slack, cost, skip, position, internal move) of each skip that may be feasible
+        let mut cands: Vec<(f64, f64, usize, usize, usize)> = Vec::new();
         for skip in 1..=TIGHTEN_MAX_SKIP {
             for i in 0..nodes.len().saturating_sub(skip + 1) {
                 let (a, c) = (nodes[i], nodes[i + skip + 1]);
-                for m in g.moves_between(a, c) {
-                    let mut moves = Vec::with_capacity(cur.moves.len() - skip);
-                    moves.extend_from_slice(&cur.moves[..i]);
-                    moves.push(g.public_id(m.id));
-                    moves.extend_from_slice(&cur.moves[i + skip + 1..]);
-                    let Some(q) = Path::new(problem, o, moves) else {
-                        continue;
-                    };
-                    if q.cost_s >= cur.cost_s || !q.feasible(problem) {
+                let (mut cost, mut msgs, mut deliv, mut energy) =
+                    (cur.cost_s, cur.messages, cur.delivered, cur.energy_j);
+                for &id in &cur.moves[i..i + skip + 1] {
+                    let m = g.get(id);
+                    cost -= m.cost_s;
+                    msgs -= m.messages;
+                    deliv -= m.messages * m.score;
+                    energy -= m.energy_j;
+                }
+                for e in g.moves_between(a, c) {
+                    let m = g.internal(e.id);
+                    let q_cost = cost + m.cost_s;
+                    let (q_msgs, q_deliv) = (msgs + m.messages, deliv + m.messages * m.score);
+                    // a little room for the rounding of sums taken in another order: the
+                    // check below decides
+                    let room = 1e-9 * cur.cost_s.max(1.0);
+                    if q_cost >= cur.cost_s + room
+                        || q_deliv - delta * q_msgs < -FEAS_TOL - room
+                        || budget_j.is_some_and(|b| energy + m.energy_j > b * (1.0 + 1e-9) + room)
+                    {
                         continue;
                     }
-                    let slack = q.slack(delta);
-                    let better = best
-                        .as_ref()
-                        .is_none_or(|(bs, bc, _)| slack > *bs || (slack == *bs && q.cost_s < *bc));
-                    if better {
-                        best = Some((slack, q.cost_s, q));
-                    }
+                    cands.push((q_deliv - delta * q_msgs, q_cost, skip, i, e.id));
                 }
             }
         }
-        match best {
-            Some((_, _, q)) => {
+        cands.sort_by(|x, y| {
+            y.0.total_cmp(&x.0)
+                .then(x.1.total_cmp(&y.1))
+                .then(x.2.cmp(&y.2))
+                .then(x.3.cmp(&y.3))
+                .then(x.4.cmp(&y.4))
+        });
+        for &(_, _, skip, i, e) in &cands {
+            if until.is_some_and(|t| Instant::now() >= t) {
+                break 'round;
+            }
+            let mut moves = Vec::with_capacity(cur.moves.len() - skip);
+            moves.extend_from_slice(&cur.moves[..i]);
+            moves.push(g.public_id(e));
+            moves.extend_from_slice(&cur.moves[i + skip + 1..]);
+            let Some(q) = Path::new(problem, o, moves) else {
+                continue;
+            };
+            if q.cost_s < cur.cost_s && q.feasible(problem) {
                 cur = q;
                 changed = true;
+                continue 'round;
             }
-            None => return changed.then_some(cur),
         }
+        break;
     }
+    changed.then_some(cur)
 }
 
 /// Depth-first branch and bound over elementary paths with cost <= `cap` (and < incumbent);
@@ -660,7 +690,8 @@ pub(crate) fn run_level(
             break;
         }
         if tighten_at == Some(meter.labels) {
-            if let Some(q) = best.as_ref().and_then(|p| tighten(&ctx.problem, p)) {
+            let until = meter.deadline();
+            if let Some(q) = best.as_ref().and_then(|p| tighten(&ctx.problem, p, until)) {
                 // the move `c` stays admitted: its subtree is pruned against the new limit
                 *best = Some(q);
             }
@@ -749,7 +780,7 @@ mod tests {
             let g = Graph::from_moves(4, &moves).unwrap();
             let p = Problem::new(&g, NodeId(0), NodeId(3), 0.9).unwrap();
             let path = Path::new(&p, NodeId(0), vec![MoveId(0), MoveId(1), MoveId(3)]).unwrap();
-            match tighten(&p, &path) {
+            match tighten(&p, &path, None) {
                 Some(q) => {
                     assert!(cut);
                     assert_eq!(q.moves, vec![MoveId(2), MoveId(3)]);
@@ -759,6 +790,40 @@ mod tests {
                 None => assert!(!cut, "the cut keeps the ratio at 0.95"),
             }
         }
+    }
+
+    #[test]
+    fn tighten_keeps_the_gap_limit_and_the_energy_budget() {
+        use crate::graph::{Graph, Move, MoveId, NodeId};
+        // a -> c is quicker than a -> b -> c but an outage of 1.5 s, or costly in energy
+        let with = |energy_j: f64| {
+            let moves = [
+                Move::flat(0, 1, 1.0, 1.0),
+                Move::flat(1, 2, 1.0, 1.0),
+                Move {
+                    energy_j,
+                    ..Move::flat(0, 2, 1.5, 0.0)
+                },
+                Move::flat(2, 3, 1.0, 1.0),
+            ];
+            Graph::from_moves(4, &moves).unwrap()
+        };
+        let path_of =
+            |p: &Problem| Path::new(p, NodeId(0), vec![MoveId(0), MoveId(1), MoveId(3)]).unwrap();
+        let g = with(0.0);
+        let free = Problem::new(&g, NodeId(0), NodeId(3), 0.5).unwrap();
+        assert!(tighten(&free, &path_of(&free), None).is_some());
+        let gap = free.with_gap_limit(0.5, 1.0).unwrap();
+        assert!(tighten(&gap, &path_of(&gap), None).is_none());
+        let g = with(10.0);
+        let battery = Problem::new(&g, NodeId(0), NodeId(3), 0.5)
+            .unwrap()
+            .with_energy_budget(5.0)
+            .unwrap();
+        assert!(tighten(&battery, &path_of(&battery), None).is_none());
+        // a deadline already past: nothing is tried
+        let past = Some(Instant::now());
+        assert!(tighten(&free, &path_of(&free), past).is_none());
     }
 
     #[test]

@@ -415,8 +415,9 @@ pub fn solve_since(problem: &Problem, budget: &Budget, started: Instant) -> Solu
     sol
 }
 
-/// Largest raise of the threshold at which a tie pass reuses the hop table of the search before
-/// it: the shifted table is then looser than a fresh one by at most this much per move.
+/// Largest raise of the threshold above the delta of the least-time search at which a tie pass
+/// reuses that search's hop table: the shifted table is then looser than a fresh one by at most
+/// this much per move (with equal message weights).
 const REUSE_MAX_RAISE: f64 = 1e-6;
 
 /// The tie-breaking passes: while some path of cost <= that of `path` has a delivery ratio
@@ -428,14 +429,15 @@ const REUSE_MAX_RAISE: f64 = 1e-6;
 /// exactly in a few linear passes, and the search runs only if its best path breaks the energy
 /// budget or the gap limit.
 ///
-/// `searched` is the least-time search's context, if it ended in one: a pass whose threshold is
-/// within [`REUSE_MAX_RAISE`] of the last one takes over its grown hop table, shifted
-/// ([`HopTable::raised`]), instead of computing it again.
+/// `searched` is the grown hop table of the least-time search and the delta it was computed
+/// for, if the search ended with one: while the threshold stays within [`REUSE_MAX_RAISE`] above
+/// that delta, each pass takes it over, shifted ([`HopTable::raised`]), instead of computing it
+/// again.
 fn most_delivered<'a>(
     problem: &Problem<'a>,
     mut path: Path,
     meter: &mut Meter,
-    mut searched: Option<Ctx<'a>>,
+    mut searched: Option<(f64, HopTable)>,
 ) -> (Path, bool) {
     if path.hops() == 0 || path.delivery_ratio() + RATIO_TOL > 1.0 {
         // nothing can deliver more
@@ -467,11 +469,15 @@ fn most_delivered<'a>(
         let Ok(mut ctx) = context(raised, sc, w, meter.deadline()) else {
             return (path, false);
         };
-        if let Some(prior) = searched.take() {
-            let by = target - prior.problem.delta();
-            if by <= REUSE_MAX_RAISE {
-                // the grown hop table of the search (or of the last pass), shifted
-                ctx.table = prior.table.raised(by);
+        // the delta the pass's hop table is computed for
+        let mut table_delta = target;
+        if let Some((computed_for, table)) = searched.take() {
+            // the raise counts from the delta the table was computed for (the search's, not
+            // the last pass's)
+            let by = target - computed_for;
+            if (0.0..=REUSE_MAX_RAISE).contains(&by) {
+                ctx.table = table.raised(by);
+                table_delta = computed_for;
             }
         }
         let hneed = ctx.hops_allowed(cap) + 1;
@@ -488,18 +494,19 @@ fn most_delivered<'a>(
             Some(p) if p.delivery_ratio() > path.delivery_ratio() => path = p,
             _ => return (path, true),
         }
-        searched = Some(ctx);
+        searched = Some((table_delta, ctx.table));
     }
 }
 
 /// The least-time search (steps 1-4 of the crate docs).
 ///
-/// When the search proves a path optimal, its context is left in `searched` (for the tie pass).
+/// When the search proves a path optimal, its grown hop table and delta are left in `searched`
+/// (for the tie pass); the rest of its context is dropped.
 fn least_time<'a>(
     problem: &Problem<'a>,
     budget: &Budget,
     meter: &mut Meter,
-    searched: &mut Option<Ctx<'a>>,
+    searched: &mut Option<(f64, HopTable)>,
 ) -> Solution {
     let g = problem.graph();
     let (o, d) = (problem.o_index(), problem.d_index());
@@ -628,7 +635,7 @@ fn least_time<'a>(
     let mut best: Option<Path> = heuristic(probing, &ctx, lb, HEURISTIC_TIME_SHARE);
     let mut full_heuristic_done = false;
     if let Some(lbv) = meets_bound(&best, lb) {
-        *searched = Some(ctx);
+        *searched = Some((problem.delta(), ctx.table));
         return done(Status::Optimal, best, Some(lbv), meter, 0);
     }
     let mut visited = vec![false; g.n_nodes()];
@@ -659,7 +666,7 @@ fn least_time<'a>(
                 full_heuristic_done = true;
                 keep_cheaper(&mut best, heuristic(false, &ctx, lb, HEURISTIC_TIME_SHARE));
                 if let Some(lbv) = meets_bound(&best, lb) {
-                    *searched = Some(ctx);
+                    *searched = Some((problem.delta(), ctx.table));
                     return done(Status::Optimal, best, Some(lbv), meter, iterations);
                 }
                 if best.is_none() {
@@ -678,7 +685,7 @@ fn least_time<'a>(
             let eps = 1e-9 * p.cost_s.max(1.0);
             if p.cost_s <= cap + eps || need >= p.cost_s - eps {
                 let lbv = (p.hops(), p.cost_s);
-                *searched = Some(ctx);
+                *searched = Some((problem.delta(), ctx.table));
                 return done(Status::Optimal, best, Some(lbv), meter, iterations);
             }
         }
@@ -717,7 +724,10 @@ fn root_hops(ctx: &mut Ctx, meter: &mut Meter) -> Option<usize> {
         if h0 <= ht || ht >= ctx.table.max_height() {
             return Some(h0);
         }
-        let grow = (ht * 2).max(ctx.hopdist[o] + 16).min(h0.max(ht + 1));
+        let grow = ht
+            .saturating_mul(2)
+            .max(ctx.hopdist[o] + 16)
+            .min(h0.max(ht.saturating_add(1)));
         ctx.grow_table(grow);
         if meter.check_clock() {
             return None;
