@@ -111,12 +111,11 @@ impl HopTable {
 
 /// Maximum number of entries of the time table (20 bytes each: 80 MB).
 const TIME_TABLE_MAX_ENTRIES: usize = 4_000_000;
-/// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m` (`m >= 2`, so that a
-/// move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]).
-const TIME_STEP_DIVISORS: [u32; 4] = [2, 4, 6, 8];
-/// Largest share of the total slack time of the moves that the rounding to units may lose for a
-/// step divisor to be accepted.
-const TIME_STEP_MAX_LOSS: f64 = 0.02;
+/// Step divisors of [`TimeTable`], finest first: the time step is `c_min / m` (`m >= 2`, so that
+/// a move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]). The table
+/// starts with the finest step and is rebuilt with a coarser one when the slack asked of it is
+/// beyond what [`TIME_TABLE_MAX_ENTRIES`] layers of the current step cover.
+const TIME_STEP_DIVISORS: [u32; 4] = [8, 6, 4, 2];
 /// Slack added to a unit count before rounding down: `1e-9` units plus `1e-11` relative to
 /// the times involved. It covers the floating-point error of the sums of move times (relative
 /// error below `1e-11` for up to `1e4` moves), so the bound only errs high, and it is far below
@@ -150,9 +149,13 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 /// Indexing by slack rather than by time makes the rounding exact on every move of a least-time
 /// route (`t'_e = 0`), whatever its duration (a climb of 10 s among horizontal moves of
 /// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`. The step is
-/// `c_min / m` with the smallest `m` of [`TIME_STEP_DIVISORS`] whose rounding loses at most
-/// [`TIME_STEP_MAX_LOSS`] of the moves' total reduced time (with speeds in ratios such as
-/// 5 : 10 : 15 m/s, `m = 2` is exact on the horizontal moves).
+/// `c_min / m`, with the largest `m` of [`TIME_STEP_DIVISORS`] (the finest rounding) whose
+/// [`TIME_TABLE_MAX_ENTRIES`] layers still cover the slack asked for: on a graph of 4000 nodes
+/// `m = 8` covers 1000 layers, on one of 62 000 nodes only 64 layers, so there a coarser step
+/// (`m = 2`: 37 s instead of 9 s with moves of 1.15 s) keeps the bound where the search needs
+/// it (with speeds in ratios such as 10 : 15 m/s, `m = 2` is still exact on the horizontal
+/// moves). Beyond the table's reach nothing is pruned by it, so a coarse bound is better than
+/// none.
 ///
 /// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
 /// it the weight of the slowest parallel move, this charges each move its own time: with
@@ -161,8 +164,14 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 pub(crate) struct TimeTable {
     n: usize,
     d: usize,
+    /// least move time `c_min`
+    cmin_s: f64,
+    /// index in [`TIME_STEP_DIVISORS`] of the current step
+    divisor: usize,
     step_s: f64,
     max_k: usize,
+    /// error allowance of the reduced times (subtracted before rounding down)
+    err_s: f64,
     /// least time to d per node
     tau: Vec<f64>,
     /// relevant nodes by increasing `tau`
@@ -170,6 +179,9 @@ pub(crate) struct TimeTable {
     /// CSR over relevant tails: moves of node v are `start[v]..start[v + 1]`
     start: Vec<usize>,
     head: Vec<u32>,
+    /// reduced time `t'_e` per move
+    reduced: Vec<f64>,
+    /// slack units `floor(t'_e / step)` per move
     units: Vec<u32>,
     weight: Vec<f64>,
     /// `F[k][v]`, layer-major: the best value,
@@ -220,32 +232,13 @@ impl TimeTable {
             .map(|v| tau[v])
             .fold(0.0f64, f64::max);
         let err_s = 8.0 * f64::EPSILON * tau_max.max(cmin);
-        let units_of = |t: f64, step: f64| ((t - err_s) / step).floor().max(0.0) as u32;
-        let loss = |m: u32| {
-            let step = cmin / m as f64;
-            let (mut lost, mut total) = (0.0f64, 0.0f64);
-            for v in 0..n {
-                for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                    let r = reduced(v, s.to, s.cost_s);
-                    lost += r - units_of(r, step) as f64 * step;
-                    total += r;
-                }
-            }
-            lost / total.max(f64::MIN_POSITIVE)
-        };
-        let m = TIME_STEP_DIVISORS
-            .iter()
-            .copied()
-            .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
-            .unwrap_or(TIME_STEP_DIVISORS[TIME_STEP_DIVISORS.len() - 1]);
-        let step_s = cmin / m as f64 * (1.0 - TIME_STEP_SHRINK);
         let mut start = Vec::with_capacity(n + 1);
-        let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut head, mut reduced_s, mut weight) = (Vec::new(), Vec::new(), Vec::new());
         for v in 0..n {
             start.push(head.len());
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
                 head.push(s.to as u32);
-                units.push(units_of(reduced(v, s.to, s.cost_s), step_s));
+                reduced_s.push(reduced(v, s.to, s.cost_s));
                 weight.push(w[s.id]);
             }
         }
@@ -255,27 +248,53 @@ impl TimeTable {
             .map(|v| v as u32)
             .collect();
         order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
-        let mut layer0 = vec![f64::NEG_INFINITY; n];
-        layer0[d] = 0.0;
         let mut tt = TimeTable {
             n,
             d,
-            step_s,
+            cmin_s: cmin,
+            divisor: 0,
+            step_s: 0.0,
             max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
+            err_s,
             tau: tau.to_vec(),
             order,
             start,
             head,
-            units,
+            units: Vec::new(),
+            reduced: reduced_s,
             weight,
             table: Vec::new(),
             hop: Vec::new(),
             second: Vec::new(),
         };
-        let hop0 = vec![NO_HOP; n];
-        let second0 = vec![f64::NEG_INFINITY; n];
-        tt.push_layer(&layer0, &hop0, &second0, 0);
+        tt.rebuild(0);
         Some(tt)
+    }
+
+    /// The step of divisor `TIME_STEP_DIVISORS[i]`: `c_min / m`, shrunk by
+    /// [`TIME_STEP_SHRINK`].
+    fn step_of(&self, i: usize) -> f64 {
+        self.cmin_s / TIME_STEP_DIVISORS[i] as f64 * (1.0 - TIME_STEP_SHRINK)
+    }
+
+    /// Empties the table and restarts it (layer 0) with the step of divisor index `i`.
+    fn rebuild(&mut self, i: usize) {
+        self.divisor = i;
+        self.step_s = self.step_of(i);
+        let (step, err) = (self.step_s, self.err_s);
+        self.units = self
+            .reduced
+            .iter()
+            .map(|&t| ((t - err) / step).floor().max(0.0) as u32)
+            .collect();
+        self.table.clear();
+        self.hop.clear();
+        self.second.clear();
+        let mut layer0 = vec![f64::NEG_INFINITY; self.n];
+        layer0[self.d] = 0.0;
+        let hop0 = vec![NO_HOP; self.n];
+        let second0 = vec![f64::NEG_INFINITY; self.n];
+        self.push_layer(&layer0, &hop0, &second0, 0);
     }
 
     /// The best value at `(k, u)` of walks whose first node after `u` is not `x`.
@@ -351,8 +370,17 @@ impl TimeTable {
         }
     }
 
-    /// Extends the table to cover slacks up to `slack_s` (at most its maximum size).
+    /// Extends the table to cover slacks up to `slack_s` (at most its maximum size), first
+    /// restarting it with the finest coarser step whose maximum height covers `slack_s` (or the
+    /// coarsest) when the current step cannot.
     pub(crate) fn ensure(&mut self, slack_s: f64) {
+        let last = TIME_STEP_DIVISORS.len() - 1;
+        if self.divisor < last && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k {
+            let fits = (self.divisor + 1..=last)
+                .find(|&i| ((slack_s / self.step_of(i)) as usize) < self.max_k)
+                .unwrap_or(last);
+            self.rebuild(fits);
+        }
         let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
         while self.height() < target {
             let k = self.height() + 1;
@@ -379,18 +407,14 @@ impl TimeTable {
 
     /// A lower bound on the duration of any walk from `v` to `d` with w-sum `>= need`:
     /// `tau(v) + (k - slack) * step` for the least layer `k` with `F[k][v] >= need`
-    /// (`k = height + 1` when no computed layer reaches it, or the maximum height once the
-    /// table is full).
+    /// (`k = height + 1` when no computed layer reaches it).
     pub(crate) fn least_time_s(&self, v: usize, prev: usize, need: f64) -> f64 {
         let hi = self.height();
         let x = hop_of(prev);
         let get = |k: usize| self.value_avoiding(k * self.n + v, x);
         let k = if get(hi) < need {
-            if hi >= self.max_k {
-                hi
-            } else {
-                hi + 1
-            }
+            // every walk collecting `need` has more than `hi` units
+            hi + 1
         } else {
             let (mut a, mut b) = (0usize, hi);
             while a < b {
@@ -410,9 +434,9 @@ impl TimeTable {
         r.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
     }
 
-    /// Whether the table has reached its maximum size.
+    /// Whether the table has reached its maximum size with its coarsest step.
     pub(crate) fn is_full(&self) -> bool {
-        self.height() >= self.max_k
+        self.height() >= self.max_k && self.divisor == TIME_STEP_DIVISORS.len() - 1
     }
 }
 
@@ -1009,6 +1033,7 @@ mod tests {
 
     #[test]
     fn time_table_bounds_every_walk_without_2_cycles_within_the_time_and_is_exact_on_a_lattice() {
+        // (also when it had to coarsen its step, rounds 2 and 3 of every 4)
         let mut rng = ChaCha8Rng::seed_from_u64(15);
         for round in 0..80 {
             let g0 = random_graph(&mut rng, 5);
@@ -1027,7 +1052,19 @@ mod tests {
             let Some(mut tt) = TimeTable::new(&g, o, d, &w, &[true; 5], &tau) else {
                 continue;
             };
+            if round % 4 >= 2 {
+                // a small table: asked for 7 s of slack, it restarts with a coarser step
+                tt.max_k = 12;
+                tt.ensure(0.5);
+                assert_eq!(tt.divisor, 0, "the finest step covers 0.5 s");
+            }
             tt.ensure(7.0);
+            if round % 4 >= 2 {
+                // (c_min <= 3 s: 12 layers of the finest step cover at most 4.5 s)
+                assert!(tt.divisor > 0);
+                let covered = (tt.height() + 1) as f64 * tt.step_s;
+                assert!(tt.is_full() || covered > 7.0, "covers {covered} s");
+            }
             for v in 1..5 {
                 // entered from nowhere, or from another node
                 for prev in [usize::MAX, 0, 1, 2, 3, 4] {
@@ -1042,7 +1079,8 @@ mod tests {
                             b >= brute - 1e-9,
                             "round {round} v {v} rem {rem}: {b} < {brute}"
                         );
-                        if round % 2 == 0 {
+                        // exact on the lattice, within the table's reach
+                        if round % 2 == 0 && rem - tau[v] < tt.height() as f64 * tt.step_s {
                             assert_eq!(b, brute, "round {round} v {v} prev {prev} rem {rem}");
                         }
                         if brute > f64::NEG_INFINITY {
