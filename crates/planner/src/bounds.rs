@@ -1080,7 +1080,7 @@ mod tests {
                             "round {round} v {v} rem {rem}: {b} < {brute}"
                         );
                         // exact on the lattice, within the table's reach
-                        if round % 2 == 0 && rem - tau[v] < tt.height() as f64 * tt.step_s {
+                        if round % 2 == 0 && rem - tt.tau[v] < tt.height() as f64 * tt.step_s {
                             assert_eq!(b, brute, "round {round} v {v} prev {prev} rem {rem}");
                         }
                         if brute > f64::NEG_INFINITY {
