@@ -61,11 +61,20 @@
 //!    - *Time table* (outside the flat model: several speeds, unequal message weights, an
 //!      energy budget or a gap limit): with `tau(v)` the least time to d and the reduced time
 //!      `t'_e = t_e - tau(tail) + tau(head) >= 0`, `F[k][v]` = max w-sum of a walk `v -> d`
-//!      whose slack units `floor(t'_e / step)` sum to at most `k` (`step = c_min / m`, m = 2 to
-//!      8, the smallest that rounds away at most 2 % of the reduced time) and that never goes
+//!      whose slack units `floor(t'_e / step)` sum to at most `k` (`step = c_min / m`, m = 8,
+//!      6, 4 or 2: the finest whose 4 M entries still cover the slack asked for; the table
+//!      starts at m = 8 and restarts coarser when a level's cap needs more layers than it may
+//!      have) and that never goes
 //!      straight back to the node it came from (2-cycle elimination: the best two values with
 //!      distinct first moves). A remainder with `R` seconds left collects at most
-//!      `F[floor((R - tau(v)) / step)][v]`. This is the bound that
+//!      `F[floor((R - tau(v)) / step)][v]`. The step is chosen by reach because beyond its
+//!      height the table prunes nothing: on the city flight (62 000 nodes, 64 layers) m = 8
+//!      covers 9 s of slack and the root bound stopped at `tau(o) + 9 s` (243 s), while m = 2
+//!      covers 37 s and the root bound is 258.8 s against a best path of 259.0 s (the climb
+//!      to 60 m that the plan needs costs 25 s of slack). What the rounding still loses is
+//!      at most one step per move off the lattice (the climbs); on these instances that loss
+//!      is the whole remaining gap (a finer step raises the bound towards the path), so an
+//!      exact treatment of the few climb moves would close it. This is the bound that
 //!      makes several speeds tractable: the hop bound must charge each move the least duration
 //!      `c_min` yet credit it the largest weight of its parallel moves (a slow move carries more
 //!      messages), so it is loose by the speed ratio, while the time table charges each move
