@@ -72,9 +72,11 @@
 //!      covers 9 s of slack and the root bound stopped at `tau(o) + 9 s` (243 s), while m = 2
 //!      covers 37 s and the root bound is 258.8 s against a best path of 259.0 s (the climb
 //!      to 60 m that the plan needs costs 25 s of slack). What the rounding still loses is
-//!      at most one step per move off the lattice (the climbs); on these instances that loss
-//!      is the whole remaining gap (a finer step raises the bound towards the path), so an
-//!      exact treatment of the few climb moves would close it. This is the bound that
+//!      at most one step per move off the lattice (the climbs), and that is most of the
+//!      remaining gap on the hard 3-D cases: a step of `c_min / 24` raises the root bound of a
+//!      paper-area flight (delta 0.9) from 52.93 s to 52.98 s against a path of 53.00 s; an
+//!      exact treatment of the few climb moves should close it (not done yet). This is the
+//!      bound that
 //!      makes several speeds tractable: the hop bound must charge each move the least duration
 //!      `c_min` yet credit it the largest weight of its parallel moves (a slow move carries more
 //!      messages), so it is loose by the speed ratio, while the time table charges each move
