@@ -110,12 +110,22 @@ impl HopTable {
 }
 
 /// Maximum number of entries of the time table (20 bytes each: 80 MB).
-const TIME_TABLE_MAX_ENTRIES: usize = 4_000_000;
+const TIME_TABLE_MAX_ENTRIES: usize = 6_000_000;
 /// Step divisors of [`TimeTable`], finest first: the time step is `c_min / m` (`m >= 2`, so that
 /// a move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]). The table
 /// starts with the finest step and is rebuilt with a coarser one when the slack asked of it is
 /// beyond what [`TIME_TABLE_MAX_ENTRIES`] layers of the current step cover.
 const TIME_STEP_DIVISORS: [u32; 4] = [8, 6, 4, 2];
+/// Share of a step below which a move's residue `t'_e - q_e step` is not counted as off the
+/// lattice.
+const TIME_RESIDUE_MIN_SHARE: f64 = 0.01;
+
+/// The configurations of [`TimeTable`] in the order they are tried: (index in
+/// [`TIME_STEP_DIVISORS`], most classes of moves off the step's lattice). Finer steps and more
+/// classes first; each class multiplies the table's size per layer, so the last ones give up
+/// classes for reach.
+const TIME_CONFIGS: [(usize, usize); 6] = [(0, 2), (1, 2), (2, 2), (3, 2), (3, 1), (3, 0)];
+
 /// Slack added to a unit count before rounding down: `1e-9` units plus `1e-11` relative to
 /// the times involved. It covers the floating-point error of the sums of move times (relative
 /// error below `1e-11` for up to `1e4` moves), so the bound only errs high, and it is far below
@@ -166,8 +176,20 @@ pub(crate) struct TimeTable {
     d: usize,
     /// least move time `c_min`
     cmin_s: f64,
+    /// the largest reduced time of an elementary path (the table never grows beyond it)
+    slack_cap_s: f64,
+    /// most entries (per layer: nodes times classes)
+    max_entries: usize,
+    /// the configurations tried in turn (index in [`TIME_STEP_DIVISORS`], most classes of
+    /// moves off the lattice), and the current one
+    configs: Vec<(usize, usize)>,
+    config: usize,
     /// index in [`TIME_STEP_DIVISORS`] of the current step
     divisor: usize,
+    /// entries per layer and node: the number of classes of walks
+    ways: usize,
+    /// per class, the least residue `t'_e - q_e step` of its moves (0 for class 0)
+    rho_s: Vec<f64>,
     step_s: f64,
     max_k: usize,
     /// error allowance of the reduced times (subtracted before rounding down)
@@ -183,6 +205,9 @@ pub(crate) struct TimeTable {
     reduced: Vec<f64>,
     /// slack units `floor(t'_e / step)` per move
     units: Vec<u32>,
+    /// class of a move: 0 on the step's lattice (residue below [`TIME_RESIDUE_MIN_SHARE`] of
+    /// a step), else its residue's group
+    class: Vec<u8>,
     weight: Vec<f64>,
     /// `F[k][v]`, layer-major: the best value,
     table: Vec<f64>,
@@ -248,11 +273,26 @@ impl TimeTable {
             .map(|v| v as u32)
             .collect();
         order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
+        // an elementary path leaves each node once: its reduced time is at most the sum over
+        // nodes of their largest reduced move time
+        let slack_cap_s = (0..n)
+            .map(|v| {
+                reduced_s[start[v]..start[v + 1]]
+                    .iter()
+                    .fold(0.0f64, |a, &b| a.max(b))
+            })
+            .sum();
         let mut tt = TimeTable {
+            slack_cap_s,
+            max_entries: TIME_TABLE_MAX_ENTRIES,
             n,
             d,
             cmin_s: cmin,
+            configs: TIME_CONFIGS.to_vec(),
+            config: 0,
             divisor: 0,
+            ways: 1,
+            rho_s: vec![0.0],
             step_s: 0.0,
             max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
             err_s,
@@ -261,6 +301,7 @@ impl TimeTable {
             start,
             head,
             units: Vec::new(),
+            class: Vec::new(),
             reduced: reduced_s,
             weight,
             table: Vec::new(),
@@ -277,8 +318,63 @@ impl TimeTable {
         self.cmin_s / TIME_STEP_DIVISORS[i] as f64 * (1.0 - TIME_STEP_SHRINK)
     }
 
-    /// Empties the table and restarts it (layer 0) with the step of divisor index `i`.
-    fn rebuild(&mut self, i: usize) {
+    /// The classes of the moves for a step and at most `classes` classes off the lattice: per
+    /// move its class (0 on the lattice), and per class the least residue it is charged.
+    fn classify(&self, step: f64, classes: usize) -> (Vec<u8>, Vec<f64>) {
+        let err = self.err_s;
+        let units = |t: f64| ((t - err) / step).floor().max(0.0);
+        // residues below this share of a step are rounding of exact multiples, or too small
+        // to matter
+        let floor_s = TIME_RESIDUE_MIN_SHARE * step;
+        let residue: Vec<f64> = self.reduced.iter().map(|&t| t - units(t) * step).collect();
+        let mut values: Vec<f64> = residue.iter().copied().filter(|&r| r >= floor_s).collect();
+        values.sort_by(f64::total_cmp);
+        values.dedup_by(|a, b| *a - *b <= floor_s);
+        // at most `classes` groups, cut at the widest gaps between sorted residues; each group
+        // is charged its least residue
+        let mut cuts: Vec<usize> = (1..values.len()).collect();
+        cuts.sort_by(|&x, &y| (values[y] - values[y - 1]).total_cmp(&(values[x] - values[x - 1])));
+        cuts.truncate(classes.saturating_sub(1));
+        cuts.sort_unstable();
+        let mut lows = Vec::new();
+        if classes > 0 && !values.is_empty() {
+            lows.push(values[0]);
+            lows.extend(cuts.iter().map(|&c| values[c]));
+        }
+        let class: Vec<u8> = residue
+            .iter()
+            .map(|&r| {
+                if r < floor_s {
+                    0
+                } else {
+                    lows.iter()
+                        .rposition(|&l| r >= l)
+                        .map_or(0, |c| c as u8 + 1)
+                }
+            })
+            .collect();
+        // each class is charged the least residue of its moves; the computed residues err by
+        // the reduced times' error at most
+        let mut least = vec![f64::INFINITY; lows.len() + 1];
+        for (&c, &r) in class.iter().zip(&residue) {
+            least[c as usize] = least[c as usize].min(r);
+        }
+        let rho_s = std::iter::once(0.0)
+            .chain(
+                least[1..]
+                    .iter()
+                    .map(|&r| (r - 2.0 * err).max(0.0) * (1.0 - 1e-9)),
+            )
+            .collect();
+        (class, rho_s)
+    }
+
+    /// Empties the table and restarts it (layer 0) with configuration `c` of
+    /// [`TimeTable::configs`]: its step, and how many classes of moves off the step's lattice
+    /// are told apart.
+    fn rebuild(&mut self, c: usize) {
+        let (i, classes) = self.configs[c];
+        self.config = c;
         self.divisor = i;
         self.step_s = self.step_of(i);
         let (step, err) = (self.step_s, self.err_s);
@@ -287,17 +383,24 @@ impl TimeTable {
             .iter()
             .map(|&t| ((t - err) / step).floor().max(0.0) as u32)
             .collect();
+        let (class, rho_s) = self.classify(step, classes);
+        self.class = class;
+        self.rho_s = rho_s;
+        self.ways = self.rho_s.len();
+        self.max_k = self.max_entries / (self.n * self.ways).max(1);
         self.table.clear();
         self.hop.clear();
         self.second.clear();
-        let mut layer0 = vec![f64::NEG_INFINITY; self.n];
-        layer0[self.d] = 0.0;
-        let hop0 = vec![NO_HOP; self.n];
-        let second0 = vec![f64::NEG_INFINITY; self.n];
-        self.push_layer(&layer0, &hop0, &second0, 0);
+        self.push_layer(0);
     }
 
-    /// The best value at `(k, u)` of walks whose first node after `u` is not `x`.
+    /// Index of entry `(k, j, v)`: walks of class `j` (the largest class of their moves).
+    #[inline]
+    fn at(&self, k: usize, j: usize, v: usize) -> usize {
+        (k * self.ways + j) * self.n + v
+    }
+
+    /// The best value at entry `at` of walks whose first node after its node is not `x`.
     #[inline]
     fn value_avoiding(&self, at: usize, x: u32) -> f64 {
         if x != NO_HOP && self.hop[at] == x {
@@ -307,52 +410,71 @@ impl TimeTable {
         }
     }
 
-    /// Computes layer `k` from layer `k - 1` (`prev*`, or the seed for k = 0): the best two
-    /// values with distinct first nodes, the second among walks whose first node differs from
-    /// the best's (2-cycle elimination: a move `v -> u` continues only with walks from `u`
-    /// whose first node is not `v`).
-    fn push_layer(&mut self, prev: &[f64], prev_hop: &[u32], prev_second: &[f64], k: usize) {
+    /// Appends layer `k` (the seed for k = 0, else starting from layer `k - 1`): for each
+    /// class `j` the best two values with distinct first nodes, the second among walks whose
+    /// first node differs from the best's (2-cycle elimination: a move `v -> u` continues only
+    /// with walks from `u` whose first node is not `v`). The class of a walk is the largest
+    /// class of its moves (0 on the lattice): a move of class `j` followed by a walk of class
+    /// at most `j`, or a move of a lower class followed by a walk of class `j`.
+    fn push_layer(&mut self, k: usize) {
         let n = self.n;
-        let base = k * n;
-        self.table.extend_from_slice(prev);
-        self.hop.extend_from_slice(prev_hop);
-        self.second.extend_from_slice(prev_second);
-        for &v in &self.order {
-            let v = v as usize;
-            if v == self.d {
-                continue;
-            }
-            let (mut b1, mut h1, mut b2) = (
-                self.table[base + v],
-                self.hop[base + v],
-                self.second[base + v],
-            );
-            for i in self.start[v]..self.start[v + 1] {
-                let q = self.units[i] as usize;
-                if q > k {
+        let len = self.ways * n;
+        if k == 0 {
+            self.table.resize(len, f64::NEG_INFINITY);
+            self.hop.resize(len, NO_HOP);
+            self.second.resize(len, f64::NEG_INFINITY);
+            self.table[self.d] = 0.0;
+        } else {
+            let prev = (k - 1) * len..k * len;
+            self.table.extend_from_within(prev.clone());
+            self.hop.extend_from_within(prev.clone());
+            self.second.extend_from_within(prev);
+        }
+        for j in 0..self.ways {
+            for oi in 0..self.order.len() {
+                let v = self.order[oi] as usize;
+                if v == self.d {
                     continue;
                 }
-                let u = self.head[i];
-                let val = self.weight[i] + self.value_avoiding((k - q) * n + u as usize, v as u32);
-                if u == h1 {
-                    b1 = b1.max(val);
-                } else if val > b1 {
-                    b2 = b1;
-                    b1 = val;
-                    h1 = u;
-                } else if val > b2 {
-                    b2 = val;
+                let here = self.at(k, j, v);
+                let (mut b1, mut h1, mut b2) =
+                    (self.table[here], self.hop[here], self.second[here]);
+                for i in self.start[v]..self.start[v + 1] {
+                    let q = self.units[i] as usize;
+                    let c = self.class[i] as usize;
+                    if q > k || c > j {
+                        continue;
+                    }
+                    let u = self.head[i];
+                    let next =
+                        |c: usize| self.value_avoiding(self.at(k - q, c, u as usize), v as u32);
+                    // the class of a walk is the largest class of its moves
+                    let rest = if c == j {
+                        (0..=j).map(next).fold(f64::NEG_INFINITY, f64::max)
+                    } else {
+                        next(j)
+                    };
+                    let val = self.weight[i] + rest;
+                    if u == h1 {
+                        b1 = b1.max(val);
+                    } else if val > b1 {
+                        b2 = b1;
+                        b1 = val;
+                        h1 = u;
+                    } else if val > b2 {
+                        b2 = val;
+                    }
                 }
+                self.table[here] = b1;
+                self.hop[here] = h1;
+                self.second[here] = b2;
             }
-            self.table[base + v] = b1;
-            self.hop[base + v] = h1;
-            self.second[base + v] = b2;
         }
     }
 
     /// Number of computed layers minus one.
     pub(crate) fn height(&self) -> usize {
-        self.table.len() / self.n.max(1) - 1
+        self.table.len() / (self.n * self.ways).max(1) - 1
     }
 
     /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack), for
@@ -371,24 +493,26 @@ impl TimeTable {
     }
 
     /// Extends the table to cover slacks up to `slack_s` (at most its maximum size), first
-    /// restarting it with the finest coarser step whose maximum height covers `slack_s` (or the
-    /// coarsest) when the current step cannot.
+    /// restarting it with the next configuration whose maximum height covers `slack_s` (or the
+    /// last, coarsest one) when the current one cannot.
     pub(crate) fn ensure(&mut self, slack_s: f64) {
-        let last = TIME_STEP_DIVISORS.len() - 1;
-        if self.divisor < last && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k {
-            let fits = (self.divisor + 1..=last)
-                .find(|&i| ((slack_s / self.step_of(i)) as usize) < self.max_k)
+        // no elementary path has more slack than `slack_cap_s`
+        let slack_s = slack_s.min(self.slack_cap_s);
+        let last = self.configs.len() - 1;
+        if self.config < last && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k {
+            let n = self.n;
+            let fits = (self.config + 1..=last)
+                .find(|&c| {
+                    let (i, classes) = self.configs[c];
+                    let ways = self.classify(self.step_of(i), classes).1.len();
+                    ((slack_s / self.step_of(i)) as usize) < self.max_entries / (n * ways)
+                })
                 .unwrap_or(last);
             self.rebuild(fits);
         }
         let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
         while self.height() < target {
-            let k = self.height() + 1;
-            let layer = (k - 1) * self.n..k * self.n;
-            let prev = self.table[layer.clone()].to_vec();
-            let prev_hop = self.hop[layer.clone()].to_vec();
-            let prev_second = self.second[layer].to_vec();
-            self.push_layer(&prev, &prev_hop, &prev_second, k);
+            self.push_layer(self.height() + 1);
         }
     }
 
@@ -398,45 +522,71 @@ impl TimeTable {
     /// time to d).
     #[inline]
     pub(crate) fn bound(&self, v: usize, prev: usize, rem_s: f64) -> f64 {
-        match self.layer_of(rem_s - self.tau[v], rem_s.abs() + self.tau[v]) {
+        let slack = rem_s - self.tau[v];
+        let scale = rem_s.abs() + self.tau[v];
+        let x = hop_of(prev);
+        match self.layer_of(slack, scale) {
             None => f64::NEG_INFINITY,
             Some(k) if k > self.height() => f64::INFINITY,
-            Some(k) => self.value_avoiding(k * self.n + v, hop_of(prev)),
+            Some(k) => {
+                let mut b = self.value_avoiding(self.at(k, 0, v), x);
+                // a walk of class j spends at least `rho_j` more than its units
+                for j in 1..self.ways {
+                    if let Some(kj) = self.layer_of(slack - self.rho_s[j], scale) {
+                        b = b.max(self.value_avoiding(self.at(kj, j, v), x));
+                    }
+                }
+                b
+            }
         }
     }
 
-    /// A lower bound on the duration of any walk from `v` to `d` with w-sum `>= need`:
-    /// `tau(v) + (k - slack) * step` for the least layer `k` with `F[k][v] >= need`
-    /// (`k = height + 1` when no computed layer reaches it).
+    /// A lower bound on the duration of any elementary path (and any walk without 2-cycles
+    /// whose slack is within the table's cap) from `v` to `d` with w-sum `>= need`: the least
+    /// over classes `j` of `tau(v) + k_j * step + rho_j`, for the least layer `k_j` with
+    /// `F[k_j][j][v] >= need` (`k_j = height + 1` when no computed layer reaches it).
     pub(crate) fn least_time_s(&self, v: usize, prev: usize, need: f64) -> f64 {
         let hi = self.height();
         let x = hop_of(prev);
-        let get = |k: usize| self.value_avoiding(k * self.n + v, x);
-        let k = if get(hi) < need {
-            // every walk collecting `need` has more than `hi` units
-            hi + 1
-        } else {
-            let (mut a, mut b) = (0usize, hi);
-            while a < b {
-                let mid = (a + b) / 2;
-                if get(mid) >= need {
-                    b = mid;
-                } else {
-                    a = mid + 1;
+        let mut least = f64::INFINITY;
+        for j in 0..self.ways {
+            let get = |k: usize| self.value_avoiding(self.at(k, j, v), x);
+            let k = if get(hi) < need {
+                // every walk of this class collecting `need` has more than `hi` units
+                hi + 1
+            } else {
+                let (mut a, mut b) = (0usize, hi);
+                while a < b {
+                    let mid = (a + b) / 2;
+                    if get(mid) >= need {
+                        b = mid;
+                    } else {
+                        a = mid + 1;
+                    }
                 }
-            }
-            a
-        };
-        // inverse of `layer_of`: a walk of time R with layer k has
-        // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step
-        let r = (self.tau[v] * (1.0 - TIME_REL_SLACK) + (k as f64 - TIME_UNIT_SLACK) * self.step_s)
-            / (1.0 + TIME_REL_SLACK);
-        r.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
+                a
+            };
+            // inverse of `layer_of`: a walk of time R with layer k has
+            // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step + rho_j
+            let spent = (k as f64 - TIME_UNIT_SLACK) * self.step_s + self.rho_s[j];
+            let r = (self.tau[v] * (1.0 - TIME_REL_SLACK) + spent) / (1.0 + TIME_REL_SLACK);
+            least = least.min(r);
+        }
+        least.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
     }
 
-    /// Whether the table has reached its maximum size with its coarsest step.
+    /// The largest slack the current configuration can cover (in seconds).
+    pub(crate) fn reach_s(&self) -> f64 {
+        (self.max_k as f64 * self.step_s).min(self.slack_cap_s)
+    }
+
+    /// Whether the table has reached its maximum size with its coarsest step, or covers the
+    /// slack of every elementary path.
     pub(crate) fn is_full(&self) -> bool {
-        self.height() >= self.max_k && self.divisor == TIME_STEP_DIVISORS.len() - 1
+        let covers = self
+            .layer_of(self.slack_cap_s, 0.0)
+            .is_none_or(|k| self.height() >= k);
+        covers || (self.height() >= self.max_k && self.config == self.configs.len() - 1)
     }
 }
 
@@ -1033,8 +1183,10 @@ mod tests {
 
     #[test]
     fn time_table_bounds_every_walk_without_2_cycles_within_the_time_and_is_exact_on_a_lattice() {
-        // (also when it had to coarsen its step, rounds 2 and 3 of every 4)
+        // (also when it had to coarsen its step, rounds 2 and 3 of every 4; off the lattice,
+        // with classes of moves by residue)
         let mut rng = ChaCha8Rng::seed_from_u64(15);
+        let mut classed = 0;
         for round in 0..80 {
             let g0 = random_graph(&mut rng, 5);
             // integer times (a lattice: the table is exact), or times in [0.7, 3.1] off it
@@ -1053,18 +1205,16 @@ mod tests {
                 continue;
             };
             if round % 4 >= 2 {
-                // a small table: asked for 7 s of slack, it restarts with a coarser step
-                tt.max_k = 12;
-                tt.ensure(0.5);
-                assert_eq!(tt.divisor, 0, "the finest step covers 0.5 s");
+                // a small table (12 layers of one class): asked for 7 s of slack, it restarts
+                // with coarser steps or fewer classes
+                tt.max_entries = 12 * 5;
+                tt.rebuild(0);
             }
             tt.ensure(7.0);
-            if round % 4 >= 2 {
-                // (c_min <= 3 s: 12 layers of the finest step cover at most 4.5 s)
-                assert!(tt.divisor > 0);
-                let covered = (tt.height() + 1) as f64 * tt.step_s;
-                assert!(tt.is_full() || covered > 7.0, "covers {covered} s");
-            }
+            classed += usize::from(tt.ways > 1);
+            let want = 7.0f64.min(tt.slack_cap_s);
+            let covered = (tt.height() + 1) as f64 * tt.step_s;
+            assert!(tt.is_full() || covered > want, "covers {covered} s");
             for v in 1..5 {
                 // entered from nowhere, or from another node
                 for prev in [usize::MAX, 0, 1, 2, 3, 4] {
@@ -1092,6 +1242,7 @@ mod tests {
                 }
             }
         }
+        assert!(classed > 0, "some table tells classes of moves apart");
     }
 
     #[test]

@@ -128,7 +128,13 @@ impl Ctx<'_> {
             if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
-            slack *= 2.0;
+            // double, but first up to the current step's reach (a coarser step rounds more)
+            let reach = tt.reach_s();
+            slack = if slack < reach {
+                (2.0 * slack).min(reach)
+            } else {
+                2.0 * slack
+            };
         }
     }
 

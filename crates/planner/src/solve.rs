@@ -21,6 +21,8 @@ const PROBE_LABELS: u64 = 50_000;
 const DIVE_LABELS: u64 = 20_000;
 /// Fraction of the remaining time budget the heuristic may use before the exact search.
 const HEURISTIC_TIME_SHARE: f64 = 0.5;
+/// Relative margin of a level's cap above the proven bound it starts from.
+const LEVEL_CAP_SLACK: f64 = 1e-8;
 /// Ratios closer than this count as equal in the tie-breaking passes.
 const RATIO_TOL: f64 = 1e-8;
 
@@ -619,7 +621,11 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
             let probe = meter.labels + PROBE_LABELS;
             meter.max_labels = Some(user_max.map_or(probe, |m| m.min(probe)));
         }
-        let need = run_level(&ctx, cap, &mut best, meter, &mut visited, Mode::Exact);
+        // a little above the bound: the time table's bounds err low by its step's shrink, so a
+        // level at exactly the bound could miss a path of that time (any completed level that
+        // finds a path proves it optimal, whatever its cap)
+        let level_cap = cap * (1.0 + LEVEL_CAP_SLACK);
+        let need = run_level(&ctx, level_cap, &mut best, meter, &mut visited, Mode::Exact);
         meter.max_labels = user_max;
         if meter.exhausted {
             meter.exhausted = false;
@@ -645,7 +651,7 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
         }
         if let Some(p) = &best {
             let eps = 1e-9 * p.cost_s.max(1.0);
-            if p.cost_s <= cap + eps || need >= p.cost_s - eps {
+            if p.cost_s <= level_cap + eps || need >= p.cost_s - eps {
                 let lbv = (p.hops(), p.cost_s);
                 return done(Status::Optimal, best, Some(lbv), meter, iterations);
             }
