@@ -28,12 +28,13 @@ const GRAPH_BYTES_PER_MOVE: u64 = 80;
 /// Bytes per node of the planner's per-node tables (distances, bounds, labels' heads, id index).
 const PLANNER_BYTES_PER_NODE: u64 = 320;
 /// The planner's tables for moves of several durations, at their largest: the time table
-/// (4 M entries of 20 bytes) and the dominance cache (12 MB).
-const SEVERAL_MOVES_TABLE_BYTES: u64 = 96 << 20;
+/// (6 M entries of 20 bytes) and the dominance cache (12 MB).
+const SEVERAL_MOVES_TABLE_BYTES: u64 = 136 << 20;
 /// Bytes per move of the per-move arrays of the bounds and the heuristic with moves of several
 /// durations (measured: 5 km x 5 km at a = 10 m, 4 layers x 3 speeds, 7.3 M moves, peaks at
-/// 1.43 GB at delta 0.5 and 1.94 GB at delta 0.9 within 20 s).
-const SEVERAL_MOVES_BYTES_PER_MOVE: u64 = 64;
+/// 1.43 GB at delta 0.5 and 1.94 GB at delta 0.9 within 20 s), plus the time table's reduced
+/// time and class per move (9 bytes) and their residues while it picks its classes (8 bytes).
+const SEVERAL_MOVES_BYTES_PER_MOVE: u64 = 81;
 /// Measured output sizes per AU (the largest seen, rounded up), bytes.
 const COVERAGE_CSV_BYTES_PER_AU: u64 = 180;
 /// JSON loss map, bytes per AU.

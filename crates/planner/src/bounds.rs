@@ -109,7 +109,8 @@ impl HopTable {
     }
 }
 
-/// Maximum number of entries of the time table (20 bytes each: 80 MB).
+/// Maximum number of entries of the time table (20 bytes each: 120 MB): on the city flight
+/// (62 000 nodes) 48 layers of two classes, the 25 s of slack of a climb at `c_min / 2`.
 const TIME_TABLE_MAX_ENTRIES: usize = 6_000_000;
 /// Step divisors of [`TimeTable`], finest first: the time step is `c_min / m` (`m >= 2`, so that
 /// a move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]). The table
