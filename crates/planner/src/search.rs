@@ -114,7 +114,7 @@ impl Ctx<'_> {
     }
 
     /// A lower bound on the time of every feasible o-d path from the time table, grown
-    /// (doubling) until it answers or is full; 0 without the table. Stops early when the
+    /// (doubling, then by a quarter) until it answers or is full; 0 without the table. Stops early when the
     /// meter's clock runs out (the bound stays valid).
     pub(crate) fn root_time_lb(&mut self, meter: &mut Meter) -> f64 {
         let o = self.o;
@@ -128,12 +128,13 @@ impl Ctx<'_> {
             if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
-            // double, but first up to the current step's reach (a coarser step rounds more)
+            // double up to the current configuration's reach, then grow by a quarter: past
+            // it the table restarts with a coarser step or fewer classes, which round more
             let reach = tt.reach_s();
             slack = if slack < reach {
                 (2.0 * slack).min(reach)
             } else {
-                2.0 * slack
+                1.25 * slack
             };
         }
     }
