@@ -61,22 +61,33 @@
 //!    - *Time table* (outside the flat model: several speeds, unequal message weights, an
 //!      energy budget or a gap limit): with `tau(v)` the least time to d and the reduced time
 //!      `t'_e = t_e - tau(tail) + tau(head) >= 0`, `F[k][v]` = max w-sum of a walk `v -> d`
-//!      whose slack units `floor(t'_e / step)` sum to at most `k` (`step = c_min / m`, m = 8,
-//!      6, 4 or 2: the finest whose 4 M entries still cover the slack asked for; the table
-//!      starts at m = 8 and restarts coarser when a level's cap needs more layers than it may
-//!      have) and that never goes
-//!      straight back to the node it came from (2-cycle elimination: the best two values with
-//!      distinct first moves). A remainder with `R` seconds left collects at most
-//!      `F[floor((R - tau(v)) / step)][v]`. The step is chosen by reach because beyond its
-//!      height the table prunes nothing: on the city flight (62 000 nodes, 64 layers) m = 8
-//!      covers 9 s of slack and the root bound stopped at `tau(o) + 9 s` (243 s), while m = 2
-//!      covers 37 s and the root bound is 258.8 s against a best path of 259.0 s (the climb
-//!      to 60 m that the plan needs costs 25 s of slack). What the rounding still loses is
-//!      at most one step per move off the lattice (the climbs), and that is most of the
-//!      remaining gap on the hard 3-D cases: a step of `c_min / 24` raises the root bound of a
-//!      paper-area flight (delta 0.9) from 52.93 s to 52.98 s against a path of 53.00 s; an
-//!      exact treatment of the few climb moves should close it (not done yet). This is the
-//!      bound that
+//!      whose slack units `q_e = floor(t'_e / step)` sum to at most `k` (`step = c_min / m`)
+//!      and that never goes straight back to the node it came from (2-cycle elimination: the
+//!      best two values with distinct first moves). A remainder with `R` seconds left collects
+//!      at most `F[floor((R - tau(v)) / step)][v]`. Two refinements make it exact where the
+//!      3-D flights need it:
+//!      - *Classes of moves off the lattice.* A climb's reduced time (25 s on the city: 10 s
+//!        up, 15 s back down) is no multiple of the step, and rounding it down let every
+//!        partial path with 24.83 s of slack left believe it could still climb: the city at
+//!        delta 0.9 stalled at 258.8 s against a path of 259.0 s, the paper-area flights at
+//!        0.13 % and 0.33 %, with millions of near-optimal partial paths none of the bounds
+//!        could cut. Moves whose residue `t'_e - q_e step` is at least 1 % of a step are put
+//!        in up to two classes by residue (cut at the widest gap), each charged the least
+//!        residue of its moves, and the table keeps one entry per class of walk (the largest
+//!        class of its moves): a walk of class `j` spends at least `rho_j` beyond its units,
+//!        so its remainder is read at `floor((R - tau(v) - rho_j) / step)`. This is exact
+//!        when each class has one residue (the city's climbs; the paper area's two kinds of
+//!        vertical move), and proves those three cases at once (0.8 s to 5 s).
+//!      - *Step and classes by reach.* Beyond its height the table prunes nothing, so the
+//!        configuration is the first of (m = 8, 6, 4, 2 with two classes; m = 2 with one; m =
+//!        2 without) whose 6 M entries cover the slack asked for; it restarts with the next
+//!        when a level's cap needs more. On the city (62 000 nodes) m = 8 without classes, the
+//!        old choice, covered 9 s of slack and the bound stopped at `tau(o) + 9 s`; m = 2 with
+//!        one class covers 27 s. The height never exceeds the largest reduced time of an
+//!        elementary path (the sum over nodes of their largest reduced move time), so small
+//!        graphs build small tables.
+//!
+//!      This is the bound that
 //!      makes several speeds tractable: the hop bound must charge each move the least duration
 //!      `c_min` yet credit it the largest weight of its parallel moves (a slow move carries more
 //!      messages), so it is loose by the speed ratio, while the time table charges each move
@@ -88,7 +99,9 @@
 //!      deltas 0.1 to 0.9) 178 of 180 instead of 170. Tried and not kept, since they pruned
 //!      nothing the time table had not: Lagrangian bounds `mu R + CB_mu(v)` with the cluster
 //!      bound below for the weights `w_e - mu t_e`, time tables for `w_e - lambda energy_e`
-//!      (time and energy at once), and finer steps (m = 8 everywhere).
+//!      (time and energy at once), an energy-indexed table of the same kind (no prune on the
+//!      layered benchmark), and finer steps without classes (m = 24 only raised a paper-area
+//!      bound from 52.93 s to 52.98 s against 53.00 s; classes made it exact).
 //!    - *Elementary cluster bound* (valid for paths of any length): with
 //!      `cap(v) = max(0, max_out w)` and `r_e = cap(tail) - w_e >= 0`, every path has
 //!      `sum w = sum_{v on path, v != d} cap(v) - sum r_e`; an elementary path collects each
