@@ -328,9 +328,14 @@ impl TimeTable {
         // to matter
         let floor_s = TIME_RESIDUE_MIN_SHARE * step;
         let residue: Vec<f64> = self.reduced.iter().map(|&t| t - units(t) * step).collect();
-        let mut values: Vec<f64> = residue.iter().copied().filter(|&r| r >= floor_s).collect();
-        values.sort_by(f64::total_cmp);
-        values.dedup_by(|a, b| *a - *b <= floor_s);
+        // the distinct residues, to `floor_s` (the least of each bucket): few on these graphs,
+        // so no sort of all the moves
+        let mut buckets = std::collections::BTreeMap::new();
+        for &r in residue.iter().filter(|&&r| r >= floor_s) {
+            let low = buckets.entry((r / floor_s) as u64).or_insert(r);
+            *low = r.min(*low);
+        }
+        let values: Vec<f64> = buckets.into_values().collect();
         // at most `classes` groups, cut at the widest gaps between sorted residues; each group
         // is charged its least residue
         let mut cuts: Vec<usize> = (1..values.len()).collect();
