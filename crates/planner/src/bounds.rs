@@ -498,22 +498,46 @@ impl TimeTable {
         }
     }
 
+    /// The first configuration from `from` on whose maximum height covers `slack_s` (or the
+    /// last).
+    fn first_fit(&self, from: usize, slack_s: f64) -> usize {
+        let last = self.configs.len() - 1;
+        (from..=last)
+            .find(|&c| {
+                let (i, classes) = self.configs[c];
+                let ways = self.classify(self.step_of(i), classes).1.len();
+                ((slack_s / self.step_of(i)) as usize) < self.max_entries / (self.n * ways)
+            })
+            .unwrap_or(last)
+    }
+
+    /// Restarts the table with its last configuration (the widest reach), unless it has it.
+    pub(crate) fn use_widest(&mut self) {
+        let last = self.configs.len() - 1;
+        if self.config != last {
+            self.rebuild(last);
+        }
+    }
+
+    /// Restarts the table with the first configuration whose maximum height covers `slack_s`
+    /// (or the last), unless it has it.
+    pub(crate) fn use_finest_for(&mut self, slack_s: f64) {
+        let c = self.first_fit(0, slack_s.min(self.slack_cap_s));
+        if c != self.config {
+            self.rebuild(c);
+        }
+    }
+
     /// Extends the table to cover slacks up to `slack_s` (at most its maximum size), first
     /// restarting it with the next configuration whose maximum height covers `slack_s` (or the
     /// last, coarsest one) when the current one cannot.
     pub(crate) fn ensure(&mut self, slack_s: f64) {
         // no elementary path has more slack than `slack_cap_s`
         let slack_s = slack_s.min(self.slack_cap_s);
-        let last = self.configs.len() - 1;
-        if self.config < last && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k {
-            let n = self.n;
-            let fits = (self.config + 1..=last)
-                .find(|&c| {
-                    let (i, classes) = self.configs[c];
-                    let ways = self.classify(self.step_of(i), classes).1.len();
-                    ((slack_s / self.step_of(i)) as usize) < self.max_entries / (n * ways)
-                })
-                .unwrap_or(last);
+        if self.config + 1 < self.configs.len()
+            && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k
+        {
+            let fits = self.first_fit(self.config + 1, slack_s);
             self.rebuild(fits);
         }
         let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);

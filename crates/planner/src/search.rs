@@ -114,14 +114,29 @@ impl Ctx<'_> {
     }
 
     /// A lower bound on the time of every feasible o-d path from the time table, grown
-    /// (doubling, then by a quarter) until it answers or is full; 0 without the table. Stops early when the
-    /// meter's clock runs out (the bound stays valid).
+    /// (doubling, then by a quarter) until it answers or is full; 0 without the table. The
+    /// slack it needs is first estimated with the table's widest configuration, so that the
+    /// finer ones are not each built in turn. Stops early when the meter's clock runs out
+    /// (the bound stays valid).
     pub(crate) fn root_time_lb(&mut self, meter: &mut Meter) -> f64 {
         let o = self.o;
+        let tau_o = self.costdist[o];
         let Some(tt) = self.time_table.as_mut() else {
             return 0.0;
         };
+        tt.use_widest();
         let mut slack = self.cmin;
+        let estimate = loop {
+            tt.ensure(slack);
+            let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
+            if lb <= tau_o + slack || tt.is_full() || meter.check_clock() {
+                break lb;
+            }
+            slack *= 2.0;
+        };
+        // (a move more than the estimate: a bound read at the edge of the table is not final)
+        let mut slack = (estimate - tau_o).max(0.0) + self.cmin;
+        tt.use_finest_for(slack);
         loop {
             tt.ensure(slack);
             let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
