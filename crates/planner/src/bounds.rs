@@ -1275,6 +1275,54 @@ mod tests {
         assert!(classed > 0, "some table tells classes of moves apart");
     }
 
+    /// Two layers: o -> a -> b -> c -> d at an uncovered 30 m, or a climb (10 s up, 15 s down)
+    /// to a covered layer between a and c; hexagon moves of 1.1547 s, messages equal to the
+    /// time. The climb's 25 s of slack is no multiple of the step, so a table without classes
+    /// believes a climb fits in slightly less; with classes it does not.
+    #[test]
+    fn classes_of_moves_off_the_lattice_charge_a_climb_in_full() {
+        let h = 20.0 / 3f64.sqrt() / 10.0; // 1.1547 s
+        let mv = |a: usize, b: usize, t: f64, score: f64| Move {
+            messages: t,
+            ..Move::flat(a, b, t, score)
+        };
+        let (o, d) = (0, 7);
+        let moves = [
+            mv(0, 1, h, 0.0),
+            mv(1, 2, h, 0.0),
+            mv(2, 3, h, 0.0),
+            mv(3, 7, h, 0.0),
+            mv(1, 4, 10.0, 1.0),
+            mv(4, 5, h, 1.0),
+            mv(5, 6, h, 1.0),
+            mv(6, 3, 15.0, 1.0),
+        ];
+        let g = Graph::from_moves(8, &moves).unwrap();
+        let w = weights(&g, 0.5);
+        let tau = crate::dijkstra::distances_to(&g, &[d], |e| g.move_cost(e));
+        let climb_s = 4.0 * h + 25.0; // the only feasible path
+        let table = |configs: Vec<(usize, usize)>| {
+            let mut tt = TimeTable::new(&g, o, d, &w, &[true; 8], &tau).unwrap();
+            tt.configs = configs;
+            tt.rebuild(0);
+            tt.ensure(30.0);
+            tt
+        };
+        for i in 0..TIME_STEP_DIVISORS.len() {
+            let plain = table(vec![(i, 0)]);
+            let classed = table(vec![(i, 2)]);
+            assert_eq!(classed.ways, 2, "one residue: one class");
+            let residue = 25.0 - (25.0 / plain.step_s).floor() * plain.step_s;
+            let short = climb_s - 0.5 * residue;
+            // rounded down, the climb fits in `short`; charged its residue, it does not
+            assert!(plain.bound(o, usize::MAX, short) >= 0.0, "m index {i}");
+            assert!(classed.bound(o, usize::MAX, short) < 0.0, "m index {i}");
+            assert!(classed.bound(o, usize::MAX, climb_s + 1e-9) >= 0.0);
+            let least = classed.least_time_s(o, usize::MAX, 0.0);
+            assert!(least <= climb_s && least > climb_s - 1e-6, "least {least}");
+        }
+    }
+
     #[test]
     fn cluster_bound_holds_for_every_elementary_path() {
         let mut rng = ChaCha8Rng::seed_from_u64(12);
