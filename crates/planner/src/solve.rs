@@ -610,9 +610,13 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
     // returns a path), then the interrupted level is run again.
     loop {
         iterations += 1;
-        let hneed = ctx.hops_allowed(cap) + 1;
+        // a little above the bound: the time table's bounds err low by its step's shrink, so a
+        // level at exactly the bound could miss a path of that time (any completed level that
+        // finds a path proves it optimal, whatever its cap); the tables cover it
+        let level_cap = cap * (1.0 + LEVEL_CAP_SLACK);
+        let hneed = ctx.hops_allowed(level_cap) + 1;
         ctx.grow_table(hneed);
-        ctx.grow_time(cap);
+        ctx.grow_time(level_cap);
         if meter.check_clock() {
             break;
         }
@@ -621,10 +625,6 @@ fn least_time(problem: &Problem, budget: &Budget, meter: &mut Meter) -> Solution
             let probe = meter.labels + PROBE_LABELS;
             meter.max_labels = Some(user_max.map_or(probe, |m| m.min(probe)));
         }
-        // a little above the bound: the time table's bounds err low by its step's shrink, so a
-        // level at exactly the bound could miss a path of that time (any completed level that
-        // finds a path proves it optimal, whatever its cap)
-        let level_cap = cap * (1.0 + LEVEL_CAP_SLACK);
         let need = run_level(&ctx, level_cap, &mut best, meter, &mut visited, Mode::Exact);
         meter.max_labels = user_max;
         if meter.exhausted {
