@@ -122,6 +122,9 @@
 //!    keys in a fixed cache (a collision has probability about `labels^2 / 2^128`; a label
 //!    pushed out of the cache only loses a prune). Each cap prune records the least time a
 //!    feasible completion could have; their minimum is a proven lower bound and the next level.
+//!    A level runs a relative 1e-8 above its bound (the time table's bounds sit a hair below a
+//!    path's exact time, by its step's shrink, so a level at exactly the bound could miss a
+//!    path of that time); any completed level that finds a path proves it optimal.
 //!    A level that finds a path finishes its branch and bound, so the path is optimal. A level
 //!    with no cap prune proves `NoElementaryPath` (the other prunes hold for every length).
 //!    Successors are tried by best bound, then fewest unvisited neighbours (Warnsdorff), then
@@ -163,7 +166,13 @@
 //! bound is nearly tight, slow when coverage comes in small patches far apart (delta near 1):
 //! then the budget returns the heuristic's path and a bound. What is still hard: detours at
 //! delta 0.9 whose near-optimal partial paths are legion (many equally good hex routes, which
-//! the walk bounds cannot tell apart since they do not see the visited cells).
+//! the walk bounds cannot tell apart since they do not see the visited cells), and a tight
+//! battery with them: on the layered benchmark's 35 stations at delta 0.9 (seed 35) the
+//! least-time walk that meets delta (32.04 s) is elementary but breaks the energy budget
+//! (without the battery it is the optimum, found in 0.1 s); an exact walk table over time and
+//! energy at once raises the bound by one step only (to 32.33 s), and Lagrangian time tables on
+//! `w_e - lambda e'_e` (reduced energy) stay positive for lambda over three decades, so walks
+//! meet both limits and only elementarity separates them. No path is found in 120 s.
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
 
