@@ -169,10 +169,12 @@
 //! the walk bounds cannot tell apart since they do not see the visited cells), and a tight
 //! battery with them: on the layered benchmark's 35 stations at delta 0.9 (seed 35) the
 //! least-time walk that meets delta (32.04 s) is elementary but breaks the energy budget
-//! (without the battery it is the optimum, found in 0.1 s); an exact walk table over time and
-//! energy at once raises the bound by one step only (to 32.33 s), and Lagrangian time tables on
-//! `w_e - lambda e'_e` (reduced energy) stay positive for lambda over three decades, so walks
-//! meet both limits and only elementarity separates them. No path is found in 120 s.
+//! (without the battery it is the optimum, found in 0.1 s; with 1.22 times the least energy
+//! a path of 32.33 s is found but not proven). A walk table over time and energy at once
+//! (without 2-cycle elimination) still admits walks within 32.04 s and the budget, and
+//! Lagrangian time tables on `w_e - lambda e'_e` (reduced energy) stay positive for lambda
+//! over three decades: walks meet both limits, and only elementarity separates them. No path
+//! is found in 120 s.
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
 
