@@ -159,14 +159,27 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 ///
 /// Indexing by slack rather than by time makes the rounding exact on every move of a least-time
 /// route (`t'_e = 0`), whatever its duration (a climb of 10 s among horizontal moves of
-/// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`. The step is
-/// `c_min / m`, with the largest `m` of [`TIME_STEP_DIVISORS`] (the finest rounding) whose
-/// [`TIME_TABLE_MAX_ENTRIES`] layers still cover the slack asked for: on a graph of 4000 nodes
-/// `m = 8` covers 1000 layers, on one of 62 000 nodes only 64 layers, so there a coarser step
-/// (`m = 2`: 37 s instead of 9 s with moves of 1.15 s) keeps the bound where the search needs
-/// it (with speeds in ratios such as 10 : 15 m/s, `m = 2` is still exact on the horizontal
-/// moves). Beyond the table's reach nothing is pruned by it, so a coarse bound is better than
-/// none.
+/// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`, and never more than
+/// the largest reduced time of an elementary path (`slack_cap_s`).
+///
+/// *Moves off the lattice.* A move whose residue `rho_e = t'_e - q_e step` is at least
+/// [`TIME_RESIDUE_MIN_SHARE`] of a step (a climb of 25 s of reduced time among moves of 1.15 s)
+/// is put in one of up to two classes by residue (cut at the widest gap between the distinct
+/// residues); class `c` is charged `rho_c`, the least residue of its moves. The class of a walk
+/// is the largest class of its moves, and the table keeps one entry per class: `F[k][j][v]` =
+/// the best walk of class `j` with `sum q_e <= k`. A walk of class `j` has a move with residue
+/// at least `rho_j`, so it spends `sum t'_e >= k step + rho_j`, and a remainder with slack `S`
+/// reads `max_j F[floor((S - rho_j) / step)][j][v]`. Rounding down alone let a partial path
+/// with 24.83 s of slack believe it could still climb (25 s); with classes the climb is
+/// charged in full, which is what proves the city and the paper-area flights at delta 0.9.
+///
+/// *Configurations.* [`TIME_CONFIGS`] lists (step divisor `m`, classes) from the finest step
+/// with classes to the coarsest without; the table takes the first whose
+/// [`TIME_TABLE_MAX_ENTRIES`] entries cover the slack asked for, and restarts with a later one
+/// when a level needs more: beyond its height the table prunes nothing, so a coarse bound is
+/// better than none. On a graph of 4000 nodes `m = 8` with two classes covers 500 layers
+/// (36 s); on one of 62 000 nodes `m = 2` with one class covers 48 (27.7 s; with speeds in
+/// ratios such as 10 : 15 m/s, `m = 2` is still exact on the horizontal moves).
 ///
 /// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
 /// it the weight of the slowest parallel move, this charges each move its own time: with
