@@ -171,7 +171,7 @@
 //! least-time walk that meets delta (32.04 s) is elementary but breaks the energy budget
 //! (without the battery it is the optimum, found in 0.1 s; with 1.22 times the least energy
 //! a path of 32.33 s is found but not proven). A walk table over time and energy at once
-//! (without 2-cycle elimination) still admits walks within 32.04 s and the budget, and
+//! (with or without 2-cycle elimination) still admits walks within 32.04 s and the budget, and
 //! Lagrangian time tables on `w_e - lambda e'_e` (reduced energy) stay positive for lambda
 //! over three decades: walks meet both limits, and only elementarity separates them. No path
 //! is found in 120 s.
