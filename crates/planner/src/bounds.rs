@@ -1,9 +1,8 @@
 //! Completion bounds used by the exact search (see the crate docs for the argument).
 //!
 //! With `w_e = s_e - delta` for each move:
-//! - [`HopTable`]: the layered dynamic program by hop count, the largest w-sum of a walk from
-//!   `v` to `d` with at most `h` moves and no 2-cycle (walks may repeat nodes: a relaxation),
-//!   indexed by the slack `h - hd(v)`.
+//! - [`TimeTable`]: the walk DP by time slack without 2-cycles (outside the flat model); the flat
+//!   model's walk DP by hop slack is [`crate::hops::HopTable`].
 //! - [`Lagrange`]: for `lambda >= max_e w_e`, `pen_lambda(v)` = least sum of `(lambda - w_e)` over
 //!   walks `v -> d` (Dijkstra); every walk with at most `h` moves has w-sum
 //!   `<= h * lambda - pen_lambda(v)`. Used beyond the table's height.
@@ -18,224 +17,24 @@ use crate::dijkstra::{distances_to_until, Interrupted};
 use crate::graph::Graph;
 use std::time::Instant;
 
-/// Most bytes of the hop table (256 MiB). It grows by layers of slack as the levels need
-/// them; with at least [`HOP_EXACT_MIN_LAYERS`] slack layers within it, it stores f64 values
-/// (20 bytes an entry), otherwise f32 values rounded up (12 bytes): 4 km x 4 km at 5 m
-/// (246,708 cells) then gets 90 slack layers instead of 54.
-const HOP_TABLE_MAX_BYTES: usize = 1 << 28;
-/// Least number of slack layers the exact (f64) hop table must fit in
-/// [`HOP_TABLE_MAX_BYTES`]: the least hop count from o to d, but at least this.
-const HOP_EXACT_MIN_LAYERS: usize = 128;
+/// Maximum number of entries of the time table (20 bytes each: 120 MB): on the city flight
+/// (62 000 nodes) 48 layers of two classes, the 25 s of slack of a climb at `c_min / 2`.
+const TIME_TABLE_MAX_ENTRIES: usize = 6_000_000;
+/// Step divisors of [`TimeTable`], finest first: the time step is `c_min / m` (`m >= 2`, so that
+/// a move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]). The table
+/// starts with the finest step and is rebuilt with a coarser one when the slack asked of it is
+/// beyond what [`TIME_TABLE_MAX_ENTRIES`] layers of the current step cover.
+const TIME_STEP_DIVISORS: [u32; 4] = [8, 6, 4, 2];
+/// Share of a step below which a move's residue `t'_e - q_e step` is not counted as off the
+/// lattice.
+const TIME_RESIDUE_MIN_SHARE: f64 = 0.01;
 
-/// The table of a [`HopTable`], exact or compact.
-enum HopCore {
-    Exact(TimeTable<f64>),
-    Compact(TimeTable<f32>),
-}
+/// The configurations of [`TimeTable`] in the order they are tried: (index in
+/// [`TIME_STEP_DIVISORS`], most classes of moves off the step's lattice). Finer steps and more
+/// classes first; each class multiplies the table's size per layer, so the last ones give up
+/// classes for reach.
+const TIME_CONFIGS: [(usize, usize); 6] = [(0, 2), (1, 2), (2, 2), (3, 2), (3, 1), (3, 0)];
 
-impl HopCore {
-    #[inline]
-    fn height(&self) -> usize {
-        match self {
-            HopCore::Exact(t) => t.height(),
-            HopCore::Compact(t) => t.height(),
-        }
-    }
-
-    fn max_k(&self) -> usize {
-        match self {
-            HopCore::Exact(t) => t.max_k,
-            HopCore::Compact(t) => t.max_k,
-        }
-    }
-
-    fn ensure_layers(&mut self, k: usize) {
-        match self {
-            HopCore::Exact(t) => t.ensure_layers(k),
-            HopCore::Compact(t) => t.ensure_layers(k),
-        }
-    }
-
-    /// `F[k][v]` over walks whose first node after `v` is not `x`.
-    #[inline]
-    fn value(&self, k: usize, v: usize, x: u32) -> f64 {
-        match self {
-            HopCore::Exact(t) => t.value_avoiding(k * t.n + v, x),
-            HopCore::Compact(t) => t.value_avoiding(k * t.n + v, x),
-        }
-    }
-}
-
-/// The layered DP by hop count, indexed by *hop slack* and without 2-cycles: with `hd(v)` the
-/// least number of moves from `v` to `d`, `F[k][v]` = the largest w-sum of a walk from `v` to
-/// `d` with at most `hd(v) + k` moves that never goes straight back to the node it just left,
-/// never enters `o` and stops at its first visit of `d`. Every elementary completion of a
-/// partial path is such a walk, so `F[h - hd(v)][v]` (with the node before `v` excluded as the
-/// first move, see [`TimeTable`]) bounds what it collects with at most `h` moves.
-///
-/// It is the [`TimeTable`] with every move lasting one unit (`tau = hd`, reduced durations
-/// `1 - hd(v) + hd(u)` in {0, 1, 2} exact on the lattice of step 1), so it keeps that table's
-/// 2-cycle elimination (Christofides, Mingozzi and Toth 1981: per entry the best value, its
-/// first node and the best value of walks starting towards another node). Compared with the
-/// plain walk DP `P[h][v]` it is tighter (a walk bouncing between two covered cells is not
-/// counted) and smaller: a search whose hop budget at `o` is `H` needs only the slacks up to
-/// `H - hd(o)` (a partial path at `v` has used at least `ho(v)` moves and
-/// `ho(v) + hd(v) >= hd(o)`), not `H` layers. Beyond its height the caller falls back on
-/// [`Lagrange`].
-pub(crate) struct HopTable {
-    core: Option<HopCore>,
-    hd: Vec<usize>,
-    hd_o: usize,
-    d: usize,
-    /// how far the threshold was raised above the delta the table was computed for (see
-    /// [`HopTable::raised`])
-    raise: f64,
-}
-
-impl HopTable {
-    /// The table for the walks from the relevant nodes to `d` (avoiding `o`), with `hd` the
-    /// least hop counts to d (`usize::MAX` when d is out of reach).
-    pub(crate) fn new(
-        g: &Graph,
-        (o, d): (usize, usize),
-        w: &[f64],
-        relevant: &[bool],
-        hd: &[usize],
-    ) -> HopTable {
-        let tau: Vec<f64> = hd
-            .iter()
-            .map(|&h| {
-                if h == usize::MAX {
-                    f64::INFINITY
-                } else {
-                    h as f64
-                }
-            })
-            .collect();
-        let n = g.n_nodes().max(1);
-        // an elementary path has fewer moves than there are relevant nodes: slacks beyond that
-        // are never asked for by the search
-        let n_rel = relevant.iter().filter(|&&r| r).count();
-        let needed = (n_rel + 1).saturating_mul(n);
-        let exact_layers = HOP_TABLE_MAX_BYTES / (n * <f64 as Stored>::ENTRY_BYTES);
-        let core = if exact_layers >= hd[o].max(HOP_EXACT_MIN_LAYERS).min(n_rel) {
-            let max_entries = (HOP_TABLE_MAX_BYTES / <f64 as Stored>::ENTRY_BYTES).min(needed);
-            TimeTable::<f64>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
-                .map(HopCore::Exact)
-        } else {
-            let max_entries = (HOP_TABLE_MAX_BYTES / <f32 as Stored>::ENTRY_BYTES).min(needed);
-            TimeTable::<f32>::build(g, (o, d), w, relevant, &tau, |_| 1.0, &[1], max_entries)
-                .map(HopCore::Compact)
-        };
-
-        HopTable {
-            core,
-            hd: hd.to_vec(),
-            hd_o: hd[o],
-            d,
-            raise: 0.0,
-        }
-    }
-
-    /// The table for the threshold `delta + by` (`by >= 0`; any earlier raise is replaced),
-    /// from this one computed for `delta`: every move's weight `(n_e / n_min)(s_e - delta)`
-    /// drops by at least `by`, and a
-    /// walk from `v` has at least `hd(v)` moves, so each bound drops by `by * hd(v)`. With equal
-    /// message weights it is looser than a table computed afresh by at most `by` per move
-    /// beyond `hd(v)`, and it costs nothing.
-    pub(crate) fn raised(mut self, by: f64) -> HopTable {
-        debug_assert!(
-            by >= 0.0,
-            "a table bounds only thresholds at or above its own"
-        );
-        self.raise = by.max(0.0);
-        self
-    }
-
-    /// Hop budget at `o` currently covered: `hd(o)` plus the computed slack layers.
-    pub(crate) fn height(&self) -> usize {
-        self.hd_o
-            .saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.height()))
-    }
-
-    /// Largest hop budget at `o` the table may cover.
-    pub(crate) fn max_height(&self) -> usize {
-        self.hd_o
-            .saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.max_k()))
-    }
-
-    /// Largest hop budget at `v` the computed layers cover (`hd(v)` plus their height).
-    pub(crate) fn covered(&self, v: usize) -> usize {
-        self.hd[v].saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.height()))
-    }
-
-    /// Extends the table to cover hop budgets up to `min(h, max_height)` at `o`.
-    pub(crate) fn ensure(&mut self, h: usize) {
-        let k = h.saturating_sub(self.hd_o);
-        if let Some(c) = self.core.as_mut() {
-            c.ensure_layers(k);
-        }
-    }
-
-    /// Upper bound on the w-sum of a walk as above from `v` (entered from `prev`, or
-    /// `usize::MAX`) with at most `h` moves; `None` beyond the computed height.
-    #[inline]
-    pub(crate) fn bound(&self, v: usize, prev: usize, h: usize) -> Option<f64> {
-        if self.hd[v] == usize::MAX || h < self.hd[v] {
-            return Some(f64::NEG_INFINITY);
-        }
-        let k = h - self.hd[v];
-        match &self.core {
-            // no move joins two relevant nodes: only d itself reaches d
-            None => Some(if v == self.d { 0.0 } else { f64::NEG_INFINITY }),
-            Some(c) if k > c.height() => None,
-            Some(c) => Some(c.value(k, v, hop_of(prev)) - self.raise * self.hd[v] as f64),
-        }
-    }
-
-    /// Smallest `h >= lo` (with `h <= hd(v)` plus the computed height) whose bound from `v`
-    /// (entered from `prev`) is `>= need`, by binary search (the bound is nondecreasing in h).
-    pub(crate) fn first_at_least(
-        &self,
-        v: usize,
-        prev: usize,
-        lo: usize,
-        need: f64,
-    ) -> Option<usize> {
-        let hv = self.hd[v];
-        if hv == usize::MAX {
-            return None;
-        }
-        let Some(c) = &self.core else {
-            return (v == self.d && need <= 0.0).then_some(lo.max(hv));
-        };
-        let x = hop_of(prev);
-        let shift = self.raise * hv as f64;
-        let get = |k: usize| c.value(k, v, x) - shift;
-        let (mut a, mut b) = (lo.saturating_sub(hv), c.height());
-        if a > b || get(b) < need {
-            return None;
-        }
-        while a < b {
-            let mid = (a + b) / 2;
-            if get(mid) >= need {
-                b = mid;
-            } else {
-                a = mid + 1;
-            }
-        }
-        Some(hv + a)
-    }
-}
-
-/// Maximum number of entries of the time table (20 bytes each: 80 MB).
-const TIME_TABLE_MAX_ENTRIES: usize = 4_000_000;
-/// Step divisors tried by [`TimeTable::new`]: the time step is `c_min / m` (`m >= 2`, so that a
-/// move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]).
-const TIME_STEP_DIVISORS: [u32; 4] = [2, 4, 6, 8];
-/// Largest share of the total slack time of the moves that the rounding to units may lose for a
-/// step divisor to be accepted.
-const TIME_STEP_MAX_LOSS: f64 = 0.02;
 /// Slack added to a unit count before rounding down: `1e-9` units plus `1e-11` relative to
 /// the times involved. It covers the floating-point error of the sums of move times (relative
 /// error below `1e-11` for up to `1e4` moves), so the bound only errs high, and it is far below
@@ -268,20 +67,55 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 ///
 /// Indexing by slack rather than by time makes the rounding exact on every move of a least-time
 /// route (`t'_e = 0`), whatever its duration (a climb of 10 s among horizontal moves of
-/// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`. The step is
-/// `c_min / m` with the smallest `m` of [`TIME_STEP_DIVISORS`] whose rounding loses at most
-/// [`TIME_STEP_MAX_LOSS`] of the moves' total reduced time (with speeds in ratios such as
-/// 5 : 10 : 15 m/s, `m = 2` is exact on the horizontal moves).
+/// 0.577 s), and the table small: its height is `(cap - tau(o)) / step`, and never more than
+/// the largest reduced time of an elementary path (`slack_cap_s`).
+///
+/// *Moves off the lattice.* A move whose residue `rho_e = t'_e - q_e step` is at least
+/// [`TIME_RESIDUE_MIN_SHARE`] of a step (a climb of 25 s of reduced time among moves of 1.15 s)
+/// is put in one of up to two classes by residue (cut at the widest gap between the distinct
+/// residues); class `c` is charged `rho_c`, the least residue of its moves. The class of a walk
+/// is the largest class of its moves, and the table keeps one entry per class: `F[k][j][v]` =
+/// the best walk of class `j` with `sum q_e <= k`. A walk of class `j` has a move with residue
+/// at least `rho_j`, so it spends `sum t'_e >= k step + rho_j`, and a remainder with slack `S`
+/// reads `max_j F[floor((S - rho_j) / step)][j][v]`. Rounding down alone let a partial path
+/// with 24.83 s of slack believe it could still climb (25 s); with classes the climb is
+/// charged in full, which is what proves the city and the paper-area flights at delta 0.9.
+///
+/// *Configurations.* [`TIME_CONFIGS`] lists (step divisor `m`, classes) from the finest step
+/// with classes to the coarsest without; the table takes the first whose
+/// [`TIME_TABLE_MAX_ENTRIES`] entries cover the slack asked for, and restarts with a later one
+/// when a level needs more: beyond its height the table prunes nothing, so a coarse bound is
+/// better than none. On a graph of 4000 nodes `m = 8` with two classes covers 500 layers
+/// (36 s); on one of 62 000 nodes `m = 2` with one class covers 48 (27.7 s; with speeds in
+/// ratios such as 10 : 15 m/s, `m = 2` is still exact on the horizontal moves).
 ///
 /// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
 /// it the weight of the slowest parallel move, this charges each move its own time: with
 /// several speeds (`n_e = t_e / T`, so a slow move's larger weight costs a longer time) it is the
 /// bound that is nearly tight. Cost: `O(m)` per layer.
-pub(crate) struct TimeTable<V: Stored = f64> {
+pub(crate) struct TimeTable {
     n: usize,
     d: usize,
+    /// least move time `c_min`
+    cmin_s: f64,
+    /// the largest reduced time of an elementary path (the table never grows beyond it)
+    slack_cap_s: f64,
+    /// most entries (per layer: nodes times classes)
+    max_entries: usize,
+    /// the configurations tried in turn (index in [`TIME_STEP_DIVISORS`], most classes of
+    /// moves off the lattice), and the current one
+    configs: Vec<(usize, usize)>,
+    config: usize,
+    /// index in [`TIME_STEP_DIVISORS`] of the current step
+    divisor: usize,
+    /// entries per layer and node: the number of classes of walks
+    ways: usize,
+    /// per class, the least residue `t'_e - q_e step` of its moves (0 for class 0)
+    rho_s: Vec<f64>,
     step_s: f64,
     max_k: usize,
+    /// error allowance of the reduced times (subtracted before rounding down)
+    err_s: f64,
     /// least time to d per node
     tau: Vec<f64>,
     /// relevant nodes by increasing `tau`
@@ -289,65 +123,24 @@ pub(crate) struct TimeTable<V: Stored = f64> {
     /// CSR over relevant tails: moves of node v are `start[v]..start[v + 1]`
     start: Vec<usize>,
     head: Vec<u32>,
+    /// reduced time `t'_e` per move
+    reduced: Vec<f64>,
+    /// slack units `floor(t'_e / step)` per move
     units: Vec<u32>,
+    /// class of a move: 0 on the step's lattice (residue below [`TIME_RESIDUE_MIN_SHARE`] of
+    /// a step), else its residue's group
+    class: Vec<u8>,
     weight: Vec<f64>,
     /// `F[k][v]`, layer-major: the best value,
-    table: Vec<V>,
+    table: Vec<f64>,
     /// the first node after v of a walk reaching it (`NO_HOP` at d),
     hop: Vec<u32>,
     /// and the best value of walks whose first node after v is another one
-    second: Vec<V>,
-}
-
-/// How a table stores its values: exactly (`f64`, 20 bytes an entry), or rounded up to `f32`
-/// (12 bytes; still an upper bound, since every stored value is at least the exact one and the recursion
-/// is monotone).
-pub(crate) trait Stored: Copy {
-    /// Bytes per entry of a table with this storage (two values and a `u32`).
-    const ENTRY_BYTES: usize;
-    /// The stored value of `x`: `x` itself or the least representable value `>= x`.
-    fn up(x: f64) -> Self;
-    /// The value as f64.
-    fn get(self) -> f64;
-}
-
-impl Stored for f64 {
-    const ENTRY_BYTES: usize = 20;
-    #[inline]
-    fn up(x: f64) -> f64 {
-        x
-    }
-    #[inline]
-    fn get(self) -> f64 {
-        self
-    }
-}
-
-impl Stored for f32 {
-    const ENTRY_BYTES: usize = 12;
-    #[inline]
-    fn up(x: f64) -> f32 {
-        let y = x as f32;
-        if (y as f64) >= x || x.is_nan() {
-            y
-        } else if y == 0.0 {
-            // the least positive f32
-            f32::from_bits(1)
-        } else if y > 0.0 {
-            f32::from_bits(y.to_bits() + 1)
-        } else {
-            // negative (-inf becomes f32::MIN)
-            f32::from_bits(y.to_bits() - 1)
-        }
-    }
-    #[inline]
-    fn get(self) -> f64 {
-        self as f64
-    }
+    second: Vec<f64>,
 }
 
 /// "No first node" (at d).
-const NO_HOP: u32 = u32::MAX;
+pub(crate) const NO_HOP: u32 = u32::MAX;
 
 impl TimeTable {
     /// The table for target `d` over the relevant nodes, with `tau` the least time to d;
@@ -360,36 +153,6 @@ impl TimeTable {
         relevant: &[bool],
         tau: &[f64],
     ) -> Option<TimeTable> {
-        TimeTable::build(
-            g,
-            (o, d),
-            w,
-            relevant,
-            tau,
-            |e| g.move_cost(e),
-            &TIME_STEP_DIVISORS,
-            TIME_TABLE_MAX_ENTRIES,
-        )
-    }
-}
-
-impl<V: Stored> TimeTable<V> {
-    /// The table for the move durations `cost(e)` (per internal move), with `tau` the least
-    /// duration to d, the step divisor the first of `divisors` whose rounding loses at most
-    /// [`TIME_STEP_MAX_LOSS`], and at most `max_entries` entries; `None` when no move joins two
-    /// relevant nodes. Any divisor `m >= 1` keeps the recursion well founded: a move of zero
-    /// units has `t'_e < c_min / m <= t_e`, so it leads to a node of smaller `tau`.
-    #[allow(clippy::too_many_arguments)]
-    fn build(
-        g: &Graph,
-        (o, d): (usize, usize),
-        w: &[f64],
-        relevant: &[bool],
-        tau: &[f64],
-        cost: impl Fn(usize) -> f64,
-        divisors: &[u32],
-        max_entries: usize,
-    ) -> Option<TimeTable<V>> {
         let n = g.n_nodes();
         let keep = |v: usize, u: usize| {
             relevant[v]
@@ -402,7 +165,7 @@ impl<V: Stored> TimeTable<V> {
         let mut cmin = f64::INFINITY;
         for v in 0..n {
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                cmin = cmin.min(cost(s.id));
+                cmin = cmin.min(s.cost_s);
             }
         }
         if !cmin.is_finite() || cmin <= 0.0 {
@@ -416,32 +179,13 @@ impl<V: Stored> TimeTable<V> {
             .map(|v| tau[v])
             .fold(0.0f64, f64::max);
         let err_s = 8.0 * f64::EPSILON * tau_max.max(cmin);
-        let units_of = |t: f64, step: f64| ((t - err_s) / step).floor().max(0.0) as u32;
-        let loss = |m: u32| {
-            let step = cmin / m as f64;
-            let (mut lost, mut total) = (0.0f64, 0.0f64);
-            for v in 0..n {
-                for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                    let r = reduced(v, s.to, cost(s.id));
-                    lost += r - units_of(r, step) as f64 * step;
-                    total += r;
-                }
-            }
-            lost / total.max(f64::MIN_POSITIVE)
-        };
-        let m = divisors
-            .iter()
-            .copied()
-            .find(|&m| loss(m) <= TIME_STEP_MAX_LOSS)
-            .unwrap_or(divisors[divisors.len() - 1]);
-        let step_s = cmin / m as f64 * (1.0 - TIME_STEP_SHRINK);
         let mut start = Vec::with_capacity(n + 1);
-        let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut head, mut reduced_s, mut weight) = (Vec::new(), Vec::new(), Vec::new());
         for v in 0..n {
             start.push(head.len());
             for s in g.successors(v).filter(|s| keep(v, s.to)) {
                 head.push(s.to as u32);
-                units.push(units_of(reduced(v, s.to, cost(s.id)), step_s));
+                reduced_s.push(reduced(v, s.to, s.cost_s));
                 weight.push(w[s.id]);
             }
         }
@@ -451,94 +195,213 @@ impl<V: Stored> TimeTable<V> {
             .map(|v| v as u32)
             .collect();
         order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
-        let mut layer0 = vec![V::up(f64::NEG_INFINITY); n];
-        layer0[d] = V::up(0.0);
-        let max_k = max_entries / n.max(1);
-        let cap = (max_k + 1) * n;
+        // an elementary path leaves each node once: its reduced time is at most the sum over
+        // nodes of their largest reduced move time
+        let slack_cap_s = (0..n)
+            .map(|v| {
+                reduced_s[start[v]..start[v + 1]]
+                    .iter()
+                    .fold(0.0f64, |a, &b| a.max(b))
+            })
+            .sum();
         let mut tt = TimeTable {
+            slack_cap_s,
+            max_entries: TIME_TABLE_MAX_ENTRIES,
             n,
             d,
-            step_s,
-            max_k,
+            cmin_s: cmin,
+            configs: TIME_CONFIGS.to_vec(),
+            config: 0,
+            divisor: 0,
+            ways: 1,
+            rho_s: vec![0.0],
+            step_s: 0.0,
+            max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
+            err_s,
             tau: tau.to_vec(),
             order,
             start,
             head,
-            units,
+            units: Vec::new(),
+            class: Vec::new(),
+            reduced: reduced_s,
             weight,
-            // room for the largest table at once: growing never copies it, and the pages
-            // are only committed as the layers are computed
-            table: Vec::with_capacity(cap),
-            hop: Vec::with_capacity(cap),
-            second: Vec::with_capacity(cap),
+            table: Vec::new(),
+            hop: Vec::new(),
+            second: Vec::new(),
         };
-        let hop0 = vec![NO_HOP; n];
-        let second0 = vec![V::up(f64::NEG_INFINITY); n];
-        tt.push_layer(&layer0, &hop0, &second0, 0);
+        tt.rebuild(0);
         Some(tt)
     }
 
-    /// The best value at `(k, u)` of walks whose first node after `u` is not `x`.
+    /// The step of divisor `TIME_STEP_DIVISORS[i]`: `c_min / m`, shrunk by
+    /// [`TIME_STEP_SHRINK`].
+    fn step_of(&self, i: usize) -> f64 {
+        self.cmin_s / TIME_STEP_DIVISORS[i] as f64 * (1.0 - TIME_STEP_SHRINK)
+    }
+
+    /// The classes of the moves for a step and at most `classes` classes off the lattice: per
+    /// move its class (0 on the lattice), and per class the least residue it is charged.
+    fn classify(&self, step: f64, classes: usize) -> (Vec<u8>, Vec<f64>) {
+        let err = self.err_s;
+        let units = |t: f64| ((t - err) / step).floor().max(0.0);
+        // residues below this share of a step are rounding of exact multiples, or too small
+        // to matter
+        let floor_s = TIME_RESIDUE_MIN_SHARE * step;
+        let residue: Vec<f64> = self.reduced.iter().map(|&t| t - units(t) * step).collect();
+        // the distinct residues, to `floor_s` (the least of each bucket): few on these graphs,
+        // so no sort of all the moves
+        let mut buckets = std::collections::BTreeMap::new();
+        for &r in residue.iter().filter(|&&r| r >= floor_s) {
+            let low = buckets.entry((r / floor_s) as u64).or_insert(r);
+            *low = r.min(*low);
+        }
+        let values: Vec<f64> = buckets.into_values().collect();
+        // at most `classes` groups, cut at the widest gaps between sorted residues; each group
+        // is charged its least residue
+        let mut cuts: Vec<usize> = (1..values.len()).collect();
+        cuts.sort_by(|&x, &y| (values[y] - values[y - 1]).total_cmp(&(values[x] - values[x - 1])));
+        cuts.truncate(classes.saturating_sub(1));
+        cuts.sort_unstable();
+        let mut lows = Vec::new();
+        if classes > 0 && !values.is_empty() {
+            lows.push(values[0]);
+            lows.extend(cuts.iter().map(|&c| values[c]));
+        }
+        let class: Vec<u8> = residue
+            .iter()
+            .map(|&r| {
+                if r < floor_s {
+                    0
+                } else {
+                    lows.iter()
+                        .rposition(|&l| r >= l)
+                        .map_or(0, |c| c as u8 + 1)
+                }
+            })
+            .collect();
+        // each class is charged the least residue of its moves; the computed residues err by
+        // the reduced times' error at most
+        let mut least = vec![f64::INFINITY; lows.len() + 1];
+        for (&c, &r) in class.iter().zip(&residue) {
+            least[c as usize] = least[c as usize].min(r);
+        }
+        let rho_s = std::iter::once(0.0)
+            .chain(
+                least[1..]
+                    .iter()
+                    .map(|&r| (r - 2.0 * err).max(0.0) * (1.0 - 1e-9)),
+            )
+            .collect();
+        (class, rho_s)
+    }
+
+    /// Empties the table and restarts it (layer 0) with configuration `c` of
+    /// [`TimeTable::configs`]: its step, and how many classes of moves off the step's lattice
+    /// are told apart.
+    fn rebuild(&mut self, c: usize) {
+        let (i, classes) = self.configs[c];
+        self.config = c;
+        self.divisor = i;
+        self.step_s = self.step_of(i);
+        let (step, err) = (self.step_s, self.err_s);
+        self.units = self
+            .reduced
+            .iter()
+            .map(|&t| ((t - err) / step).floor().max(0.0) as u32)
+            .collect();
+        let (class, rho_s) = self.classify(step, classes);
+        self.class = class;
+        self.rho_s = rho_s;
+        self.ways = self.rho_s.len();
+        self.max_k = self.max_entries / (self.n * self.ways).max(1);
+        self.table.clear();
+        self.hop.clear();
+        self.second.clear();
+        self.push_layer(0);
+    }
+
+    /// Index of entry `(k, j, v)`: walks of class `j` (the largest class of their moves).
+    #[inline]
+    fn at(&self, k: usize, j: usize, v: usize) -> usize {
+        (k * self.ways + j) * self.n + v
+    }
+
+    /// The best value at entry `at` of walks whose first node after its node is not `x`.
     #[inline]
     fn value_avoiding(&self, at: usize, x: u32) -> f64 {
         if x != NO_HOP && self.hop[at] == x {
-            self.second[at].get()
+            self.second[at]
         } else {
-            self.table[at].get()
+            self.table[at]
         }
     }
 
-    /// Computes layer `k` from layer `k - 1` (`prev*`, or the seed for k = 0): the best two
-    /// values with distinct first nodes, the second among walks whose first node differs from
-    /// the best's (2-cycle elimination: a move `v -> u` continues only with walks from `u`
-    /// whose first node is not `v`).
-    fn push_layer(&mut self, prev: &[V], prev_hop: &[u32], prev_second: &[V], k: usize) {
-        self.table.extend_from_slice(prev);
-        self.hop.extend_from_slice(prev_hop);
-        self.second.extend_from_slice(prev_second);
-        self.compute_layer(k);
-    }
-
-    /// Computes layer `k` in place, its entries holding layer `k - 1` (or the seed).
-    fn compute_layer(&mut self, k: usize) {
+    /// Appends layer `k` (the seed for k = 0, else starting from layer `k - 1`): for each
+    /// class `j` the best two values with distinct first nodes, the second among walks whose
+    /// first node differs from the best's (2-cycle elimination: a move `v -> u` continues only
+    /// with walks from `u` whose first node is not `v`). The class of a walk is the largest
+    /// class of its moves (0 on the lattice): a move of class `j` followed by a walk of class
+    /// at most `j`, or a move of a lower class followed by a walk of class `j`.
+    fn push_layer(&mut self, k: usize) {
         let n = self.n;
-        let base = k * n;
-        for &v in &self.order {
-            let v = v as usize;
-            if v == self.d {
-                continue;
-            }
-            let (mut b1, mut h1, mut b2) = (
-                self.table[base + v].get(),
-                self.hop[base + v],
-                self.second[base + v].get(),
-            );
-            for i in self.start[v]..self.start[v + 1] {
-                let q = self.units[i] as usize;
-                if q > k {
+        let len = self.ways * n;
+        if k == 0 {
+            self.table.resize(len, f64::NEG_INFINITY);
+            self.hop.resize(len, NO_HOP);
+            self.second.resize(len, f64::NEG_INFINITY);
+            self.table[self.d] = 0.0;
+        } else {
+            let prev = (k - 1) * len..k * len;
+            self.table.extend_from_within(prev.clone());
+            self.hop.extend_from_within(prev.clone());
+            self.second.extend_from_within(prev);
+        }
+        for j in 0..self.ways {
+            for oi in 0..self.order.len() {
+                let v = self.order[oi] as usize;
+                if v == self.d {
                     continue;
                 }
-                let u = self.head[i];
-                let val = self.weight[i] + self.value_avoiding((k - q) * n + u as usize, v as u32);
-                if u == h1 {
-                    b1 = b1.max(val);
-                } else if val > b1 {
-                    b2 = b1;
-                    b1 = val;
-                    h1 = u;
-                } else if val > b2 {
-                    b2 = val;
+                let here = self.at(k, j, v);
+                let (mut b1, mut h1, mut b2) =
+                    (self.table[here], self.hop[here], self.second[here]);
+                for i in self.start[v]..self.start[v + 1] {
+                    let q = self.units[i] as usize;
+                    let c = self.class[i] as usize;
+                    if q > k || c > j {
+                        continue;
+                    }
+                    let u = self.head[i];
+                    let next =
+                        |c: usize| self.value_avoiding(self.at(k - q, c, u as usize), v as u32);
+                    // the class of a walk is the largest class of its moves
+                    let rest = if c == j {
+                        (0..=j).map(next).fold(f64::NEG_INFINITY, f64::max)
+                    } else {
+                        next(j)
+                    };
+                    let val = self.weight[i] + rest;
+                    if u == h1 {
+                        b1 = b1.max(val);
+                    } else if val > b1 {
+                        b2 = b1;
+                        b1 = val;
+                        h1 = u;
+                    } else if val > b2 {
+                        b2 = val;
+                    }
                 }
+                self.table[here] = b1;
+                self.hop[here] = h1;
+                self.second[here] = b2;
             }
-            self.table[base + v] = V::up(b1);
-            self.hop[base + v] = h1;
-            self.second[base + v] = V::up(b2);
         }
     }
 
     /// Number of computed layers minus one.
     pub(crate) fn height(&self) -> usize {
-        self.table.len() / self.n.max(1) - 1
+        self.table.len() / (self.n * self.ways).max(1) - 1
     }
 
     /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack), for
@@ -556,28 +419,51 @@ impl<V: Stored> TimeTable<V> {
         }
     }
 
-    /// Extends the table to cover slacks up to `slack_s` (at most its maximum size).
-    pub(crate) fn ensure(&mut self, slack_s: f64) {
-        self.ensure_layers(self.layer_of(slack_s, 0.0).unwrap_or(0));
+    /// The first configuration from `from` on whose maximum height covers `slack_s` (or the
+    /// last).
+    fn first_fit(&self, from: usize, slack_s: f64) -> usize {
+        let last = self.configs.len() - 1;
+        (from..=last)
+            .find(|&c| {
+                let (i, classes) = self.configs[c];
+                let ways = self.classify(self.step_of(i), classes).1.len();
+                ((slack_s / self.step_of(i)) as usize) < self.max_entries / (self.n * ways)
+            })
+            .unwrap_or(last)
     }
 
-    /// Extends the table to `min(k, max_k)` layers above layer 0.
-    fn ensure_layers(&mut self, k: usize) {
-        let target = k.min(self.max_k);
-        if self.height() >= target {
-            return;
+    /// Restarts the table with its last configuration (the widest reach), unless it has it.
+    pub(crate) fn use_widest(&mut self) {
+        let last = self.configs.len() - 1;
+        if self.config != last {
+            self.rebuild(last);
         }
-        let more = (target - self.height()) * self.n;
-        self.table.reserve_exact(more);
-        self.hop.reserve_exact(more);
-        self.second.reserve_exact(more);
+    }
+
+    /// Restarts the table with the first configuration whose maximum height covers `slack_s`
+    /// (or the last), unless it has it.
+    pub(crate) fn use_finest_for(&mut self, slack_s: f64) {
+        let c = self.first_fit(0, slack_s.min(self.slack_cap_s));
+        if c != self.config {
+            self.rebuild(c);
+        }
+    }
+
+    /// Extends the table to cover slacks up to `slack_s` (at most its maximum size), first
+    /// restarting it with the next configuration whose maximum height covers `slack_s` (or the
+    /// last, coarsest one) when the current one cannot.
+    pub(crate) fn ensure(&mut self, slack_s: f64) {
+        // no elementary path has more slack than `slack_cap_s`
+        let slack_s = slack_s.min(self.slack_cap_s);
+        if self.config + 1 < self.configs.len()
+            && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k
+        {
+            let fits = self.first_fit(self.config + 1, slack_s);
+            self.rebuild(fits);
+        }
+        let target = self.layer_of(slack_s, 0.0).unwrap_or(0).min(self.max_k);
         while self.height() < target {
-            let k = self.height() + 1;
-            let layer = (k - 1) * self.n..k * self.n;
-            self.table.extend_from_within(layer.clone());
-            self.hop.extend_from_within(layer.clone());
-            self.second.extend_from_within(layer);
-            self.compute_layer(k);
+            self.push_layer(self.height() + 1);
         }
     }
 
@@ -587,55 +473,77 @@ impl<V: Stored> TimeTable<V> {
     /// time to d).
     #[inline]
     pub(crate) fn bound(&self, v: usize, prev: usize, rem_s: f64) -> f64 {
-        match self.layer_of(rem_s - self.tau[v], rem_s.abs() + self.tau[v]) {
+        let slack = rem_s - self.tau[v];
+        let scale = rem_s.abs() + self.tau[v];
+        let x = hop_of(prev);
+        match self.layer_of(slack, scale) {
             None => f64::NEG_INFINITY,
             Some(k) if k > self.height() => f64::INFINITY,
-            Some(k) => self.value_avoiding(k * self.n + v, hop_of(prev)),
+            Some(k) => {
+                let mut b = self.value_avoiding(self.at(k, 0, v), x);
+                // a walk of class j spends at least `rho_j` more than its units
+                for j in 1..self.ways {
+                    if let Some(kj) = self.layer_of(slack - self.rho_s[j], scale) {
+                        b = b.max(self.value_avoiding(self.at(kj, j, v), x));
+                    }
+                }
+                b
+            }
         }
     }
 
-    /// A lower bound on the duration of any walk from `v` to `d` with w-sum `>= need`:
-    /// `tau(v) + (k - slack) * step` for the least layer `k` with `F[k][v] >= need`
-    /// (`k = height + 1` when no computed layer reaches it, or the maximum height once the
-    /// table is full).
+    /// A lower bound on the duration of any elementary path (and any walk without 2-cycles
+    /// whose slack is within the table's cap) from `v` to `d` with w-sum `>= need`: the least
+    /// over classes `j` of `tau(v) + k_j * step + rho_j`, for the least layer `k_j` with
+    /// `F[k_j][j][v] >= need` (`k_j = height + 1` when no computed layer reaches it).
     pub(crate) fn least_time_s(&self, v: usize, prev: usize, need: f64) -> f64 {
         let hi = self.height();
         let x = hop_of(prev);
-        let get = |k: usize| self.value_avoiding(k * self.n + v, x);
-        let k = if get(hi) < need {
-            if hi >= self.max_k {
-                hi
-            } else {
+        let mut least = f64::INFINITY;
+        for j in 0..self.ways {
+            let get = |k: usize| self.value_avoiding(self.at(k, j, v), x);
+            let k = if get(hi) < need {
+                // every walk of this class collecting `need` has more than `hi` units
                 hi + 1
-            }
-        } else {
-            let (mut a, mut b) = (0usize, hi);
-            while a < b {
-                let mid = (a + b) / 2;
-                if get(mid) >= need {
-                    b = mid;
-                } else {
-                    a = mid + 1;
+            } else {
+                let (mut a, mut b) = (0usize, hi);
+                while a < b {
+                    let mid = (a + b) / 2;
+                    if get(mid) >= need {
+                        b = mid;
+                    } else {
+                        a = mid + 1;
+                    }
                 }
-            }
-            a
-        };
-        // inverse of `layer_of`: a walk of time R with layer k has
-        // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step
-        let r = (self.tau[v] * (1.0 - TIME_REL_SLACK) + (k as f64 - TIME_UNIT_SLACK) * self.step_s)
-            / (1.0 + TIME_REL_SLACK);
-        r.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
+                a
+            };
+            // inverse of `layer_of`: a walk of time R with layer k has
+            // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step + rho_j
+            let spent = (k as f64 - TIME_UNIT_SLACK) * self.step_s + self.rho_s[j];
+            let r = (self.tau[v] * (1.0 - TIME_REL_SLACK) + spent) / (1.0 + TIME_REL_SLACK);
+            least = least.min(r);
+        }
+        least.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
     }
 
-    /// Whether the table has reached its maximum size.
+    /// The largest slack the current configuration can cover (in seconds).
+    pub(crate) fn reach_s(&self) -> f64 {
+        (self.max_k as f64 * self.step_s).min(self.slack_cap_s)
+    }
+
+    /// Whether the table has reached its maximum size with its coarsest step, or covers the
+    /// slack of every elementary path.
     pub(crate) fn is_full(&self) -> bool {
-        self.height() >= self.max_k
+        let covers = self
+            .layer_of(self.slack_cap_s, 0.0)
+            .is_none_or(|k| self.height() >= k);
+        covers || (self.height() >= self.max_k && self.config == self.configs.len() - 1)
     }
 }
 
 /// The hop marker of node `prev` (`NO_HOP` for `usize::MAX`).
 #[inline]
-fn hop_of(prev: usize) -> u32 {
+pub(crate) fn hop_of(prev: usize) -> u32 {
     u32::try_from(prev).unwrap_or(NO_HOP)
 }
 
@@ -1042,7 +950,7 @@ impl ClusterBound {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     //! Each bound against brute force on small random graphs.
     use super::*;
     use crate::graph::Move;
@@ -1051,7 +959,7 @@ mod tests {
 
     /// A random graph on `n` nodes, some parallel moves, integer costs 1..=3, scores in
     /// {0, 0.25, 0.5, 1}, weights 1..=2.
-    fn random_graph(rng: &mut ChaCha8Rng, n: usize) -> Graph {
+    pub(crate) fn random_graph(rng: &mut ChaCha8Rng, n: usize) -> Graph {
         let mut moves = Vec::new();
         for a in 0..n {
             for b in 0..n {
@@ -1073,14 +981,14 @@ mod tests {
         Graph::from_moves(n, &moves).unwrap()
     }
 
-    fn weights(g: &Graph, delta: f64) -> Vec<f64> {
+    pub(crate) fn weights(g: &Graph, delta: f64) -> Vec<f64> {
         (0..g.n_moves())
             .map(|e| g.internal(e).messages * (g.move_score(e) - delta))
             .collect()
     }
 
     /// Max w-sum of a walk `v -> d` with at most `h` moves (brute force).
-    fn best_walk(g: &Graph, w: &[f64], v: usize, d: usize, h: usize) -> f64 {
+    pub(crate) fn best_walk(g: &Graph, w: &[f64], v: usize, d: usize, h: usize) -> f64 {
         let mut best = if v == d { 0.0 } else { f64::NEG_INFINITY };
         if h > 0 {
             for s in g.successors(v) {
@@ -1094,7 +1002,7 @@ mod tests {
     }
 
     /// Max w-sum of an elementary path `v -> d` avoiding `seen` (brute force).
-    fn best_path(g: &Graph, w: &[f64], v: usize, d: usize, seen: &mut [bool]) -> f64 {
+    pub(crate) fn best_path(g: &Graph, w: &[f64], v: usize, d: usize, seen: &mut [bool]) -> f64 {
         if v == d {
             return 0.0;
         }
@@ -1114,7 +1022,7 @@ mod tests {
 
     /// Max w-sum of an elementary path `v -> d` with at most `h` moves avoiding `seen`
     /// (brute force).
-    fn best_path_within(
+    pub(crate) fn best_path_within(
         g: &Graph,
         w: &[f64],
         v: usize,
@@ -1140,167 +1048,6 @@ mod tests {
             }
         }
         best
-    }
-
-    #[test]
-    fn hop_table_lies_between_the_best_elementary_path_and_the_best_walk() {
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let mut tighter = 0usize;
-        for _ in 0..60 {
-            let n = 6;
-            let g = random_graph(&mut rng, n);
-            let (o, d) = (0, n - 1);
-            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
-            let relevant = vec![true; n];
-            let hd = crate::dijkstra::hops_to(&g, d);
-            if hd[o] == usize::MAX {
-                continue;
-            }
-            let mut table = HopTable::new(&g, (o, d), &w, &relevant, &hd);
-            table.ensure(hd[o] + n);
-            // the compact storage bounds the exact one from above, within f32 rounding
-            let tau: Vec<f64> = hd
-                .iter()
-                .map(|&h| {
-                    if h == usize::MAX {
-                        f64::INFINITY
-                    } else {
-                        h as f64
-                    }
-                })
-                .collect();
-            let build32 =
-                TimeTable::<f32>::build(&g, (o, d), &w, &relevant, &tau, |_| 1.0, &[1], 1000);
-            if let (Some(mut t32), Some(HopCore::Exact(t64))) = (build32, table.core.as_ref()) {
-                t32.ensure_layers(t64.height());
-                for at in 0..t64.table.len() {
-                    for x in [NO_HOP, 0, 1, 2] {
-                        let (a, b) = (t32.value_avoiding(at, x), t64.value_avoiding(at, x));
-                        let close = a == b || (a > b && a <= b + 1e-5 * b.abs().max(1.0));
-                        assert!(close, "{a} vs {b}");
-                    }
-                }
-            }
-            for v in 1..n {
-                for prev in [usize::MAX, 0, 1, 2, 3, 4] {
-                    if prev == v {
-                        continue;
-                    }
-                    for h in 0..=n {
-                        let Some(b) = table.bound(v, prev, h) else {
-                            assert!(h > table.covered(v), "v {v} h {h}");
-                            continue;
-                        };
-                        // the completion of a partial path o .. prev -> v
-                        let mut seen = vec![false; n];
-                        seen[o] = true;
-                        seen[v] = true;
-                        if prev != usize::MAX {
-                            seen[prev] = true;
-                        }
-                        let path = best_path_within(&g, &w, v, d, &mut seen, h);
-                        assert!(b >= path - 1e-9, "v {v} prev {prev} h {h}: {b} < {path}");
-                        let walk = best_walk(&g, &w, v, d, h);
-                        assert!(b <= walk + 1e-9, "v {v} prev {prev} h {h}: {b} > {walk}");
-                        tighter += usize::from(b < walk - 1e-9);
-                        if path > f64::NEG_INFINITY {
-                            let f = table.first_at_least(v, prev, 0, path).expect("covered");
-                            assert!(f <= h, "v {v} prev {prev} h {h}: first {f}");
-                        }
-                    }
-                }
-            }
-        }
-        // the 2-cycle elimination and the exclusion of o bite on these graphs
-        assert!(tighter > 0);
-    }
-
-    #[test]
-    fn a_raised_hop_table_bounds_the_table_of_the_raised_threshold() {
-        let mut rng = ChaCha8Rng::seed_from_u64(12);
-        let mut checked = 0usize;
-        for _ in 0..60 {
-            let n = 6;
-            let g = random_graph(&mut rng, n);
-            let (o, d) = (0, n - 1);
-            let delta = [0.3, 0.6, 0.9][rng.random_range(0..3)];
-            let by = [1e-8, 0.01, 0.1][rng.random_range(0..3)];
-            let relevant = vec![true; n];
-            let hd = crate::dijkstra::hops_to(&g, d);
-            if hd[o] == usize::MAX {
-                continue;
-            }
-            let mut table = HopTable::new(&g, (o, d), &weights(&g, delta), &relevant, &hd);
-            table.ensure(hd[o] + n);
-            let raised = table.raised(by);
-            let w = weights(&g, delta + by);
-            let mut fresh = HopTable::new(&g, (o, d), &w, &relevant, &hd);
-            fresh.ensure(hd[o] + n);
-            for v in 1..n {
-                for prev in [usize::MAX, 0, 1, 2] {
-                    if prev == v {
-                        continue;
-                    }
-                    for h in 0..=n {
-                        let (Some(a), Some(b)) =
-                            (raised.bound(v, prev, h), fresh.bound(v, prev, h))
-                        else {
-                            continue;
-                        };
-                        assert!(a >= b - 1e-9, "v {v} prev {prev} h {h}: {a} < {b}");
-                        // and looser by at most `by` per message weight beyond hd(v) moves
-                        // (weights 1..=2 here)
-                        let slack = (2 * h).saturating_sub(hd[v]) as f64;
-                        assert!(
-                            a <= b + by * slack + 1e-9,
-                            "v {v} prev {prev} h {h}: {a} > {b}"
-                        );
-                        let mut seen = vec![false; n];
-                        seen[o] = true;
-                        seen[v] = true;
-                        if prev != usize::MAX {
-                            seen[prev] = true;
-                        }
-                        let path = best_path_within(&g, &w, v, d, &mut seen, h);
-                        assert!(a >= path - 1e-9, "v {v} prev {prev} h {h}: {a} < {path}");
-                        if path > f64::NEG_INFINITY {
-                            let f = raised
-                                .first_at_least(v, prev, 0, path - 1e-9)
-                                .expect("covered");
-                            assert!(f <= h, "v {v} prev {prev} h {h}: first {f}");
-                            checked += 1;
-                        }
-                    }
-                }
-            }
-        }
-        assert!(checked > 100);
-    }
-
-    #[test]
-    fn compact_values_round_up_to_the_next_f32() {
-        for x in [
-            0.1,
-            -0.1,
-            1.0 / 3.0,
-            -2.0 / 3.0,
-            1e-50,
-            -1e-50,
-            0.0,
-            5.0,
-            -1e300,
-            1e300,
-        ] {
-            let y = <f32 as Stored>::up(x).get();
-            assert!(y >= x, "{x} -> {y}");
-            // within one f32 ulp (in the f32 range)
-            if x.abs() < 1e30 {
-                assert!(y - x <= (x.abs() * 1.2e-7).max(1.5e-45), "{x} -> {y}");
-            }
-        }
-        assert_eq!(<f32 as Stored>::up(f64::NEG_INFINITY), f32::NEG_INFINITY);
-        assert_eq!(<f32 as Stored>::up(-1e300), f32::MIN);
-        assert_eq!(<f32 as Stored>::up(0.25), 0.25);
     }
 
     #[test]
@@ -1410,7 +1157,10 @@ mod tests {
 
     #[test]
     fn time_table_bounds_every_walk_without_2_cycles_within_the_time_and_is_exact_on_a_lattice() {
+        // (also when it had to coarsen its step, rounds 2 and 3 of every 4; off the lattice,
+        // with classes of moves by residue)
         let mut rng = ChaCha8Rng::seed_from_u64(15);
+        let mut classed = 0;
         for round in 0..80 {
             let g0 = random_graph(&mut rng, 5);
             // integer times (a lattice: the table is exact), or times in [0.7, 3.1] off it
@@ -1428,7 +1178,17 @@ mod tests {
             let Some(mut tt) = TimeTable::new(&g, o, d, &w, &[true; 5], &tau) else {
                 continue;
             };
+            if round % 4 >= 2 {
+                // a small table (12 layers of one class): asked for 7 s of slack, it restarts
+                // with coarser steps or fewer classes
+                tt.max_entries = 12 * 5;
+                tt.rebuild(0);
+            }
             tt.ensure(7.0);
+            classed += usize::from(tt.ways > 1);
+            let want = 7.0f64.min(tt.slack_cap_s);
+            let covered = (tt.height() + 1) as f64 * tt.step_s;
+            assert!(tt.is_full() || covered > want, "covers {covered} s");
             for v in 1..5 {
                 // entered from nowhere, or from another node
                 for prev in [usize::MAX, 0, 1, 2, 3, 4] {
@@ -1443,7 +1203,8 @@ mod tests {
                             b >= brute - 1e-9,
                             "round {round} v {v} rem {rem}: {b} < {brute}"
                         );
-                        if round % 2 == 0 {
+                        // exact on the lattice, within the table's reach
+                        if round % 2 == 0 && rem - tt.tau[v] < tt.height() as f64 * tt.step_s {
                             assert_eq!(b, brute, "round {round} v {v} prev {prev} rem {rem}");
                         }
                         if brute > f64::NEG_INFINITY {
@@ -1454,6 +1215,55 @@ mod tests {
                     }
                 }
             }
+        }
+        assert!(classed > 0, "some table tells classes of moves apart");
+    }
+
+    /// Two layers: o -> a -> b -> c -> d at an uncovered 30 m, or a climb (10 s up, 15 s down)
+    /// to a covered layer between a and c; hexagon moves of 1.1547 s, messages equal to the
+    /// time. The climb's 25 s of slack is no multiple of the step, so a table without classes
+    /// believes a climb fits in slightly less; with classes it does not.
+    #[test]
+    fn classes_of_moves_off_the_lattice_charge_a_climb_in_full() {
+        let h = 20.0 / 3f64.sqrt() / 10.0; // 1.1547 s
+        let mv = |a: usize, b: usize, t: f64, score: f64| Move {
+            messages: t,
+            ..Move::flat(a, b, t, score)
+        };
+        let (o, d) = (0, 7);
+        let moves = [
+            mv(0, 1, h, 0.0),
+            mv(1, 2, h, 0.0),
+            mv(2, 3, h, 0.0),
+            mv(3, 7, h, 0.0),
+            mv(1, 4, 10.0, 1.0),
+            mv(4, 5, h, 1.0),
+            mv(5, 6, h, 1.0),
+            mv(6, 3, 15.0, 1.0),
+        ];
+        let g = Graph::from_moves(8, &moves).unwrap();
+        let w = weights(&g, 0.5);
+        let tau = crate::dijkstra::distances_to(&g, &[d], |e| g.move_cost(e));
+        let climb_s = 4.0 * h + 25.0; // the only feasible path
+        let table = |configs: Vec<(usize, usize)>| {
+            let mut tt = TimeTable::new(&g, o, d, &w, &[true; 8], &tau).unwrap();
+            tt.configs = configs;
+            tt.rebuild(0);
+            tt.ensure(30.0);
+            tt
+        };
+        for i in 0..TIME_STEP_DIVISORS.len() {
+            let plain = table(vec![(i, 0)]);
+            let classed = table(vec![(i, 2)]);
+            assert_eq!(classed.ways, 2, "one residue: one class");
+            let residue = 25.0 - (25.0 / plain.step_s).floor() * plain.step_s;
+            let short = climb_s - 0.5 * residue;
+            // rounded down, the climb fits in `short`; charged its residue, it does not
+            assert!(plain.bound(o, usize::MAX, short) >= 0.0, "m index {i}");
+            assert!(classed.bound(o, usize::MAX, short) < 0.0, "m index {i}");
+            assert!(classed.bound(o, usize::MAX, climb_s + 1e-9) >= 0.0);
+            let least = classed.least_time_s(o, usize::MAX, 0.0);
+            assert!(least <= climb_s && least > climb_s - 1e-6, "least {least}");
         }
     }
 

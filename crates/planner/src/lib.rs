@@ -53,7 +53,7 @@
 //!    - *Backward Dijkstra on time and on energy*: the least time and the least energy to d.
 //!    - *Gap need*: the least outage time a remainder must fly before its first covered move;
 //!      a partial path with current run `r` at `v` needs `r + need(v) <= G`.
-//!    - *Layered DP by hop slack* (the hop table): with `hd(v)` the least hop count from `v`
+//!    - *Layered DP by hop slack* (the hop table, module `hops`): with `hd(v)` the least hop count from `v`
 //!      to d, `F[k][v]` = max w-sum of a walk `v -> d` with at most `hd(v) + k` moves that never
 //!      goes straight back to the node it came from (2-cycle elimination, as in the time table
 //!      below: it is that table with every move lasting one unit). Indexing by slack, a search
@@ -65,15 +65,38 @@
 //!      twice what any path can, and the 1 km and 4 km delta-0.9 benches stay unproven.
 //!      Beyond its height, the *Lagrangian hop bound* `h * lambda - pen_lambda(v)`,
 //!      `pen_lambda` = least `sum (lambda - w_e)` over `v -> d` (Dijkstra, `lambda >= max w`).
-//!      Both hold for elementary paths because elementary paths are walks.
+//!      Both hold for elementary paths because elementary paths are walks (that never step
+//!      straight back).
 //!    - *Time table* (outside the flat model: several speeds, unequal message weights, an
 //!      energy budget or a gap limit): with `tau(v)` the least time to d and the reduced time
 //!      `t'_e = t_e - tau(tail) + tau(head) >= 0`, `F[k][v]` = max w-sum of a walk `v -> d`
-//!      whose slack units `floor(t'_e / step)` sum to at most `k` (`step = c_min / m`, m = 2 to
-//!      8, the smallest that rounds away at most 2 % of the reduced time) and that never goes
-//!      straight back to the node it came from (2-cycle elimination: the best two values with
-//!      distinct first moves). A remainder with `R` seconds left collects at most
-//!      `F[floor((R - tau(v)) / step)][v]`. This is the bound that
+//!      whose slack units `q_e = floor(t'_e / step)` sum to at most `k` (`step = c_min / m`)
+//!      and that never goes straight back to the node it came from (2-cycle elimination: the
+//!      best two values with distinct first moves). A remainder with `R` seconds left collects
+//!      at most `F[floor((R - tau(v)) / step)][v]`. Two refinements make it exact where the
+//!      3-D flights need it:
+//!      - *Classes of moves off the lattice.* A climb's reduced time (25 s on the city: 10 s
+//!        up, 15 s back down) is no multiple of the step, and rounding it down let every
+//!        partial path with 24.83 s of slack left believe it could still climb: the city at
+//!        delta 0.9 stalled at 258.8 s against a path of 259.0 s, the paper-area flights at
+//!        0.13 % and 0.33 %, with millions of near-optimal partial paths none of the bounds
+//!        could cut. Moves whose residue `t'_e - q_e step` is at least 1 % of a step are put
+//!        in up to two classes by residue (cut at the widest gap), each charged the least
+//!        residue of its moves, and the table keeps one entry per class of walk (the largest
+//!        class of its moves): a walk of class `j` spends at least `rho_j` beyond its units,
+//!        so its remainder is read at `floor((R - tau(v) - rho_j) / step)`. This is exact
+//!        when each class has one residue (the city's climbs; the paper area's two kinds of
+//!        vertical move), and proves those three cases at once (0.8 s to 5 s).
+//!      - *Step and classes by reach.* Beyond its height the table prunes nothing, so the
+//!        configuration is the first of (m = 8, 6, 4, 2 with two classes; m = 2 with one; m =
+//!        2 without) whose 6 M entries cover the slack asked for; it restarts with the next
+//!        when a level's cap needs more. On the city (62 000 nodes) m = 8 without classes, the
+//!        old choice, covered 9 s of slack and the bound stopped at `tau(o) + 9 s`; m = 2 with
+//!        one class covers 27 s. The height never exceeds the largest reduced time of an
+//!        elementary path (the sum over nodes of their largest reduced move time), so small
+//!        graphs build small tables.
+//!
+//!      This is the bound that
 //!      makes several speeds tractable: the hop bound must charge each move the least duration
 //!      `c_min` yet credit it the largest weight of its parallel moves (a slow move carries more
 //!      messages), so it is loose by the speed ratio, while the time table charges each move
@@ -85,7 +108,9 @@
 //!      deltas 0.1 to 0.9) 178 of 180 instead of 170. Tried and not kept, since they pruned
 //!      nothing the time table had not: Lagrangian bounds `mu R + CB_mu(v)` with the cluster
 //!      bound below for the weights `w_e - mu t_e`, time tables for `w_e - lambda energy_e`
-//!      (time and energy at once), and finer steps (m = 8 everywhere).
+//!      (time and energy at once), an energy-indexed table of the same kind (no prune on the
+//!      layered benchmark), and finer steps without classes (m = 24 only raised a paper-area
+//!      bound from 52.93 s to 52.98 s against 53.00 s; classes made it exact).
 //!    - *Elementary cluster bound* (valid for paths of any length): with
 //!      `cap(v) = max(0, max_out w)` and `r_e = cap(tail) - w_e >= 0`, every path has
 //!      `sum w = sum_{v on path, v != d} cap(v) - sum r_e`; an elementary path collects each
@@ -106,6 +131,9 @@
 //!    keys in a fixed cache (a collision has probability about `labels^2 / 2^128`; a label
 //!    pushed out of the cache only loses a prune). Each cap prune records the least time a
 //!    feasible completion could have; their minimum is a proven lower bound and the next level.
+//!    A level runs a relative 1e-8 above its bound (the time table's bounds sit a hair below a
+//!    path's exact time, by its step's shrink, so a level at exactly the bound could miss a
+//!    path of that time); any completed level that finds a path proves it optimal.
 //!    A level that finds a path finishes its branch and bound, so the path is optimal. A level
 //!    with no cap prune proves `NoElementaryPath` (the other prunes hold for every length).
 //!    Successors are tried by best bound, then fewest unvisited neighbours (Warnsdorff), then
@@ -131,8 +159,10 @@
 //! 5. **Budgets**: labels and time are checked throughout, most of the preprocessing included:
 //!    the Dijkstra passes behind the bounds and the tie-break read the clock every few thousand
 //!    nodes and give up at the deadline, which on a graph of a million nodes is seconds earlier
-//!    than their end. The screens (reachability, the energy and gap passes) and the time table
-//!    are not interrupted; they are linear or bounded in size.
+//!    than their end. The dive's growth of the hop table to its full height (up to 256 MiB, 2 s
+//!    on 4 km x 4 km) reads the clock every 8 layers. The screens (reachability, the energy and
+//!    gap passes), the time table and the levels' growth of the hop table are not interrupted;
+//!    they are linear or bounded in size.
 //!    [`solve_since`] counts the time from an earlier instant, so that a caller's own work
 //!    (building the graph) is charged to the same budget. On exhaustion the answer carries the
 //!    best path found (if any) and the proven lower bound (the current level's cap, or before
@@ -153,7 +183,15 @@
 //! bound is nearly tight, slow when coverage comes in small patches far apart (delta near 1):
 //! then the budget returns the heuristic's path and a bound. What is still hard: detours at
 //! delta 0.9 whose near-optimal partial paths are legion (many equally good hex routes, which
-//! the walk bounds cannot tell apart since they do not see the visited cells).
+//! the walk bounds cannot tell apart since they do not see the visited cells), and a tight
+//! battery with them: on the layered benchmark's 35 stations at delta 0.9 (seed 35) the
+//! least-time walk that meets delta (32.04 s) is elementary but breaks the energy budget
+//! (without the battery it is the optimum, found in 0.1 s; with 1.22 times the least energy
+//! a path of 32.33 s is found but not proven). A walk table over time and energy at once
+//! (with or without 2-cycle elimination) still admits walks within 32.04 s and the budget, and
+//! Lagrangian time tables on `w_e - lambda e'_e` (reduced energy) stay positive for lambda
+//! over three decades: walks meet both limits, and only elementarity separates them. No path
+//! is found in 120 s.
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
 
@@ -163,6 +201,7 @@ mod bounds;
 mod dijkstra;
 mod graph;
 mod heur;
+mod hops;
 pub mod instance;
 mod lp;
 mod path;

@@ -2,9 +2,10 @@
 //! cost cap (the pulse algorithm of Lozano and Medaglia 2013, with the completion bounds of
 //! `bounds`), and the context it prunes with. `solve` runs the levels.
 
-use crate::bounds::{ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
+use crate::bounds::{ClusterBound, Lagrange, ResourceLagrange, TimeTable};
 use crate::graph::Graph;
 use crate::heur::dive;
+use crate::hops::HopTable;
 use crate::path::Path;
 use crate::problem::{within, Problem, FEAS_TOL};
 use std::time::Instant;
@@ -124,6 +125,11 @@ impl Ctx<'_> {
         self.table.ensure(h);
     }
 
+    /// [`Ctx::grow_table`], stopping early past `until` (the table then covers less).
+    pub(crate) fn grow_table_until(&mut self, h: usize, until: Option<Instant>) {
+        self.table.ensure_until(h, until);
+    }
+
     /// Grows the time tables to cover paths of time `cap` (at most their maximum); beyond
     /// their height they do not prune.
     pub(crate) fn grow_time(&mut self, cap: f64) {
@@ -134,21 +140,43 @@ impl Ctx<'_> {
     }
 
     /// A lower bound on the time of every feasible o-d path from the time table, grown
-    /// (doubling) until it answers or is full; 0 without the table. Stops early when the
-    /// meter's clock runs out (the bound stays valid).
+    /// (doubling, then by a quarter) until it answers or is full; 0 without the table. The
+    /// slack it needs is first estimated with the table's widest configuration, so that the
+    /// finer ones are not each built in turn. Stops early when the meter's clock runs out
+    /// (the bound stays valid).
     pub(crate) fn root_time_lb(&mut self, meter: &mut Meter) -> f64 {
         let o = self.o;
+        let tau_o = self.costdist[o];
         let Some(tt) = self.time_table.as_mut() else {
             return 0.0;
         };
+        tt.use_widest();
         let mut slack = self.cmin;
+        let estimate = loop {
+            tt.ensure(slack);
+            let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
+            if lb <= tau_o + slack || tt.is_full() || meter.check_clock() {
+                break lb;
+            }
+            slack *= 2.0;
+        };
+        // (a move more than the estimate: a bound read at the edge of the table is not final)
+        let mut slack = (estimate - tau_o).max(0.0) + self.cmin;
+        tt.use_finest_for(slack);
         loop {
             tt.ensure(slack);
             let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
             if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
-            slack *= 2.0;
+            // double up to the current configuration's reach, then grow by a quarter: past
+            // it the table restarts with a coarser step or fewer classes, which round more
+            let reach = tt.reach_s();
+            slack = if slack < reach {
+                (2.0 * slack).min(reach)
+            } else {
+                1.25 * slack
+            };
         }
     }
 

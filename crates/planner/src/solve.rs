@@ -1,13 +1,14 @@
 //! The solver: screens, the root bound, the deepening levels with the primal heuristic, and the
 //! tie-breaking passes (see the crate docs for the method and its proof).
 
-use crate::bounds::{gap_need, ClusterBound, HopTable, Lagrange, ResourceLagrange, TimeTable};
+use crate::bounds::{gap_need, ClusterBound, Lagrange, ResourceLagrange, TimeTable};
 use crate::dijkstra::{
     dijkstra, distances_to, distances_to_until, hops_to, reachable_from, shortest_path, Dir,
     Interrupted, Opts,
 };
 use crate::graph::Graph;
 use crate::heur::{self, dive};
+use crate::hops::HopTable;
 use crate::path::Path;
 use crate::problem::{is_outage, within, Problem, Ties, FEAS_TOL};
 use crate::search::{run_level, Ctx, EnergyCtx, GapCtx, Meter, Mode, PRUNE_TOL};
@@ -21,6 +22,8 @@ const PROBE_LABELS: u64 = 50_000;
 const DIVE_LABELS: u64 = 20_000;
 /// Fraction of the remaining time budget the heuristic may use before the exact search.
 const HEURISTIC_TIME_SHARE: f64 = 0.5;
+/// Relative margin of a level's cap above the proven bound it starts from.
+const LEVEL_CAP_SLACK: f64 = 1e-8;
 /// Ratios closer than this count as equal in the tie-breaking passes.
 const RATIO_TOL: f64 = 1e-8;
 
@@ -645,9 +648,13 @@ fn least_time<'a>(
     // returns a path), then the interrupted level is run again.
     loop {
         iterations += 1;
-        let hneed = ctx.hops_allowed(cap) + 1;
+        // a little above the bound: the time table's bounds err low by its step's shrink, so a
+        // level at exactly the bound could miss a path of that time (any completed level that
+        // finds a path proves it optimal, whatever its cap); the tables cover it
+        let level_cap = cap * (1.0 + LEVEL_CAP_SLACK);
+        let hneed = ctx.hops_allowed(level_cap) + 1;
         ctx.grow_table(hneed);
-        ctx.grow_time(cap);
+        ctx.grow_time(level_cap);
         if meter.check_clock() {
             break;
         }
@@ -656,7 +663,7 @@ fn least_time<'a>(
             let probe = meter.labels + PROBE_LABELS;
             meter.max_labels = Some(user_max.map_or(probe, |m| m.min(probe)));
         }
-        let need = run_level(&ctx, cap, &mut best, meter, &mut visited, Mode::Exact);
+        let need = run_level(&ctx, level_cap, &mut best, meter, &mut visited, Mode::Exact);
         meter.max_labels = user_max;
         if meter.exhausted {
             meter.exhausted = false;
@@ -683,7 +690,7 @@ fn least_time<'a>(
         }
         if let Some(p) = &best {
             let eps = 1e-9 * p.cost_s.max(1.0);
-            if p.cost_s <= cap + eps || need >= p.cost_s - eps {
+            if p.cost_s <= level_cap + eps || need >= p.cost_s - eps {
                 let lbv = (p.hops(), p.cost_s);
                 *searched = Some((problem.delta(), ctx.table));
                 return done(Status::Optimal, best, Some(lbv), meter, iterations);
