@@ -381,16 +381,7 @@ impl TimeTable {
                     } else {
                         next(j)
                     };
-                    let val = self.weight[i] + rest;
-                    if u == h1 {
-                        b1 = b1.max(val);
-                    } else if val > b1 {
-                        b2 = b1;
-                        b1 = val;
-                        h1 = u;
-                    } else if val > b2 {
-                        b2 = val;
-                    }
+                    keep_best_two((&mut b1, &mut h1, &mut b2), u, self.weight[i] + rest);
                 }
                 self.table[here] = b1;
                 self.hop[here] = h1;
@@ -538,6 +529,22 @@ impl TimeTable {
             .layer_of(self.slack_cap_s, 0.0)
             .is_none_or(|k| self.height() >= k);
         covers || (self.height() >= self.max_k && self.config == self.configs.len() - 1)
+    }
+}
+
+/// One step of the 2-cycle elimination (Christofides, Mingozzi and Toth 1981): folds the value
+/// `val` of a walk whose first node is `u` into an entry's best value, the first node of its
+/// walk, and the best value of walks whose first node is another one.
+#[inline]
+pub(crate) fn keep_best_two((best, hop, second): (&mut f64, &mut u32, &mut f64), u: u32, val: f64) {
+    if u == *hop {
+        *best = best.max(val);
+    } else if val > *best {
+        *second = *best;
+        *best = val;
+        *hop = u;
+    } else if val > *second {
+        *second = val;
     }
 }
 

@@ -1,7 +1,7 @@
 //! The hop table: the completion bound of the flat model (one speed, equal message weights), a
 //! walk DP by hop slack without 2-cycles; see the crate docs for the argument.
 
-use crate::bounds::{hop_of, NO_HOP};
+use crate::bounds::{hop_of, keep_best_two, NO_HOP};
 use crate::graph::Graph;
 use std::time::Instant;
 
@@ -144,13 +144,9 @@ impl HopTable {
         self.hd[v].saturating_add(self.core.as_ref().map_or(usize::MAX, |c| c.height()))
     }
 
-    /// Extends the table to cover hop budgets up to `min(h, max_height)` at `o`.
-    pub(crate) fn ensure(&mut self, h: usize) {
-        self.ensure_until(h, None);
-    }
-
-    /// [`HopTable::ensure`], stopping at the first layer boundary past `until` (the table
-    /// stays valid, only lower).
+    /// Extends the table to cover hop budgets up to `min(h, max_height)` at `o`, stopping at
+    /// the first layer past `until` (the table stays valid and covers less). A layer costs `O(m)`: on 20 km x 20 km at a = 10 m, 1.5 M nodes, about
+    /// 0.1 s, so the clock is read after each.
     pub(crate) fn ensure_until(&mut self, h: usize, until: Option<Instant>) {
         let k = h.saturating_sub(self.hd_o);
         let Some(c) = self.core.as_mut() else {
@@ -160,9 +156,8 @@ impl HopTable {
             c.ensure_layers(k);
             return;
         }
-        // a few layers at a time, reading the clock in between
         while c.height() < k.min(c.max_k()) {
-            c.ensure_layers((c.height() + 8).min(k));
+            c.ensure_layers(c.height() + 1);
             if until.is_some_and(|t| Instant::now() >= t) {
                 return;
             }
@@ -391,15 +386,7 @@ impl<V: Stored> UnitTable<V> {
                 }
                 let u = self.head[i];
                 let val = self.weight[i] + self.value_avoiding((k - q) * n + u as usize, v as u32);
-                if u == h1 {
-                    b1 = b1.max(val);
-                } else if val > b1 {
-                    b2 = b1;
-                    b1 = val;
-                    h1 = u;
-                } else if val > b2 {
-                    b2 = val;
-                }
+                keep_best_two((&mut b1, &mut h1, &mut b2), u, val);
             }
             self.table[base + v] = V::up(b1);
             self.hop[base + v] = h1;
@@ -456,7 +443,7 @@ mod tests {
                 continue;
             }
             let mut table = HopTable::new(&g, (o, d), &w, &relevant, &hd);
-            table.ensure(hd[o] + n);
+            table.ensure_until(hd[o] + n, None);
             // the compact storage bounds the exact one from above, within f32 rounding
             let build32 = UnitTable::<f32>::build(&g, (o, d), &w, &relevant, &hd, 1000);
             if let (Some(mut t32), Some(HopCore::Exact(t64))) = (build32, table.core.as_ref()) {
@@ -519,11 +506,11 @@ mod tests {
                 continue;
             }
             let mut table = HopTable::new(&g, (o, d), &weights(&g, delta), &relevant, &hd);
-            table.ensure(hd[o] + n);
+            table.ensure_until(hd[o] + n, None);
             let raised = table.raised(by);
             let w = weights(&g, delta + by);
             let mut fresh = HopTable::new(&g, (o, d), &w, &relevant, &hd);
-            fresh.ensure(hd[o] + n);
+            fresh.ensure_until(hd[o] + n, None);
             for v in 1..n {
                 for prev in [usize::MAX, 0, 1, 2] {
                     if prev == v {

@@ -159,10 +159,9 @@
 //! 5. **Budgets**: labels and time are checked throughout, most of the preprocessing included:
 //!    the Dijkstra passes behind the bounds and the tie-break read the clock every few thousand
 //!    nodes and give up at the deadline, which on a graph of a million nodes is seconds earlier
-//!    than their end. The dive's growth of the hop table to its full height (up to 256 MiB, 2 s
-//!    on 4 km x 4 km) reads the clock every 8 layers. The screens (reachability, the energy and
-//!    gap passes), the time table and the levels' growth of the hop table are not interrupted;
-//!    they are linear or bounded in size.
+//!    than their end. The hop table's growth (up to 256 MiB, 2 s on 4 km x 4 km) reads the clock
+//!    after each layer. The screens (reachability, the energy and gap passes) and the time table
+//!    are not interrupted; they are linear or bounded in size.
 //!    [`solve_since`] counts the time from an earlier instant, so that a caller's own work
 //!    (building the graph) is charged to the same budget. On exhaustion the answer carries the
 //!    best path found (if any) and the proven lower bound (the current level's cap, or before

@@ -120,13 +120,9 @@ impl Ctx<'_> {
         }
     }
 
-    /// Grows the hop table to `h` layers (at most its maximum).
-    pub(crate) fn grow_table(&mut self, h: usize) {
-        self.table.ensure(h);
-    }
-
-    /// [`Ctx::grow_table`], stopping early past `until` (the table then covers less).
-    pub(crate) fn grow_table_until(&mut self, h: usize, until: Option<Instant>) {
+    /// Grows the hop table to cover hop budget `h` (at most its maximum), stopping early past
+    /// `until` (the table then covers less, and the Lagrangian bound answers beyond it).
+    pub(crate) fn grow_table(&mut self, h: usize, until: Option<Instant>) {
         self.table.ensure_until(h, until);
     }
 

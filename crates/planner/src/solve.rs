@@ -484,7 +484,7 @@ fn most_delivered<'a>(
             }
         }
         let hneed = ctx.hops_allowed(cap) + 1;
-        ctx.grow_table(hneed);
+        ctx.grow_table(hneed, meter.deadline());
         ctx.grow_time(cap);
         let mut visited = vec![false; ctx.g.n_nodes()];
         let mut best = None;
@@ -653,7 +653,7 @@ fn least_time<'a>(
         // finds a path proves it optimal, whatever its cap); the tables cover it
         let level_cap = cap * (1.0 + LEVEL_CAP_SLACK);
         let hneed = ctx.hops_allowed(level_cap) + 1;
-        ctx.grow_table(hneed);
+        ctx.grow_table(hneed, meter.deadline());
         ctx.grow_time(level_cap);
         if meter.check_clock() {
             break;
@@ -735,7 +735,7 @@ fn root_hops(ctx: &mut Ctx, meter: &mut Meter) -> Option<usize> {
             .saturating_mul(2)
             .max(ctx.hopdist[o] + 16)
             .min(h0.max(ht.saturating_add(1)));
-        ctx.grow_table(grow);
+        ctx.grow_table(grow, meter.deadline());
         if meter.check_clock() {
             return None;
         }

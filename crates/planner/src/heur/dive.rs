@@ -138,7 +138,7 @@ pub(crate) fn run(
     let dive_cap = (ctx.n_rel as f64) * ctx.cmax;
     let hmax = ctx.hops_allowed(dive_cap).min(ctx.table.max_height());
     // the full height can take seconds on a large graph: it stops at the deadline
-    ctx.grow_table_until(hmax, meter.deadline());
+    ctx.grow_table(hmax, meter.deadline());
     run_level(ctx, dive_cap, best, &mut dive, visited, Mode::Dive);
     dive.labels
 }
