@@ -9,8 +9,8 @@ import pytest
 
 import trackplan
 
-# 1.5 km x 1.5 km of 5 m AUs (34874 AUs), 60 demo stations: the search at delta 0.9 runs until its
-# time budget.
+# 1.5 km x 1.5 km of 5 m AUs (34874 AUs), 60 demo stations: at delta 0.9 the search and then the
+# tie-break (the best delivery ratio among the least-time paths) run for most of a 1 s budget.
 BIG = """
 [area]
 width_m = 1500.0
@@ -43,7 +43,8 @@ def test_a_plan_releases_the_gil():
         ticks += 1
         done.wait(0.001)
     worker.join()
-    assert result["plan"].status == "budget"
+    assert result["plan"].status in ("optimal", "budget")
+    # At least 50 waits of 1 ms ran beside the plan: the plan took that long, and held no GIL.
     assert ticks > 50
 
 
