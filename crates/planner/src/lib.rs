@@ -190,7 +190,12 @@
 //! (with or without 2-cycle elimination) still admits walks within 32.04 s and the budget, and
 //! Lagrangian time tables on `w_e - lambda e'_e` (reduced energy) stay positive for lambda
 //! over three decades: walks meet both limits, and only elementarity separates them. No path
-//! is found in 120 s.
+//! is found in 240 s (160 M labels). An ng-route energy table (Baldacci, Mingozzi and Roberti
+//! 2011: routes may not re-enter the nodes within two moves they passed) was built and measured
+//! but not kept: its root bound falls to 0.77 (0 would prove infeasibility), it prunes 9 % of
+//! the partial paths the other energy bounds pass, and it settles nothing; the route behind its
+//! bound is elementary and 330 J over the budget, hidden by rounding energy to units. The
+//! positive nodes form one cluster (759 of 874), so an energy-aware cluster bound cannot help.
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
 
