@@ -62,8 +62,8 @@ impl HopCore {
 ///
 /// It is the recursion of [`crate::bounds::TimeTable`] with every move lasting one unit
 /// ([`UnitTable`]: reduced hop counts `1 - hd(v) + hd(u)` in {0, 1, 2}, integers), so it keeps
-/// that table's 2-cycle elimination (Christofides, Mingozzi and Toth 1981: per entry the best value, its
-/// first node and the best value of walks starting towards another node). Compared with the
+/// that table's 2-cycle elimination (Christofides, Mingozzi and Toth 1981: per entry the best
+/// value, its first node and the best value of walks starting towards another node). Compared with the
 /// plain walk DP `P[h][v]` it is tighter (a walk bouncing between two covered cells is not
 /// counted) and smaller: a search whose hop budget at `o` is `H` needs only the slacks up to
 /// `H - hd(o)` (a partial path at `v` has used at least `ho(v)` moves and
@@ -114,10 +114,9 @@ impl HopTable {
 
     /// The table for the threshold `delta + by` (`by >= 0`; any earlier raise is replaced),
     /// from this one computed for `delta`: every move's weight `(n_e / n_min)(s_e - delta)`
-    /// drops by at least `by`, and a
-    /// walk from `v` has at least `hd(v)` moves, so each bound drops by `by * hd(v)`. With equal
-    /// message weights it is looser than a table computed afresh by at most `by` per move
-    /// beyond `hd(v)`, and it costs nothing.
+    /// drops by at least `by`, and a walk from `v` has at least `hd(v)` moves, so each bound
+    /// drops by `by * hd(v)`. With equal message weights it is looser than a table computed
+    /// afresh by at most `by` per move beyond `hd(v)`, and it costs nothing.
     pub(crate) fn raised(mut self, by: f64) -> HopTable {
         debug_assert!(
             by >= 0.0,
