@@ -139,6 +139,60 @@ pub(crate) struct TimeTable {
     second: Vec<f64>,
 }
 
+/// The moves a walk table recurses on, as a CSR over their tails (the moves of `v` are
+/// `start[v]..start[v + 1]`): those between relevant nodes of finite `potential`, not out of `d`
+/// (a walk stops there) and not into `o` (it is on every partial path), each with its
+/// `per_move(tail, move)` value and its weight; and the relevant nodes of finite potential by
+/// increasing potential, then index (the order in which a layer is computed).
+pub(crate) struct TableMoves<T> {
+    pub(crate) start: Vec<usize>,
+    pub(crate) head: Vec<u32>,
+    pub(crate) value: Vec<T>,
+    pub(crate) weight: Vec<f64>,
+    pub(crate) order: Vec<u32>,
+}
+
+/// Builds the [`TableMoves`] of `g` for target `d`, with `potential(v)` the least time or hop
+/// count from `v` to d (infinite when out of reach).
+pub(crate) fn table_moves<T>(
+    g: &Graph,
+    (o, d): (usize, usize),
+    w: &[f64],
+    relevant: &[bool],
+    potential: impl Fn(usize) -> f64,
+    mut per_move: impl FnMut(usize, &crate::graph::Succ) -> T,
+) -> TableMoves<T> {
+    let n = g.n_nodes();
+    let reached = |v: usize| relevant[v] && potential(v).is_finite();
+    let mut start = Vec::with_capacity(n + 1);
+    let (mut head, mut value, mut weight) = (Vec::new(), Vec::new(), Vec::new());
+    for v in 0..n {
+        start.push(head.len());
+        if v == d || !reached(v) {
+            continue;
+        }
+        for s in g.successors(v).filter(|s| s.to != o && reached(s.to)) {
+            head.push(s.to as u32);
+            value.push(per_move(v, &s));
+            weight.push(w[s.id]);
+        }
+    }
+    start.push(head.len());
+    let mut order: Vec<u32> = (0..n).filter(|&v| reached(v)).map(|v| v as u32).collect();
+    order.sort_by(|&a, &b| {
+        potential(a as usize)
+            .total_cmp(&potential(b as usize))
+            .then(a.cmp(&b))
+    });
+    TableMoves {
+        start,
+        head,
+        value,
+        weight,
+        order,
+    }
+}
+
 /// "No first node" (at d).
 pub(crate) const NO_HOP: u32 = u32::MAX;
 
@@ -154,24 +208,21 @@ impl TimeTable {
         tau: &[f64],
     ) -> Option<TimeTable> {
         let n = g.n_nodes();
-        let keep = |v: usize, u: usize| {
-            relevant[v]
-                && relevant[u]
-                && v != d
-                && u != o
-                && tau[v].is_finite()
-                && tau[u].is_finite()
-        };
         let mut cmin = f64::INFINITY;
-        for v in 0..n {
-            for s in g.successors(v).filter(|s| keep(v, s.to)) {
+        let tm = table_moves(
+            g,
+            (o, d),
+            w,
+            relevant,
+            |v| tau[v],
+            |v, s| {
                 cmin = cmin.min(s.cost_s);
-            }
-        }
+                (s.cost_s - tau[v] + tau[s.to]).max(0.0)
+            },
+        );
         if !cmin.is_finite() || cmin <= 0.0 {
             return None;
         }
-        let reduced = |v: usize, u: usize, t: f64| (t - tau[v] + tau[u]).max(0.0);
         // the reduced times carry a rounding error of a few ulps of the largest tau: a unit
         // count errs low by it rather than high
         let tau_max = (0..n)
@@ -179,22 +230,13 @@ impl TimeTable {
             .map(|v| tau[v])
             .fold(0.0f64, f64::max);
         let err_s = 8.0 * f64::EPSILON * tau_max.max(cmin);
-        let mut start = Vec::with_capacity(n + 1);
-        let (mut head, mut reduced_s, mut weight) = (Vec::new(), Vec::new(), Vec::new());
-        for v in 0..n {
-            start.push(head.len());
-            for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                head.push(s.to as u32);
-                reduced_s.push(reduced(v, s.to, s.cost_s));
-                weight.push(w[s.id]);
-            }
-        }
-        start.push(head.len());
-        let mut order: Vec<u32> = (0..n)
-            .filter(|&v| relevant[v] && tau[v].is_finite())
-            .map(|v| v as u32)
-            .collect();
-        order.sort_by(|&a, &b| tau[a as usize].total_cmp(&tau[b as usize]).then(a.cmp(&b)));
+        let TableMoves {
+            start,
+            head,
+            value: reduced_s,
+            weight,
+            order,
+        } = tm;
         // an elementary path leaves each node once: its reduced time is at most the sum over
         // nodes of their largest reduced move time
         let slack_cap_s = (0..n)

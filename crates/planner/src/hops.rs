@@ -1,7 +1,7 @@
 //! The hop table: the completion bound of the flat model (one speed, equal message weights), a
 //! walk DP by hop slack without 2-cycles; see the crate docs for the argument.
 
-use crate::bounds::{hop_of, keep_best_two, NO_HOP};
+use crate::bounds::{hop_of, keep_best_two, table_moves, TableMoves, NO_HOP};
 use crate::graph::Graph;
 use std::time::Instant;
 
@@ -298,34 +298,26 @@ impl<V: Stored> UnitTable<V> {
         max_entries: usize,
     ) -> Option<UnitTable<V>> {
         let n = g.n_nodes();
-        let keep = |v: usize, u: usize| {
-            relevant[v]
-                && relevant[u]
-                && v != d
-                && u != o
-                && hd[v] != usize::MAX
-                && hd[u] != usize::MAX
-        };
-        let mut start = Vec::with_capacity(n + 1);
-        let (mut head, mut units, mut weight) = (Vec::new(), Vec::new(), Vec::new());
-        for v in 0..n {
-            start.push(head.len());
-            for s in g.successors(v).filter(|s| keep(v, s.to)) {
-                head.push(s.to as u32);
-                // hd(v) <= 1 + hd(u) along any move
-                units.push((1 + hd[s.to]).saturating_sub(hd[v]) as u32);
-                weight.push(w[s.id]);
+        let hops = |v: usize| {
+            if hd[v] == usize::MAX {
+                f64::INFINITY
+            } else {
+                hd[v] as f64
             }
-        }
-        start.push(head.len());
+        };
+        // hd(v) <= 1 + hd(u) along any move
+        let TableMoves {
+            start,
+            head,
+            value: units,
+            weight,
+            order,
+        } = table_moves(g, (o, d), w, relevant, hops, |v, s| {
+            (1 + hd[s.to]).saturating_sub(hd[v]) as u32
+        });
         if head.is_empty() {
             return None;
         }
-        let mut order: Vec<u32> = (0..n)
-            .filter(|&v| relevant[v] && hd[v] != usize::MAX)
-            .map(|v| v as u32)
-            .collect();
-        order.sort_by_key(|&v| (hd[v as usize], v));
         let max_k = max_entries / n.max(1);
         // room for the largest table at once: growing never copies it, and the pages are only
         // committed as the layers are computed
