@@ -204,3 +204,32 @@ fn a_budget_spent_before_the_solve_starts_ends_it_with_a_valid_bound() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn layered_battery_instance_is_proven_by_the_speeds_along_a_base_route() {
+    // the layered benchmark's hardest instance (35 stations, delta 0.9, seed 35, a battery of
+    // 1.2 times the least energy): walks meet delta, time and battery at once, and the exact
+    // search alone found no path in 240 s; the heuristic's least-time choice of speeds along a
+    // base route meets the root bound, so it is proven at once. A MIP solver (HiGHS, on the
+    // flow model with subtour cuts) finds the same optimum, 32.0429 s.
+    let inst = synth_instance(&SynthConfig {
+        n_stations: 35,
+        delta: 0.9,
+        seed: 35,
+        layered: Some(trackplan_planner::synth::LayeredConfig::default()),
+        ..SynthConfig::default()
+    });
+    let (g, _, _) = problem_of(&inst);
+    let p = inst.problem(&g).unwrap();
+    let sol = solve(&p, &label_budget(10_000));
+    assert_eq!(sol.status, Status::Optimal);
+    check_path_and_bound(&p, &sol);
+    let path = sol.path.as_ref().unwrap();
+    assert!(
+        (path.cost_s - 32.042_939_94).abs() < 1e-6,
+        "{}",
+        path.cost_s
+    );
+    assert!(sol.energy_left_j.unwrap() >= 0.0);
+    assert_eq!(solve(&p, &label_budget(10_000)).path, sol.path);
+}

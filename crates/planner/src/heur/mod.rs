@@ -50,6 +50,7 @@
 
 pub(crate) mod dive;
 mod repair;
+mod speeds;
 
 use crate::bounds::ClusterBound;
 use crate::dijkstra::{path_nodes_by, Opts};
@@ -190,12 +191,19 @@ pub(crate) fn incumbent(
     }
     let (pg, pick) = project(g, w, allowed)?;
     let pw: Vec<f64> = pick.iter().map(|&e| w[e]).collect();
+    // the least-time moves along the route within delta and the battery, else the
+    // projection's moves (the programme does not model the gap limit)
     let accept = |nodes: &[usize]| {
-        let moves: Option<Vec<usize>> = nodes
-            .windows(2)
-            .map(|p| pg.find_move(p[0], p[1]).map(|s| pick[s.id]))
-            .collect();
-        Some(Path::from_internal(problem, &moves?)).filter(|p| p.feasible(problem))
+        let best = speeds::least_time_moves(g, w, problem.energy_budget_j(), nodes)
+            .map(|m| Path::from_internal(problem, &m))
+            .filter(|p| p.feasible(problem));
+        best.or_else(|| {
+            let moves: Option<Vec<usize>> = nodes
+                .windows(2)
+                .map(|p| pg.find_move(p[0], p[1]).map(|s| pick[s.id]))
+                .collect();
+            Some(Path::from_internal(problem, &moves?)).filter(|p| p.feasible(problem))
+        })
     };
     search_on(
         &pg, o, d, &pw, allowed, cb, lb_cost_s, deadline, quick, &accept,
@@ -253,6 +261,19 @@ fn multiplier_range(g: &Graph, w: &[f64], allowed: &[bool]) -> Option<(f64, f64)
         }
     }
     Some((cmin, rmax))
+}
+
+/// Keeps `candidate` in `best` when it is cheaper (or the first); true when the kept path's
+/// cost reaches `optimal_below` (the proven lower bound, plus a tolerance: it is optimal).
+fn offer(best: &mut Option<Path>, candidate: Option<Path>, optimal_below: f64) -> bool {
+    match candidate {
+        Some(p) if best.as_ref().is_none_or(|b| p.cost_s < b.cost_s) => {
+            let done = p.cost_s <= optimal_below;
+            *best = Some(p);
+            done
+        }
+        _ => false,
+    }
 }
 
 /// [`incumbent`] on a graph with one move per node pair; `accept` turns a node sequence into a
@@ -347,6 +368,11 @@ fn search_on(
             let Some((lambda, base)) = &bases[i] else {
                 continue;
             };
+            // the base itself, with its own choice of moves (on a graph with parallel moves,
+            // slower moves in coverage may meet delta without any detour)
+            if offer(&mut best, accept(base), lb_cost_s + tol) {
+                return best;
+            }
             let mut work = Work::new(g, w, allowed, base.clone(), mode);
             if !work.inflate(*lambda, cmin, deadline) {
                 continue;
@@ -358,14 +384,8 @@ fn search_on(
                 continue;
             }
             work.deflate(deadline);
-            if let Some(p) = accept(&work.nodes) {
-                if best.as_ref().is_none_or(|b| p.cost_s < b.cost_s) {
-                    let done = p.cost_s <= lb_cost_s + tol;
-                    best = Some(p);
-                    if done {
-                        return best;
-                    }
-                }
+            if offer(&mut best, accept(&work.nodes), lb_cost_s + tol) {
+                return best;
             }
         }
     }
