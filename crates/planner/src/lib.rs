@@ -104,7 +104,7 @@
 //!      (a 10 s climb among 0.577 s horizontal moves loses nothing) and keeps it small (height
 //!      `(cap - tau(o)) / step`, grown level by level). With it (and the dominance rule of
 //!      step 3) the layered benchmark (`examples/bench_layered`, 3 seeds, 5 s) proves 59 of 60
-//!      instances instead of 54, and the 3-D flights of the pipeline (`bench --only flight`,
+//!      instances instead of 54 (the sixtieth fell to the heuristic's choice of speeds, step 3), and the 3-D flights of the pipeline (`bench --only flight`,
 //!      deltas 0.1 to 0.9) 178 of 180 instead of 170. Tried and not kept, since they pruned
 //!      nothing the time table had not: Lagrangian bounds `mu R + CB_mu(v)` with the cluster
 //!      bound below for the weights `w_e - mu t_e`, time tables for `w_e - lambda energy_e`
@@ -139,7 +139,8 @@
 //!    Successors are tried by best bound, then fewest unvisited neighbours (Warnsdorff), then
 //!    index: deterministic.
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
-//!    search; a dive when those fail) provides incumbents; if one meets the proven bound it is
+//!    search, and on graphs with parallel moves the least-time choice of speeds along each
+//!    route within delta and the battery; a dive when those fail) provides incumbents; if one meets the proven bound it is
 //!    optimal at once. When a level reaches 10,000 labels, the incumbent it has is *tightened*: runs
 //!    of one or two inner nodes that a single move can skip while the path stays feasible are
 //!    cut (on hex grids a sharp turn `a -> b -> c` with `a` and `c` adjacent trades two covered
@@ -183,19 +184,15 @@
 //! then the budget returns the heuristic's path and a bound. What is still hard: detours at
 //! delta 0.9 whose near-optimal partial paths are legion (many equally good hex routes, which
 //! the walk bounds cannot tell apart since they do not see the visited cells), and a tight
-//! battery with them: on the layered benchmark's 35 stations at delta 0.9 (seed 35) the
-//! least-time walk that meets delta (32.04 s) is elementary but breaks the energy budget
-//! (without the battery it is the optimum, found in 0.1 s; with 1.22 times the least energy
-//! a path of 32.33 s is found but not proven). A walk table over time and energy at once
-//! (with or without 2-cycle elimination) still admits walks within 32.04 s and the budget, and
-//! Lagrangian time tables on `w_e - lambda e'_e` (reduced energy) stay positive for lambda
-//! over three decades: walks meet both limits, and only elementarity separates them. No path
-//! is found in 240 s (160 M labels). An ng-route energy table (Baldacci, Mingozzi and Roberti
-//! 2011: routes may not re-enter the nodes within two moves they passed) was built and measured
-//! but not kept: its root bound falls to 0.77 (0 would prove infeasibility), it prunes 9 % of
-//! the partial paths the other energy bounds pass, and it settles nothing; the route behind its
-//! bound is elementary and 330 J over the budget, hidden by rounding energy to units. The
-//! positive nodes form one cluster (759 of 874), so an energy-aware cluster bound cannot help.
+//! battery with them, when the heuristic finds no path at the bound: the search must then
+//! close a level in which walks meet delta, time and battery at once. On the layered
+//! benchmark's 35 stations at delta 0.9 (seed 35) the search alone found no path in 240 s (160 M
+//! labels), and none of an energy-indexed walk table, a joint time-energy table, Lagrangian time
+//! tables on `w_e - lambda e'_e` or an ng-route energy table (Baldacci, Mingozzi and Roberti
+//! 2011) pruned enough; yet a path at the root bound (32.04 s) existed all along (a MIP solver on
+//! the flow model with subtour cuts found it in a minute): the heuristic had flown every covered
+//! step of its routes at the slowest speed, over the battery. Choosing the speeds along each
+//! route (step 3) finds that path in 36 ms, at the bound, so it is proven at once.
 //!
 //! Architecture invariant: the library prints nothing and touches no files; single-threaded.
 

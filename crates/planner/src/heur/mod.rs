@@ -38,12 +38,20 @@
 //!
 //! **Parallel moves.** The repairs work on node sequences, so on a graph with parallel moves
 //! they run on a *projection* with one move per node pair: the move of least Lagrangian weight
-//! `(lambda c_e / c_min - w_e)` at a middle multiplier. The result is mapped back to the moves
-//! and kept only if it meets every constraint of the problem (delta, energy budget, gap limit);
-//! the heuristic ignores the budgets otherwise (the exact search does not).
+//! `(lambda c_e / c_min - w_e)` at a middle multiplier. Every route, each base path as it is and
+//! each repaired one, then gets its moves back by [`speeds::least_time_moves`]: the least-time
+//! choice of one move per step that still meets delta and the energy budget (a dominance
+//! programme over the steps; exact on hex grids, where the sums lie on a lattice of speed
+//! counts), or else the projection's moves. A path is kept only if it meets every constraint of
+//! the problem (delta, energy budget, gap limit); the heuristic ignores the gap limit otherwise
+//! (the exact search does not). The choice of speeds matters where a battery is tight: the
+//! projection flies every covered step at its slowest speed, and on the layered benchmark's
+//! hardest instance every repaired route broke the budget, while the first base route, flown
+//! fast where the battery needs it and at 10 m/s where coverage does, meets the root bound.
 //!
 //! Complexity: O(k m log n) for the k <= 44 base paths (12 Dijkstra passes of the bisection, 8
-//! multipliers, 24 cluster sequences); an insertion costs O(L + deg^4) on a path of L nodes (a
+//! multipliers, 24 cluster sequences); the choice of moves along a route of L steps with p
+//! parallel moves each O(L p K log(p K)) for at most K = 4096 labels a step; an insertion costs O(L + deg^4) on a path of L nodes (a
 //! linked list with each move's best detour cached, refreshed only near the inserted nodes), a
 //! removal O(L deg), a window re-route O(L deg^5), a shortcut sweep O(L) bounded local searches.
 //! The caller's deadline is checked between steps.
