@@ -89,7 +89,7 @@ const TIME_STEP_SHRINK: f64 = 1e-10;
 /// (36 s); on one of 62 000 nodes `m = 2` with one class covers 48 (27.7 s; with speeds in
 /// ratios such as 10 : 15 m/s, `m = 2` is still exact on the horizontal moves).
 ///
-/// Unlike [`HopTable`], which must charge every move the least duration `c_min` while crediting
+/// Unlike [`HopTable`](crate::hops::HopTable), which must charge every move the least duration `c_min` while crediting
 /// it the weight of the slowest parallel move, this charges each move its own time: with
 /// several speeds (`n_e = t_e / T`, so a slow move's larger weight costs a longer time) it is the
 /// bound that is nearly tight. Cost: `O(m)` per layer.
