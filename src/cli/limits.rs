@@ -26,10 +26,11 @@ const MOVES_PER_AU: u64 = 6;
 /// Bytes per move of the planner's graph (adjacency, costs and scores) and of its copy while built.
 const GRAPH_BYTES_PER_MOVE: u64 = 80;
 /// Bytes per node of the planner's per-node tables (distances, bounds, labels' heads, id index).
-const PLANNER_BYTES_PER_NODE: u64 = 320;
+const PLANNER_BYTES_PER_NODE: u64 = 324;
 /// The planner's tables for moves of several durations, at their largest: the time table
-/// (6 M entries of 20 bytes) and the dominance cache (12 MB).
-const SEVERAL_MOVES_TABLE_BYTES: u64 = 136 << 20;
+/// (6 M entries of 20 bytes), the dominance cache (12 MB) and the labels kept per node in the
+/// levels near the shortest time (2^20 of 32 bytes, in vectors that may hold twice as many).
+const SEVERAL_MOVES_TABLE_BYTES: u64 = 200 << 20;
 /// The planner's hop table at its largest (it grows by layers of hop slack as the search needs
 /// them, up to 256 MiB and one layer, or 20 bytes per node and layer when every layer fits).
 const HOP_TABLE_MAX_BYTES: u64 = (256 << 20) + (32 << 20);

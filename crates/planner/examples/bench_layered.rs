@@ -2,9 +2,10 @@
 //! on 4 flight layers with 3 speeds, vertical moves, `n_e = t_e / T` messages and an energy
 //! budget at 1.2 times the least-energy route ([`trackplan_planner::synth::LayeredConfig`]).
 //!
-//! `cargo run --release -p trackplan-planner --example bench_layered -- [seeds] [budget_ms] [gap_s]`
+//! `cargo run --release -p trackplan-planner --example bench_layered -- [seeds] [budget_ms] [gap_s] [battery]`
 //! Defaults: 5 seeds, stations {5, 15, 25, 35} x delta {0.1, 0.3, 0.5, 0.7, 0.9}, no time limit;
-//! a third argument adds a gap limit of that many seconds (outage threshold 0.5).
+//! a third argument adds a gap limit of that many seconds (outage threshold 0.5; 0 for none), a
+//! fourth sets the battery as a factor of the least energy (default 1.2).
 
 use std::time::Instant;
 use trackplan_planner::synth::{synth_instance, LayeredConfig, SynthConfig};
@@ -14,7 +15,11 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let seeds: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(5);
     let budget_ms: Option<u64> = args.get(2).and_then(|s| s.parse().ok()).filter(|&t| t > 0);
-    let gap_s: Option<f64> = args.get(3).and_then(|s| s.parse().ok());
+    let gap_s: Option<f64> = args
+        .get(3)
+        .and_then(|s| s.parse().ok())
+        .filter(|&g| g > 0.0);
+    let battery: f64 = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1.2);
     let budget = Budget {
         time_ms: budget_ms,
         max_labels: None,
@@ -29,7 +34,10 @@ fn main() {
                     n_stations: ns,
                     delta,
                     seed: seed * 1000 + ns as u64,
-                    layered: Some(LayeredConfig::default()),
+                    layered: Some(LayeredConfig {
+                        energy_budget_factor: battery,
+                        ..LayeredConfig::default()
+                    }),
                     ..SynthConfig::default()
                 };
                 let inst = synth_instance(&cfg);

@@ -129,7 +129,17 @@
 //!    node sets the rule holds for elementary paths). With three speeds the same cells are
 //!    reached by many speed orders, and these collapse; sets are compared by 128-bit Zobrist
 //!    keys in a fixed cache (a collision has probability about `labels^2 / 2^128`; a label
-//!    pushed out of the cache only loses a prune). Each cap prune records the least time a
+//!    pushed out of the cache only loses a prune). *Near the shortest time* the node sets drop
+//!    out: a walk that repeats a node contains a cycle, so it lasts at least `tau(o) + c_cyc`
+//!    (`c_cyc`, a lower bound on any cycle's time: the least out-move plus in-move of a node),
+//!    and in a level whose cap is below that every walk within the cap is elementary. A
+//!    completion of a dominated partial path then also completes the dominating one, whatever
+//!    nodes each visited, so labels at the same node are compared across node sets (up to 32
+//!    per node): the level becomes a label-setting search. A completion beyond the cap that
+//!    would revisit the dominating path's nodes lasts at least `tau(o) + c_cyc`, which each such
+//!    skip records as a lower bound. With a gap limit at low delta (layered benchmark, 5
+//!    stations, a 10 s limit, a battery of 1.1 times the least energy) this settles in 1,300
+//!    labels what 5 M labels had not. Each cap prune records the least time a
 //!    feasible completion could have; their minimum is a proven lower bound and the next level.
 //!    A level runs a relative 1e-8 above its bound (the time table's bounds sit a hair below a
 //!    path's exact time, by its step's shrink, so a level at exactly the bound could miss a

@@ -57,6 +57,27 @@ pub(crate) struct Ctx<'a> {
     pub(crate) time_table: Option<TimeTable>,
     /// Whether levels skip dominated partial paths (outside the flat model)
     pub(crate) use_dominance: bool,
+    /// A lower bound on the time of any cycle among relevant nodes (see [`least_cycle_s`])
+    pub(crate) cycle_s: f64,
+}
+
+/// A lower bound on the time of any cycle of `g` among `relevant` nodes: a cycle through `v`
+/// leaves it by one move and enters it by another (there are no self-loops), so it lasts at
+/// least `min_out(v) + min_in(v)`; the least of these over its nodes, hence over all nodes.
+/// `INFINITY` without cycles.
+pub(crate) fn least_cycle_s(g: &Graph, relevant: &[bool]) -> f64 {
+    let n = g.n_nodes();
+    let mut min_out = vec![f64::INFINITY; n];
+    let mut min_in = vec![f64::INFINITY; n];
+    for v in (0..n).filter(|&v| relevant[v]) {
+        for s in g.successors(v).filter(|s| relevant[s.to]) {
+            min_out[v] = min_out[v].min(s.cost_s);
+            min_in[s.to] = min_in[s.to].min(s.cost_s);
+        }
+    }
+    (0..n)
+        .map(|v| min_out[v] + min_in[v])
+        .fold(f64::INFINITY, f64::min)
 }
 
 impl Ctx<'_> {
@@ -377,6 +398,80 @@ impl Dominance {
     }
 }
 
+/// Most labels kept per node by [`Fronts`].
+const FRONT_PER_NODE: usize = 32;
+/// Most labels kept by [`Fronts`] in all (32 B each: 32 MiB).
+const FRONT_TOTAL: usize = 1 << 20;
+
+/// Labels of one level by last node only, for dominance in a level whose cap is below the
+/// least time of any o-d walk with a cycle (`tau(o)` plus [`Ctx::cycle_s`]): there every walk
+/// within the cap is elementary, so a completion of a dominated partial path appended to the
+/// dominating one is an elementary path too, whatever nodes the two have visited. The rule then
+/// compares partial paths of different node sets at the same node, and the level becomes a
+/// label-setting search over (node, time, energy, gap, slack). A completion that leaves the cap
+/// is cut by the cap in the dominating subtree, except one that would revisit its nodes: that
+/// path lasts at least the least cyclic walk time, which a skip records as the level's need.
+/// Each node keeps at most [`FRONT_PER_NODE`] labels (the new one replaces one it dominates or,
+/// round-robin, another: a label pushed out only loses a chance to prune).
+struct Fronts {
+    /// Position of a node's labels in `labels` (`u32::MAX`: none yet).
+    slot: Vec<u32>,
+    labels: Vec<Vec<Label>>,
+    /// Next label to replace, per position.
+    clock: Vec<u8>,
+    total: usize,
+}
+
+impl Fronts {
+    fn new(n: usize) -> Fronts {
+        Fronts {
+            slot: vec![u32::MAX; n],
+            labels: Vec::new(),
+            clock: Vec::new(),
+            total: 0,
+        }
+    }
+
+    /// True when a stored label of `v` dominates `lab`; otherwise stores `lab`.
+    fn dominated_or_insert(&mut self, v: usize, lab: Label) -> bool {
+        if self.slot[v] == u32::MAX {
+            if self.total >= FRONT_TOTAL {
+                return false;
+            }
+            self.slot[v] = self.labels.len() as u32;
+            self.labels.push(Vec::new());
+            self.clock.push(0);
+        }
+        let k = self.slot[v] as usize;
+        let front = &mut self.labels[k];
+        if front.iter().any(|l| l.dominates(&lab)) {
+            return true;
+        }
+        if let Some(i) = front.iter().position(|l| lab.dominates(l)) {
+            front[i] = lab;
+            // drop the others it dominates
+            let mut j = i + 1;
+            while j < front.len() {
+                if lab.dominates(&front[j]) {
+                    front.swap_remove(j);
+                    self.total -= 1;
+                } else {
+                    j += 1;
+                }
+            }
+        } else if front.len() < FRONT_PER_NODE && self.total < FRONT_TOTAL {
+            front.push(lab);
+            self.total += 1;
+        } else if !front.is_empty() {
+            let c = &mut self.clock[k];
+            let i = *c as usize % front.len();
+            *c = c.wrapping_add(1);
+            front[i] = lab;
+        }
+        false
+    }
+}
+
 /// One node of the current partial path.
 pub(crate) struct Frame {
     pub(crate) v: usize,
@@ -531,6 +626,10 @@ pub(crate) fn run_level(
     // their own search order finds)
     let tighten_at = (mode == Mode::Exact).then(|| meter.labels + TIGHTEN_AFTER_LABELS);
     let mut dominance = (!is_dive && ctx.use_dominance).then(Dominance::new);
+    // every walk within the cap is elementary: dominance across node sets (see `Fronts`)
+    let cyclic_s = ctx.costdist[ctx.o] + ctx.cycle_s;
+    let mut fronts =
+        (dominance.is_some() && cap + 2.0 * ctol < cyclic_s).then(|| Fronts::new(g.n_nodes()));
     let cb = &ctx.clusters;
     let mut frames: Vec<Frame> = Vec::new();
     let mut cands: Vec<Cand> = Vec::new();
@@ -699,13 +798,18 @@ pub(crate) fn run_level(
             continue;
         }
         let key = top.key ^ zobrist(c.u, false);
-        if let Some(dom) = dominance.as_mut() {
-            let lab = Label {
-                cost: c2,
-                s: s2,
-                energy_j,
-                run_s,
-            };
+        let lab = Label {
+            cost: c2,
+            s: s2,
+            energy_j,
+            run_s,
+        };
+        if let Some(fr) = fronts.as_mut() {
+            if fr.dominated_or_insert(c.u, lab) {
+                need = need.min(cyclic_s);
+                continue;
+            }
+        } else if let Some(dom) = dominance.as_mut() {
             if dom.dominated_or_insert(key ^ zobrist(c.u, true), lab) {
                 continue;
             }
@@ -787,6 +891,49 @@ mod tests {
         let mut e = lab(2.0, 0.5);
         e.energy_j = -1.0;
         assert!(!dom.dominated_or_insert(a, e));
+    }
+
+    #[test]
+    fn fronts_compare_labels_of_a_node_and_keep_a_bounded_front() {
+        let mut fr = Fronts::new(3);
+        assert!(!fr.dominated_or_insert(1, lab(2.0, 0.5)));
+        assert!(fr.dominated_or_insert(1, lab(2.5, 0.4)));
+        // another node is never compared
+        assert!(!fr.dominated_or_insert(2, lab(9.0, -1.0)));
+        // a label that dominates the stored one replaces it (and the old one no longer prunes
+        // what only it dominated)
+        assert!(!fr.dominated_or_insert(1, lab(1.0, 0.6)));
+        assert_eq!(fr.labels[fr.slot[1] as usize].len(), 1);
+        assert!(fr.dominated_or_insert(1, lab(2.0, 0.5)));
+        // incomparable labels fill the front up to its bound, then replace stored ones
+        for k in 0..2 * FRONT_PER_NODE {
+            let k = k as f64;
+            assert!(!fr.dominated_or_insert(0, lab(1.0 + k, 0.1 * k)));
+        }
+        assert_eq!(fr.labels[fr.slot[0] as usize].len(), FRONT_PER_NODE);
+    }
+
+    #[test]
+    fn least_cycle_time_bounds_every_cycle() {
+        use crate::graph::{Graph, Move};
+        // 0 <-> 1 (1 s there, 2 s back) and a directed triangle 1 -> 2 -> 3 -> 1 (4 s each): the
+        // least cycle is 0 -> 1 -> 0 (3 s), and the bound (the least out- plus in-move of a node)
+        // finds it
+        let m = |a, b, t| Move::flat(a, b, t, 1.0);
+        let moves = [
+            m(0, 1, 1.0),
+            m(1, 0, 2.0),
+            m(1, 2, 4.0),
+            m(2, 3, 4.0),
+            m(3, 1, 4.0),
+        ];
+        let g = Graph::from_moves(4, &moves).unwrap();
+        assert_eq!(least_cycle_s(&g, &[true; 4]), 3.0);
+        // without node 0 only the triangle is left (12 s); the bound is a valid 8 s
+        assert_eq!(least_cycle_s(&g, &[false, true, true, true]), 8.0);
+        // no cycle at all
+        let line = Graph::from_moves(2, &[m(0, 1, 1.0)]).unwrap();
+        assert_eq!(least_cycle_s(&line, &[true; 2]), f64::INFINITY);
     }
 
     #[test]

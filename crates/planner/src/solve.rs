@@ -11,7 +11,7 @@ use crate::heur::{self, dive};
 use crate::hops::HopTable;
 use crate::path::Path;
 use crate::problem::{is_outage, within, Problem, Ties, FEAS_TOL};
-use crate::search::{run_level, Ctx, EnergyCtx, GapCtx, Meter, Mode, PRUNE_TOL};
+use crate::search::{least_cycle_s, run_level, Ctx, EnergyCtx, GapCtx, Meter, Mode, PRUNE_TOL};
 use crate::ties::{best_ratio_among_shortest, TightAnswer};
 use std::fmt;
 use std::time::Instant;
@@ -345,6 +345,7 @@ fn context<'a>(
         Some(en) => ResourceLagrange::new(g, d, &w, &en.move_j, &relevant, until)?,
         None => None,
     };
+    let cycle_s = least_cycle_s(g, &relevant);
     Ok(Ctx {
         problem,
         g,
@@ -366,6 +367,7 @@ fn context<'a>(
         energy_lag,
         time_table,
         use_dominance: !flat,
+        cycle_s,
     })
 }
 

@@ -233,3 +233,31 @@ fn layered_battery_instance_is_proven_by_the_speeds_along_a_base_route() {
     assert!(sol.energy_left_j.unwrap() >= 0.0);
     assert_eq!(solve(&p, &label_budget(10_000)).path, sol.path);
 }
+
+#[test]
+fn a_gap_limit_near_the_shortest_time_is_settled_by_dominance_across_node_sets() {
+    // 5 stations, a gap limit of 10 s and a battery of 1.1 times the least energy: the optimum
+    // lies within one cycle of the shortest time, where every walk within a level's cap is
+    // elementary, so partial paths at the same node compare whatever cells they visited (the
+    // search ran out of 5 M labels on the first level before)
+    for delta in [0.1, 0.3] {
+        let inst = synth_instance(&SynthConfig {
+            n_stations: 5,
+            delta,
+            seed: 2005,
+            layered: Some(trackplan_planner::synth::LayeredConfig {
+                energy_budget_factor: 1.1,
+                ..trackplan_planner::synth::LayeredConfig::default()
+            }),
+            ..SynthConfig::default()
+        });
+        let (g, _, _) = problem_of(&inst);
+        let p = inst.problem(&g).unwrap().with_gap_limit(0.5, 10.0).unwrap();
+        let sol = solve(&p, &label_budget(20_000));
+        assert_eq!(sol.status, Status::Optimal, "delta {delta}");
+        check_path_and_bound(&p, &sol);
+        let path = sol.path.as_ref().unwrap();
+        assert!(path.longest_gap_s <= 10.0 + 1e-9);
+        assert_eq!(sol.lower_bound_cost_s, Some(path.cost_s));
+    }
+}
