@@ -202,7 +202,7 @@ pub(crate) fn incumbent(
     // the least-time moves along the route within delta and the battery, else the
     // projection's moves (the programme does not model the gap limit)
     let accept = |nodes: &[usize]| {
-        let best = speeds::least_time_moves(g, w, problem.energy_budget_j(), nodes)
+        let best = speeds::least_time_moves(g, w, problem.energy_budget_j(), nodes, deadline)
             .map(|m| Path::from_internal(problem, &m))
             .filter(|p| p.feasible(problem));
         best.or_else(|| {

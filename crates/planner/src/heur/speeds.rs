@@ -20,6 +20,7 @@
 
 use crate::graph::Graph;
 use crate::problem::{within, FEAS_TOL};
+use std::time::Instant;
 
 /// Most labels kept after a step.
 const MAX_LABELS: usize = 4096;
@@ -76,13 +77,15 @@ impl PrefixMax {
 
 /// The least-time choice of one move per step of `nodes` (internal ids of `g`, one per
 /// consecutive pair) with `sum w >= -FEAS_TOL` and, with `budget_j`, `sum energy <= budget_j`;
-/// `None` when a step is no move or no choice meets both. `w[e]` is the constraint weight of
-/// move `e` (the solver's `(n_e / n_min) (s_e - delta)`).
+/// `None` when a step is no move, no choice meets both, or `until` passes (the clock is read
+/// after each step). `w[e]` is the constraint weight of move `e` (the solver's
+/// `(n_e / n_min) (s_e - delta)`).
 pub(crate) fn least_time_moves(
     g: &Graph,
     w: &[f64],
     budget_j: Option<f64>,
     nodes: &[usize],
+    until: Option<Instant>,
 ) -> Option<Vec<usize>> {
     let steps: Vec<Vec<usize>> = nodes
         .windows(2)
@@ -173,6 +176,9 @@ pub(crate) fn least_time_moves(
             }
         }
         labels = kept;
+        if until.is_some_and(|t| Instant::now() >= t) {
+            return None;
+        }
     }
     // every label left meets both constraints (the suffix bounds are 0 after the last step)
     let best = labels.iter().min_by(|a, b| a.time_s.total_cmp(&b.time_s))?;
@@ -252,17 +258,23 @@ mod tests {
         let g = line(&[speeds(1.0), speeds(0.0), speeds(1.0)]);
         let w = weights(&g, 0.75);
         for budget in [None, Some(40.0), Some(32.0)] {
-            let m = least_time_moves(&g, &w, budget, &[0, 1, 2, 3]).unwrap();
+            let m = least_time_moves(&g, &w, budget, &[0, 1, 2, 3], None).unwrap();
             let t: f64 = m.iter().map(|&e| g.move_cost(e)).sum();
             let en: f64 = m.iter().map(|&e| g.internal(e).energy_j).sum();
             assert_eq!((t, en), (4.0, 32.0), "{budget:?}");
             assert_eq!(Some(t), brute(&g, &w, budget, 3));
         }
         // 31 J: only the fast moves fit, and they do not meet delta
-        assert_eq!(least_time_moves(&g, &w, Some(31.0), &[0, 1, 2, 3]), None);
+        assert_eq!(
+            least_time_moves(&g, &w, Some(31.0), &[0, 1, 2, 3], None),
+            None
+        );
         assert_eq!(brute(&g, &w, Some(31.0), 3), None);
         // a step that is no move
-        assert_eq!(least_time_moves(&g, &w, None, &[0, 2]), None);
+        assert_eq!(least_time_moves(&g, &w, None, &[0, 2], None), None);
+        // a deadline already passed
+        let now = Some(Instant::now());
+        assert_eq!(least_time_moves(&g, &w, None, &[0, 1, 2, 3], now), None);
     }
 
     proptest::proptest! {
@@ -280,7 +292,7 @@ mod tests {
             let g = line(&opts);
             let w = weights(&g, delta);
             let nodes: Vec<usize> = (0..=opts.len()).collect();
-            let got = least_time_moves(&g, &w, budget, &nodes);
+            let got = least_time_moves(&g, &w, budget, &nodes, None);
             let want = brute(&g, &w, budget, opts.len());
             match (got, want) {
                 (None, None) => {}
