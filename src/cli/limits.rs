@@ -29,7 +29,8 @@ const GRAPH_BYTES_PER_MOVE: u64 = 80;
 const PLANNER_BYTES_PER_NODE: u64 = 324;
 /// The planner's tables for moves of several durations, at their largest: the time table
 /// (6 M entries of 20 bytes), the dominance cache (12 MB) and the labels kept per node in the
-/// levels near the shortest time (2^20 of 32 bytes, in vectors that may hold twice as many).
+/// levels near the shortest time (2^18 of 32 bytes, in per-node vectors of at least four, with
+/// their headers: under 64 MiB).
 const SEVERAL_MOVES_TABLE_BYTES: u64 = 200 << 20;
 /// The planner's hop table at its largest (it grows by layers of hop slack as the search needs
 /// them, up to 256 MiB and one layer, or 20 bytes per node and layer when every layer fits).

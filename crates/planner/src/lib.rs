@@ -104,9 +104,10 @@
 //!      (a 10 s climb among 0.577 s horizontal moves loses nothing) and keeps it small (height
 //!      `(cap - tau(o)) / step`, grown level by level). With it (and the dominance rule of
 //!      step 3) the layered benchmark (`examples/bench_layered`, 3 seeds, 5 s) proves 59 of 60
-//!      instances instead of 54 (the sixtieth fell to the heuristic's choice of speeds, step 3), and the 3-D flights of the pipeline (`bench --only flight`,
-//!      deltas 0.1 to 0.9) 178 of 180 instead of 170. Tried and not kept, since they pruned
-//!      nothing the time table had not: Lagrangian bounds `mu R + CB_mu(v)` with the cluster
+//!      instances instead of 54 (the sixtieth fell to the heuristic's choice of speeds, step
+//!      3), and the 3-D flights of the pipeline (`bench --only flight`, deltas 0.1 to 0.9) 178
+//!      of 180 instead of 170 (all 180 with the classes below). Tried and not kept, since they
+//!      pruned nothing the time table had not: Lagrangian bounds `mu R + CB_mu(v)` with the cluster
 //!      bound below for the weights `w_e - mu t_e`, time tables for `w_e - lambda energy_e`
 //!      (time and energy at once), an energy-indexed table of the same kind (no prune on the
 //!      layered benchmark), and finer steps without classes (m = 24 only raised a paper-area
@@ -135,7 +136,8 @@
 //!    and in a level whose cap is below that every walk within the cap is elementary. A
 //!    completion of a dominated partial path then also completes the dominating one, whatever
 //!    nodes each visited, so labels at the same node are compared across node sets (up to 32
-//!    per node): the level becomes a label-setting search. A completion beyond the cap that
+//!    per node): the depth-first level then prunes by last node and resources alone, as a
+//!    label-setting search would. A completion beyond the cap that
 //!    would revisit the dominating path's nodes lasts at least `tau(o) + c_cyc`, which each such
 //!    skip records as a lower bound. With a gap limit at low delta (layered benchmark, 5
 //!    stations, a 10 s limit, a battery of 1.1 times the least energy) this settles in 1,300
@@ -145,7 +147,8 @@
 //!    path's exact time, by its step's shrink, so a level at exactly the bound could miss a
 //!    path of that time); any completed level that finds a path proves it optimal.
 //!    A level that finds a path finishes its branch and bound, so the path is optimal. A level
-//!    with no cap prune proves `NoElementaryPath` (the other prunes hold for every length).
+//!    with no cap prune and no skip across node sets proves `NoElementaryPath` (the other prunes
+//!    hold for every length).
 //!    Successors are tried by best bound, then fewest unvisited neighbours (Warnsdorff), then
 //!    index: deterministic.
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local

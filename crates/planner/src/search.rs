@@ -400,8 +400,9 @@ impl Dominance {
 
 /// Most labels kept per node by [`Fronts`].
 const FRONT_PER_NODE: usize = 32;
-/// Most labels kept by [`Fronts`] in all (32 B each: 32 MiB).
-const FRONT_TOTAL: usize = 1 << 20;
+/// Most labels kept by [`Fronts`] in all (32 B each, in per-node vectors of at least four:
+/// under 64 MiB with their headers).
+const FRONT_TOTAL: usize = 1 << 18;
 
 /// Labels of one level by last node only, for dominance in a level whose cap is below the
 /// least time of any o-d walk with a cycle (`tau(o)` plus [`Ctx::cycle_s`]): there every walk

@@ -41,8 +41,9 @@
 //! `(lambda c_e / c_min - w_e)` at a middle multiplier. Every route, each base path as it is and
 //! each repaired one, then gets its moves back by [`speeds::least_time_moves`]: the least-time
 //! choice of one move per step that still meets delta and the energy budget (a dominance
-//! programme over the steps; exact on hex grids, where the sums lie on a lattice of speed
-//! counts), or else the projection's moves. A path is kept only if it meets every constraint of
+//! programme over the steps, exact while its labels stay under their cap: on hex grids, where
+//! the sums lie on a lattice of speed counts, for routes up to about 90 steps with three
+//! speeds), or else the projection's moves. A path is kept only if it meets every constraint of
 //! the problem (delta, energy budget, gap limit); the heuristic ignores the gap limit otherwise
 //! (the exact search does not). The choice of speeds matters where a battery is tight: the
 //! projection flies every covered step at its slowest speed, and on the layered benchmark's
@@ -376,9 +377,9 @@ fn search_on(
             let Some((lambda, base)) = &bases[i] else {
                 continue;
             };
-            // the base itself, with its own choice of moves (on a graph with parallel moves,
-            // slower moves in coverage may meet delta without any detour)
-            if offer(&mut best, accept(base), lb_cost_s + tol) {
+            // the base itself (once), with its own choice of moves (on a graph with parallel
+            // moves, slower moves in coverage may meet delta without any detour)
+            if mode == TIE_MODES[0] && offer(&mut best, accept(base), lb_cost_s + tol) {
                 return best;
             }
             let mut work = Work::new(g, w, allowed, base.clone(), mode);

@@ -6,11 +6,14 @@
 //! few moves per step). It is solved by a dynamic programme over the steps whose labels are the
 //! partial sums `(time, energy, w)` of the choices so far, keeping only the labels that no other
 //! label dominates (no more time, no more energy, no less `w`), and dropping those that cannot
-//! reach `sum w >= 0` or stay within the budget any more (suffix bounds). With moves whose
-//! times and energies depend on their speed only (a hex grid), the sums of a step lie on a
-//! lattice of speed counts, so the labels stay few (about `k^2 / 2` after `k` steps with three
-//! speeds) and the programme is exact. On other graphs the labels are capped at
-//! [`MAX_LABELS`] (the least-time ones kept), which makes it a heuristic; the caller checks every
+//! reach `sum w >= 0` or stay within the budget any more (suffix bounds). Times and energies are
+//! compared at a resolution of [`KEY_REL`] of the route's largest possible sums (so that sums of
+//! the same moves in another order merge), and the budget is given as much room. With moves
+//! whose times and energies depend on their speed only (a hex grid), the sums of a step lie on
+//! a lattice of speed counts, so the labels stay few (about `k^2 / 2` after `k` steps with
+//! three speeds). The labels of a step are capped at [`MAX_LABELS`] (the least-time ones kept;
+//! with three speeds on a lattice from about 90 steps on): the programme is exact, up to that
+//! resolution, while no step reaches the cap, and a heuristic beyond; the caller checks every
 //! answer anyway. The gap limit is not modelled (the caller's check covers it).
 //!
 //! The heuristic's repairs choose one move per node pair before they know which moves the
@@ -25,10 +28,10 @@ use std::time::Instant;
 /// Most labels kept after a step.
 const MAX_LABELS: usize = 4096;
 
-/// Resolution of the dominance keys: times in nanoseconds, energies in microjoules (sums of the
-/// same moves in another order differ by rounding only, and would otherwise not merge).
-const TIME_KEY_PER_S: f64 = 1e9;
-const ENERGY_KEY_PER_J: f64 = 1e6;
+/// Resolution of the dominance keys, relative to the route's largest possible sums of time and
+/// of energy: far above the rounding of sums of the same moves in another order (which would
+/// otherwise not merge), far below the tolerance of the budget.
+const KEY_REL: f64 = 1e-12;
 
 /// One partial choice: its sums and where it came from (an index into the arena of choices).
 #[derive(Clone, Copy)]
@@ -91,7 +94,7 @@ pub(crate) fn least_time_moves(
         .windows(2)
         .map(|p| g.moves_between(p[0], p[1]).map(|s| s.id).collect())
         .collect();
-    if steps.iter().any(|s| s.is_empty()) {
+    if steps.is_empty() || steps.iter().any(|s| s.is_empty()) {
         return None;
     }
     let energy = |e: usize| g.internal(e).energy_j;
@@ -111,7 +114,18 @@ pub(crate) fn least_time_moves(
         w_after[i] = w_after[i + 1] + best_w;
         e_after[i] = e_after[i + 1] + least_e;
     }
-    let fits = |e_j: f64| budget_j.is_none_or(|b| within(e_j, b));
+    // key resolutions, and the room they need in the budget (a kept label may exceed a removed
+    // one by a resolution per step)
+    let most = |f: &dyn Fn(usize) -> f64| -> f64 {
+        steps
+            .iter()
+            .map(|st| st.iter().map(|&e| f(e)).fold(0.0, f64::max))
+            .sum()
+    };
+    let res_t = KEY_REL * most(&|e| g.move_cost(e)).max(f64::MIN_POSITIVE);
+    let res_e = KEY_REL * most(&energy).max(budget_j.unwrap_or(0.0)).max(1.0);
+    let room_j = k as f64 * res_e;
+    let fits = |e_j: f64| budget_j.is_none_or(|b| within(e_j - room_j, b));
     if w_after[0] < -FEAS_TOL || !fits(e_after[0]) {
         return None;
     }
@@ -143,8 +157,8 @@ pub(crate) fn least_time_moves(
         if next.is_empty() {
             return None;
         }
-        let key_t = |l: &Label| (l.time_s * TIME_KEY_PER_S).round() as i64;
-        let key_e = |l: &Label| (l.energy_j * ENERGY_KEY_PER_J).round() as i64;
+        let key_t = |l: &Label| (l.time_s / res_t).round() as i64;
+        let key_e = |l: &Label| (l.energy_j / res_e).round() as i64;
         // by time, then energy, then w (largest first): every label that could dominate another
         // comes before it
         next.sort_by(|a, b| {
@@ -166,11 +180,9 @@ pub(crate) fn least_time_moves(
             }
             front.raise(r, m.w);
             let parent = labels[m.at as usize].at;
+            let at = u32::try_from(arena.len()).ok().filter(|&a| a != u32::MAX)?;
             arena.push((parent, e));
-            kept.push(Label {
-                at: (arena.len() - 1) as u32,
-                ..m
-            });
+            kept.push(Label { at, ..m });
             if kept.len() == MAX_LABELS {
                 break;
             }
@@ -275,6 +287,21 @@ mod tests {
         // a deadline already passed
         let now = Some(Instant::now());
         assert_eq!(least_time_moves(&g, &w, None, &[0, 1, 2, 3], now), None);
+    }
+
+    #[test]
+    fn labels_a_hair_apart_in_energy_are_not_merged() {
+        // step 0: move a has more slack than b and 0.4 uJ more energy; with a 10 J battery
+        // only b leaves room for the slow (covered) move that meets delta
+        let g = line(&[
+            vec![(1.0, 0.9, 5.000_000_4), (1.0, 0.75, 5.0)],
+            vec![(1.0, 0.0, 0.0), (2.0, 0.5, 5.0)],
+        ]);
+        let w = weights(&g, 0.5);
+        let m = least_time_moves(&g, &w, Some(10.0), &[0, 1, 2], None).expect("b, then slow");
+        let en: f64 = m.iter().map(|&e| g.internal(e).energy_j).sum();
+        assert_eq!(en, 10.0);
+        assert_eq!(brute(&g, &w, Some(10.0), 2), Some(3.0));
     }
 
     proptest::proptest! {
