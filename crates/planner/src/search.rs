@@ -404,14 +404,15 @@ const FRONT_PER_NODE: usize = 32;
 /// under 64 MiB with their headers).
 const FRONT_TOTAL: usize = 1 << 18;
 
-/// Labels of one level by last node only, for dominance in a level whose cap is below the
-/// least time of any o-d walk with a cycle (`tau(o)` plus [`Ctx::cycle_s`]): there every walk
-/// within the cap is elementary, so a completion of a dominated partial path appended to the
-/// dominating one is an elementary path too, whatever nodes the two have visited. The rule then
-/// compares partial paths of different node sets at the same node, and the level becomes a
-/// label-setting search over (node, time, energy, gap, slack). A completion that leaves the cap
-/// is cut by the cap in the dominating subtree, except one that would revisit its nodes: that
-/// path lasts at least the least cyclic walk time, which a skip records as the level's need.
+/// Labels of one level by last node only, for dominance in a level whose cap is below a lower
+/// bound on the time of any o-d walk with a cycle (`tau(o)` plus [`Ctx::cycle_s`]): there every
+/// walk within the cap is elementary, so a completion of a dominated partial path appended to
+/// the dominating one is an elementary path too, whatever nodes the two have visited. The rule
+/// then compares partial paths of different node sets at the same node, by (time, energy, gap,
+/// slack) alone, as a label-setting search would (the level still runs depth first). A
+/// completion that leaves the cap is cut by the cap in the dominating subtree, except one that
+/// would revisit its nodes: that path lasts at least that bound, which a skip records as the
+/// level's need.
 /// Each node keeps at most [`FRONT_PER_NODE`] labels (the new one replaces one it dominates or,
 /// round-robin, another: a label pushed out only loses a chance to prune).
 struct Fronts {

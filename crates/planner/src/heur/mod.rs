@@ -52,10 +52,11 @@
 //!
 //! Complexity: O(k m log n) for the k <= 44 base paths (12 Dijkstra passes of the bisection, 8
 //! multipliers, 24 cluster sequences); the choice of moves along a route of L steps with p
-//! parallel moves each O(L p K log(p K)) for at most K = 4096 labels a step; an insertion costs O(L + deg^4) on a path of L nodes (a
-//! linked list with each move's best detour cached, refreshed only near the inserted nodes), a
-//! removal O(L deg), a window re-route O(L deg^5), a shortcut sweep O(L) bounded local searches.
-//! The caller's deadline is checked between steps.
+//! parallel moves each O(L p K log(p K)) for at most K = 4096 labels a step; an insertion costs
+//! O(L + deg^4) on a path of L nodes (a linked list with each move's best detour cached,
+//! refreshed only near the inserted nodes), a removal O(L deg), a window re-route O(L deg^5), a
+//! shortcut sweep O(L) bounded local searches. The caller's deadline is checked between steps
+//! (and after each step of the choice of moves).
 
 pub(crate) mod dive;
 mod repair;
