@@ -539,16 +539,7 @@ impl TimeTable {
                 // every walk of this class collecting `need` has more than `hi` units
                 hi + 1
             } else {
-                let (mut a, mut b) = (0usize, hi);
-                while a < b {
-                    let mid = (a + b) / 2;
-                    if get(mid) >= need {
-                        b = mid;
-                    } else {
-                        a = mid + 1;
-                    }
-                }
-                a
+                first_layer_reaching(0, hi, get, need)
             };
             // inverse of `layer_of`: a walk of time R with layer k has
             // R - tau + 1e-11 (R + tau) >= (k - 1e-9) step + rho_j
@@ -594,6 +585,26 @@ pub(crate) fn keep_best_two((best, hop, second): (&mut f64, &mut u32, &mut f64),
 #[inline]
 pub(crate) fn hop_of(prev: usize) -> u32 {
     u32::try_from(prev).unwrap_or(NO_HOP)
+}
+
+/// The least layer `k` in `lo..=hi` with `value(k) >= need`, for a table whose values do not
+/// fall with the layer (more slack collects no less); `hi` when none below it does.
+pub(crate) fn first_layer_reaching(
+    lo: usize,
+    hi: usize,
+    value: impl Fn(usize) -> f64,
+    need: f64,
+) -> usize {
+    let (mut a, mut b) = (lo, hi);
+    while a < b {
+        let mid = (a + b) / 2;
+        if value(mid) >= need {
+            b = mid;
+        } else {
+            a = mid + 1;
+        }
+    }
+    a
 }
 
 /// Lagrangian hop bounds `h * lambda - pen_lambda(v)` for a few multipliers.

@@ -1,7 +1,7 @@
 //! The hop table: the completion bound of the flat model (one speed, equal message weights), a
 //! walk DP by hop slack without 2-cycles; see the crate docs for the argument.
 
-use crate::bounds::{hop_of, keep_best_two, table_moves, TableMoves, NO_HOP};
+use crate::bounds::{first_layer_reaching, hop_of, keep_best_two, table_moves, TableMoves, NO_HOP};
 use crate::graph::Graph;
 use std::time::Instant;
 
@@ -198,19 +198,11 @@ impl HopTable {
         let x = hop_of(prev);
         let shift = self.raise * hv as f64;
         let get = |k: usize| c.value(k, v, x) - shift;
-        let (mut a, mut b) = (lo.saturating_sub(hv), c.height());
+        let (a, b) = (lo.saturating_sub(hv), c.height());
         if a > b || get(b) < need {
             return None;
         }
-        while a < b {
-            let mid = (a + b) / 2;
-            if get(mid) >= need {
-                b = mid;
-            } else {
-                a = mid + 1;
-            }
-        }
-        Some(hv + a)
+        Some(hv + first_layer_reaching(a, b, get, need))
     }
 }
 
