@@ -382,3 +382,80 @@ fn the_memory_estimate_counts_every_layer_and_speed() {
     assert!(layers.contains("GiB of memory for 96752 AUs"), "{layers}");
     assert!(layers.contains("planner time table"), "{layers}");
 }
+
+#[test]
+fn two_networks_add_their_columns_and_bad_network_lists_are_refused() {
+    let dir = tempdir();
+    let d = dir.path();
+    let (city, _) = ok_in(d, &["scenario", "--preset", "city"]);
+    let text = common::lte_and_wifi(&city, "80.0");
+    std::fs::write(d.join("two.toml"), &text).unwrap();
+    ok_in(d, &["coverage", "two.toml", "--out", "two.csv"]);
+    let csv = read_text(&d.join("two.csv"));
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name}: {header:?}"))
+    };
+    let (p, lte, wifi, net) = (
+        col("p_loss"),
+        col("p_loss_lte"),
+        col("p_loss_wifi"),
+        col("network"),
+    );
+    col("sinr_p50_db_lte");
+    assert!(!header.contains(&"sinr_p50_db_wifi"));
+    let mut rows = 0;
+    for line in lines {
+        let v: Vec<&str> = line.split(',').collect();
+        let f = |k: usize| v[k].parse::<f64>().unwrap();
+        // The written values have 17 significant digits: the product to rounding.
+        assert!((f(p) - f(lte) * f(wifi)).abs() <= 1e-15, "{line}");
+        let best = if f(wifi) < f(lte) { "wifi" } else { "lte" };
+        assert_eq!(v[net], best, "{line}");
+        rows += 1;
+    }
+    assert!(rows > 100);
+    // probe gives each network's budget.
+    let (out, _) = ok_in(d, &["probe", "two.toml", "--at", "1000,700,60"]);
+    assert!(
+        out.contains("network lte (model uma-av)") && out.contains("network wifi"),
+        "{out}"
+    );
+    let cut = text.find("[[networks]]\nname = \"wifi\"").unwrap();
+    let cases: [(String, &[&str]); 4] = [
+        (
+            format!(
+                "networks = []\n{}",
+                &text[..text.find("[[networks]]").unwrap()]
+            ),
+            &["networks", "empty"],
+        ),
+        (
+            text.replace("name = \"wifi\"", "name = \"lte\""),
+            &["networks[1].name", "unique"],
+        ),
+        (
+            format!("{}[[networks]]\nname = \"wifi\"\n", &text[..cut]),
+            &["networks[1].stations"],
+        ),
+        (
+            text.replace(
+                "random = { count = 40, seed = 3 }",
+                "[[networks.stations.list]]\nx_m = 5.0\ny_m = 5.0\nlabel = \"site 3\"",
+            ),
+            &[
+                "networks[1].stations.list[0].label",
+                "unique across the networks",
+            ],
+        ),
+    ];
+    for (bad, needles) in cases {
+        std::fs::write(d.join("bad.toml"), bad).unwrap();
+        bad_in(d, &["coverage", "bad.toml", "--out", "x.csv"], needles);
+        assert!(!d.join("x.csv").exists());
+    }
+}

@@ -3,14 +3,14 @@
 //! (Python's side of the same comparison is `python/tests/test_front_ends.py`.)
 //!
 //! The scenarios: the paper's preset, the demo preset, the demo's 3-D flight (four layers, two
-//! speeds, a battery, a no-fly zone) and a cellular scenario.
+//! speeds, a battery, a no-fly zone), a cellular scenario and one of two networks (LTE and WiFi).
 
 mod common;
 
 use std::path::Path;
 
 use common::server::Server;
-use common::{ok_in, read_text, tempdir};
+use common::{lte_and_wifi, ok_in, read_text, tempdir};
 use serde_json::json;
 
 /// A `[geo]` table for scenarios written without one (missions need an origin).
@@ -132,4 +132,20 @@ fn a_cellular_scenario_plans_the_same_through_the_cli_and_the_web() {
     );
     let name = with_geo(dir.path(), "city.toml", text);
     same_through_every_front_end(dir.path(), &name, 0.8);
+}
+
+#[test]
+fn a_scenario_of_two_networks_plans_the_same_through_the_cli_and_the_web() {
+    let dir = tempdir();
+    let (city, _) = ok_in(dir.path(), &["scenario", "--preset", "city"]);
+    let text = lte_and_wifi(&city, "40.0");
+    let name = with_geo(dir.path(), "two.toml", text);
+    // The printed scenario is the file's (the web server plans what `scenario` prints).
+    let (printed, _) = ok_in(dir.path(), &["scenario", &name]);
+    assert!(
+        printed.contains("[[networks]]\nname = \"wifi\""),
+        "{printed}"
+    );
+    let file = same_through_every_front_end(dir.path(), &name, 0.95);
+    assert_eq!(file["status"], "optimal");
 }

@@ -303,3 +303,25 @@ pub fn require_python_module(module: &str) -> bool {
 }
 
 pub mod server;
+
+/// The `city` preset's text (`au_radius_m` coarsened to `a`) rewritten as a scenario of two
+/// networks: the city's LTE as `lte`, and a WiFi network of 40 random stations as `wifi`.
+pub fn lte_and_wifi(city: &str, a: &str) -> String {
+    let text = city.replacen("au_radius_m = 10.0", &format!("au_radius_m = {a}"), 1);
+    let (radio_at, mission_at, stations_at) = (
+        text.find("[radio]\n").expect("the city has [radio]"),
+        text.find("[mission]").expect("the city has [mission]"),
+        text.find("[stations]\n").expect("the city has [stations]"),
+    );
+    let radio = &text[radio_at + "[radio]\n".len()..mission_at];
+    let stations = text[stations_at + "[stations]\n".len()..]
+        .replace("[stations.sectors]", "[networks.stations.sectors]")
+        .replace("[[stations.list]]", "[[networks.stations.list]]");
+    format!(
+        "{}{}[[networks]]\nname = \"lte\"\n[networks.radio]\n{radio}[networks.stations]\n{stations}\n\
+         [[networks]]\nname = \"wifi\"\n[networks.radio]\nfrequency_hz = 2.4e9\n\
+         [networks.stations]\nantenna_gain_dbi = 0.0\nrandom = {{ count = 40, seed = 3 }}\n",
+        &text[..radio_at],
+        &text[mission_at..stations_at],
+    )
+}

@@ -39,7 +39,8 @@ use trackplan_radio::{
     SectorPattern, CQI_TABLE,
 };
 
-use crate::coverage::AuCoverage;
+use crate::lossmap::AuCoverage;
+pub use crate::lossmap::CellStates;
 use crate::scenario::{Cellular, Scenario};
 
 /// One sector's share of the link budget at a point.
@@ -98,19 +99,6 @@ pub struct StateSummary {
     pub p_loss_downlink: Option<f64>,
     /// As `p_loss_downlink`, uplink.
     pub p_loss_uplink: Option<f64>,
-}
-
-/// The state columns of a cellular AU in the loss map.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct CellStates {
-    /// 10th percentile of the SINR over the states (downlink, or uplink for `uplink`), dB.
-    pub sinr_p10_db: f64,
-    /// Median of that SINR, dB.
-    pub sinr_p50_db: f64,
-    /// Share of the states served by `serving_bs` / `serving_sector`.
-    pub serving_share: f64,
-    /// Standard error of `p_loss` (Monte Carlo over the states).
-    pub p_loss_se: f64,
 }
 
 /// The whole link budget of a cellular scenario at one point.

@@ -20,45 +20,9 @@ use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid, PointM};
 use trackplan_radio::{evaluate_link, Db, Dbm, Propagation};
 
+pub use crate::lossmap::AuCoverage;
+use crate::networks::NetworkMap;
 use crate::scenario::Scenario;
-
-/// One AU of the loss map; the fields are the columns of `trackplan coverage`'s output.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct AuCoverage {
-    /// The AU.
-    pub id: AuId,
-    /// Axial column of the AU's hexagon.
-    pub q: i32,
-    /// Axial row of the AU's hexagon.
-    pub r: i32,
-    /// Centre of the AU, metres east.
-    pub x_m: f64,
-    /// Centre of the AU, metres north.
-    pub y_m: f64,
-    /// Index of the serving station in the scenario's list.
-    pub serving_bs: usize,
-    /// Mean received power over the hexagon from the serving station, dBm.
-    pub rx_power_dbm: f64,
-    /// SINR of the serving station's link (eq. 9), dB.
-    pub sinr_db: f64,
-    /// Index of the MCS in the AMC table; `None`: no link (SINR below the lowest threshold).
-    pub mcs: Option<usize>,
-    /// Bit error rate at that MCS (eq. 10-11); 0.5 without a link.
-    pub ber: f64,
-    /// Probability that a position message arrives (eq. 12).
-    pub frame_success: f64,
-    /// `P_i = 1 - P_succ`.
-    pub p_loss: f64,
-    /// Cellular models: the serving sector of the serving station.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub serving_sector: Option<usize>,
-    /// Cellular models: the LoS probability of the serving link.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub p_los: Option<f64>,
-    /// Cellular models: the distribution over the large-scale states.
-    #[serde(flatten, skip_serializing_if = "Option::is_none")]
-    pub states: Option<crate::cellular::CellStates>,
-}
 
 /// The loss map of a scenario over its grid, in AU id order.
 #[derive(Clone, Debug)]
@@ -67,6 +31,10 @@ pub struct CoverageMap {
     cellular: bool,
     /// With an elevation model: the serving link's diffraction loss per AU, dB.
     obstruction_db: Option<Vec<f64>>,
+    /// With several networks: each network's map (empty with one network).
+    networks: Vec<NetworkMap>,
+    /// With several networks: per AU, the index of the network with the lowest loss.
+    best_network: Vec<u8>,
 }
 
 /// Summary numbers of a loss map.
@@ -99,6 +67,18 @@ impl CoverageMap {
     /// Every AU, in id order.
     pub fn cells(&self) -> &[AuCoverage] {
         &self.cells
+    }
+
+    /// With several networks, each network's map, in the scenario's order (empty with one
+    /// network); [`CoverageMap::cells`] is their combination ([`crate::networks::combine`]).
+    pub fn networks(&self) -> &[NetworkMap] {
+        &self.networks
+    }
+
+    /// With several networks, the network of the lowest loss at AU `id` (whose values the
+    /// map's other columns are); `None` with one network.
+    pub fn best_network(&self, id: AuId) -> Option<usize> {
+        self.best_network.get(id.index()).map(|&k| usize::from(k))
     }
 
     /// The AU `id`.
@@ -266,6 +246,8 @@ pub fn compute_at(scenario: &Scenario, grid: &HexGrid, altitude_m: f64) -> Cover
             cells: Vec::new(),
             cellular: false,
             obstruction_db: None,
+            networks: Vec::new(),
+            best_network: Vec::new(),
         },
     }
 }
@@ -287,11 +269,16 @@ pub fn compute_until_at(
     altitude_m: f64,
     deadline: Option<std::time::Instant>,
 ) -> Option<CoverageMap> {
+    if !scenario.networks().is_empty() {
+        return compute_networks(scenario, grid, altitude_m, deadline);
+    }
     if let Some(cellular) = &scenario.radio.cellular {
         return Some(CoverageMap {
             cells: crate::cellular::compute_until(scenario, cellular, grid, altitude_m, deadline)?,
             cellular: true,
             obstruction_db: None,
+            networks: Vec::new(),
+            best_network: Vec::new(),
         });
     }
     if let Some(terrain) = scenario.terrain() {
@@ -328,6 +315,42 @@ pub fn compute_until_at(
         cells,
         cellular: false,
         obstruction_db: None,
+        networks: Vec::new(),
+        best_network: Vec::new(),
+    })
+}
+
+/// The map of a scenario with several networks: each network's map alone (its own radio,
+/// stations and seed, one after the other, each parallel over AUs), then their combination
+/// ([`crate::networks::combine`]).
+fn compute_networks(
+    scenario: &Scenario,
+    grid: &HexGrid,
+    altitude_m: f64,
+    deadline: Option<std::time::Instant>,
+) -> Option<CoverageMap> {
+    let mut maps = Vec::with_capacity(scenario.networks().len());
+    for (k, n) in scenario.networks().iter().enumerate() {
+        let view = scenario.network_view(k);
+        let mut map = compute_until_at(&view, grid, altitude_m, deadline)?;
+        let first = n.station_range().start;
+        for c in &mut map.cells {
+            c.serving_bs += first;
+        }
+        maps.push(NetworkMap::new(
+            n.name(),
+            map.cellular,
+            map.cells,
+            map.obstruction_db,
+        ));
+    }
+    let (cells, best_network) = crate::networks::combine(&maps);
+    Some(CoverageMap {
+        cells,
+        cellular: maps.iter().any(NetworkMap::is_cellular),
+        obstruction_db: None,
+        networks: maps,
+        best_network,
     })
 }
 
@@ -407,6 +430,8 @@ fn compute_over_terrain(
         cells,
         cellular: false,
         obstruction_db: Some(obstruction),
+        networks: Vec::new(),
+        best_network: Vec::new(),
     })
 }
 
@@ -445,6 +470,10 @@ fn paper_cell(
 /// The map's value of the single AU `id` with the drone at `altitude_m`, computed alone: the same
 /// value as [`compute_at`] gives it (the best server by an exhaustive search over the stations).
 pub fn cell_at(scenario: &Scenario, grid: &HexGrid, id: AuId, altitude_m: f64) -> AuCoverage {
+    if !scenario.networks().is_empty() {
+        let cells: Vec<AuCoverage> = network_cells_at(scenario, grid, id, altitude_m);
+        return crate::networks::combine_cell(&cells.iter().collect::<Vec<_>>()).1;
+    }
     if let Some(cellular) = &scenario.radio.cellular {
         return crate::cellular::cell(scenario, cellular, grid, id, altitude_m);
     }
@@ -469,6 +498,26 @@ pub fn cell_at(scenario: &Scenario, grid: &HexGrid, id: AuId, altitude_m: f64) -
         }
     }
     paper_cell(scenario, grid, id, best.0, best.1)
+}
+
+/// With several networks: the value of the single AU `id` in each network's map, as
+/// [`compute_at`] gives it (`serving_bs` into the scenario's stations).
+pub fn network_cells_at(
+    scenario: &Scenario,
+    grid: &HexGrid,
+    id: AuId,
+    altitude_m: f64,
+) -> Vec<AuCoverage> {
+    scenario
+        .networks()
+        .iter()
+        .enumerate()
+        .map(|(k, n)| {
+            let mut c = cell_at(&scenario.network_view(k), grid, id, altitude_m);
+            c.serving_bs += n.station_range().start;
+            c
+        })
+        .collect()
 }
 
 /// The station with the highest mean received power over the hexagon at `centre`, and that power in
@@ -641,5 +690,90 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn several_networks_multiply_their_losses_and_each_network_is_its_map_alone() {
+        use crate::scenario::{city_two_operators, network_seed, RawScenario};
+        // Full load, so that both operators lose messages somewhere.
+        let loaded = || {
+            let mut raw = city_two_operators(7);
+            for n in raw.networks.as_mut().unwrap() {
+                n.radio.load = 1.0;
+            }
+            raw
+        };
+        let two = loaded().validate().unwrap();
+        let grid = HexGrid::new(2000.0, 2000.0, 80.0);
+        for z in [30.0, 120.0] {
+            let map = compute_at(&two, &grid, z);
+            assert_eq!(map.networks().len(), 2);
+            assert!(map.is_cellular());
+            // Operator a alone is the city preset (same stations, same seed): the same values.
+            let mut city = RawScenario::preset(Preset::City, 0, 7);
+            city.radio.load = 1.0;
+            let alone = compute_at(&city.validate().unwrap(), &grid, z);
+            assert_eq!(map.networks()[0].cells(), alone.cells());
+            // Operator b alone, with its own seed and its stations first in the list.
+            let mut raw = RawScenario::preset(Preset::City, 0, 7);
+            raw.radio.load = 1.0;
+            let nb = loaded().networks.unwrap().remove(1);
+            raw.stations = nb.stations.unwrap();
+            raw.seed = network_seed(7, 1);
+            let b_alone = compute_at(&raw.validate().unwrap(), &grid, z);
+            for (got, want) in map.networks()[1].cells().iter().zip(b_alone.cells()) {
+                assert_eq!(got.p_loss, want.p_loss);
+                assert_eq!(got.serving_bs, want.serving_bs + 19);
+            }
+            let mut better = 0;
+            for (k, c) in map.cells().iter().enumerate() {
+                let (a, b) = (alone.cells()[k].p_loss, b_alone.cells()[k].p_loss);
+                assert_eq!(c.p_loss, a * b, "AU {k}");
+                assert!(c.p_loss <= a.min(b));
+                if a.min(b) > 0.0 && a.max(b) < 1.0 {
+                    assert!(c.p_loss < a.min(b));
+                    better += 1;
+                }
+                let best = map.best_network(c.id).unwrap();
+                assert_eq!(c.serving_bs, map.networks()[best].cells()[k].serving_bs);
+            }
+            assert!(better > 20, "z {z}: {better}");
+            // A single AU alone has its map value.
+            for k in (0..grid.len()).step_by(97) {
+                assert_eq!(
+                    &cell_at(&two, &grid, AuId::new(k), z),
+                    map.cell(AuId::new(k))
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn wifi_and_lte_together_cover_what_either_misses() {
+        // The demo's WiFi (holes between 5 stations) over the city's LTE on the demo's area.
+        let text = "[area]\nwidth_m = 250.0\nheight_m = 250.0\n[uav]\nantenna_gain_dbi = 0.0\n\n\
+             [[networks]]\nname = \"wifi\"\n[networks.stations]\nantenna_gain_dbi = 0.0\n\
+             random = { count = 5, seed = 7 }\n\n\
+             [[networks]]\nname = \"lte\"\n[networks.radio]\npropagation = \"uma-av\"\n\
+             frequency_hz = 2.0e9\nbandwidth_hz = 10.0e6\nnoise_plus_interference_dbm = -96.0\n\
+             [networks.stations]\nheight_m = 25.0\n[[networks.stations.list]]\nx_m = 240.0\ny_m = 10.0\n";
+        let sc = Scenario::from_toml(text).unwrap();
+        let grid = HexGrid::new(250.0, 250.0, 5.0);
+        let map = compute(&sc, &grid);
+        let (wifi, lte) = (&map.networks()[0], &map.networks()[1]);
+        assert!(!wifi.is_cellular() && lte.is_cellular());
+        let holes = wifi.cells().iter().filter(|c| c.p_loss > 0.5).count();
+        assert!(holes > 50, "{holes}");
+        for (k, c) in map.cells().iter().enumerate() {
+            assert_eq!(c.p_loss, wifi.cells()[k].p_loss * lte.cells()[k].p_loss);
+            // The WiFi station indices come first, the LTE station is index 5.
+            if map.best_network(c.id) == Some(1) {
+                assert_eq!(c.serving_bs, 5);
+            }
+        }
+        assert!(
+            map.summary().mean_p_loss
+                < wifi.cells().iter().map(|c| c.p_loss).sum::<f64>() / grid.len() as f64
+        );
     }
 }

@@ -29,6 +29,14 @@ pub const COVERAGE_CSV_HEADER: &str =
 ///
 /// A map over an elevation model (`[terrain]`) adds `obstruction_db`: the diffraction loss of the
 /// serving link over the terrain, dB (4 decimals).
+///
+/// A map of several networks (`[[networks]]`) has the columns above for the networks together:
+/// `p_loss` and `frame_success` combined (the product of the networks' losses), `p_loss_se` its
+/// standard error, every other column the best network's (the lowest loss at the AU); then
+/// `network`, the best network's name, and for each network `<name>` in order
+/// `p_loss_<name>,serving_bs_<name>,sinr_db_<name>`, with for a cellular network
+/// `serving_sector_<name>,sinr_p50_db_<name>,p_loss_se_<name>` and over an elevation model
+/// `obstruction_db_<name>`. Station indices count every network's stations in order.
 pub fn coverage_csv(coverage: &CoverageMap) -> String {
     let mut out = String::from(COVERAGE_CSV_HEADER);
     let cellular = coverage.is_cellular();
@@ -38,6 +46,22 @@ pub fn coverage_csv(coverage: &CoverageMap) -> String {
     let obstruction = coverage.obstruction_db();
     if obstruction.is_some() {
         out.push_str(",obstruction_db");
+    }
+    let networks = coverage.networks();
+    if !networks.is_empty() {
+        out.push_str(",network");
+        for n in networks {
+            let name = n.name();
+            out.push_str(&format!(",p_loss_{name},serving_bs_{name},sinr_db_{name}"));
+            if n.is_cellular() {
+                out.push_str(&format!(
+                    ",serving_sector_{name},sinr_p50_db_{name},p_loss_se_{name}"
+                ));
+            }
+            if n.obstruction_db().is_some() {
+                out.push_str(&format!(",obstruction_db_{name}"));
+            }
+        }
     }
     out.push('\n');
     for c in coverage.cells() {
@@ -74,6 +98,31 @@ pub fn coverage_csv(coverage: &CoverageMap) -> String {
         if let Some(o) = obstruction {
             out.push_str(&format!(",{:.4}", o[c.id.index()]));
         }
+        if let Some(best) = coverage.best_network(c.id) {
+            out.push_str(&format!(",{}", networks[best].name()));
+            for n in networks {
+                let k = c.id.index();
+                let nc = &n.cells()[k];
+                out.push_str(&format!(
+                    ",{:e},{},{:.4}",
+                    nc.p_loss, nc.serving_bs, nc.sinr_db
+                ));
+                if n.is_cellular() {
+                    out.push_str(&format!(
+                        ",{},",
+                        nc.serving_sector.map(|m| m.to_string()).unwrap_or_default()
+                    ));
+                    if let Some(st) = &nc.states {
+                        out.push_str(&format!("{:.4},{:e}", st.sinr_p50_db, st.p_loss_se));
+                    } else {
+                        out.push(',');
+                    }
+                }
+                if let Some(o) = n.obstruction_db() {
+                    out.push_str(&format!(",{:.4}", o[k]));
+                }
+            }
+        }
         out.push('\n');
     }
     out
@@ -105,8 +154,42 @@ pub fn coverage_csv_layers(layers: &[(f64, &CoverageMap)]) -> String {
 }
 
 /// The coverage JSON: an array of objects with the CSV's columns (`mcs` null where there is no link).
+/// With several networks each object also has `network` (the best network's name) and
+/// `networks`: one object per network, its `name` and its own values of the columns.
 pub fn coverage_json(coverage: &CoverageMap) -> String {
-    pretty(&coverage.cells())
+    if coverage.networks().is_empty() {
+        return pretty(&coverage.cells());
+    }
+    #[derive(Serialize)]
+    struct NetworkRow<'a> {
+        name: &'a str,
+        #[serde(flatten)]
+        cell: &'a crate::coverage::AuCoverage,
+    }
+    #[derive(Serialize)]
+    struct Row<'a> {
+        #[serde(flatten)]
+        cell: &'a crate::coverage::AuCoverage,
+        network: &'a str,
+        networks: Vec<NetworkRow<'a>>,
+    }
+    let nets = coverage.networks();
+    let rows: Vec<Row> = coverage
+        .cells()
+        .iter()
+        .map(|c| Row {
+            cell: c,
+            network: nets[coverage.best_network(c.id).unwrap_or(0)].name(),
+            networks: nets
+                .iter()
+                .map(|n| NetworkRow {
+                    name: n.name(),
+                    cell: &n.cells()[c.id.index()],
+                })
+                .collect(),
+        })
+        .collect();
+    pretty(&rows)
 }
 
 /// The plan as written to JSON: the planned path's fields flattened beside the status, then the
@@ -222,13 +305,40 @@ fn pretty<T: Serialize + ?Sized>(value: &T) -> String {
     text
 }
 
-/// The link budget of `trackplan probe` as a table for the terminal.
+/// The link budget of `trackplan probe` as a table for the terminal. With several networks:
+/// each network's budget under its name, then the combined loss at the point and the AU.
 pub fn probe_text(p: &Probe) -> String {
-    let b = &p.budget;
     let mut out = format!(
         "point ({:.1}, {:.1}) m at {:.1} m, model {}\n",
         p.x_m, p.y_m, p.altitude_m, p.model
     );
+    if p.networks.is_empty() {
+        budget_text(&mut out, &p.budget);
+    }
+    for n in &p.networks {
+        out.push_str(&format!("network {} (model {}):\n", n.name, n.model));
+        budget_text(&mut out, &n.budget);
+        out.push_str(&format!(
+            "  AU {}: serving station {}, SINR {:.2} dB, loss {:.4}\n",
+            n.au.id, n.au.serving_bs, n.au.sinr_db, n.au.p_loss
+        ));
+    }
+    if !p.networks.is_empty() {
+        out.push_str(&format!(
+            "expected loss over the {} networks (product, independent networks): {:.4}\n",
+            p.networks.len(),
+            p.budget.p_loss
+        ));
+    }
+    out.push_str(&format!(
+        "AU {} (centre {:.1}, {:.1}): serving station {}, SINR {:.2} dB, loss P_i {:.4}\n",
+        p.au.id, p.au.x_m, p.au.y_m, p.au.serving_bs, p.au.sinr_db, p.au.p_loss
+    ));
+    out
+}
+
+/// One link budget's table and figures, into `out`.
+fn budget_text(out: &mut String, b: &crate::cellular::LinkBudget) {
     out.push_str(&format!(
         "{:>7} {:>6} {:>8} {:>10} {:>6} {:>9} {:>9} {:>8} {:>9}\n",
         "station", "sector", "az_deg", "dist_m", "p_los", "pl_los", "pl_nlos", "gain_db", "rx_dbm"
@@ -290,11 +400,6 @@ pub fn probe_text(p: &Probe) -> String {
             }
         }
     }
-    out.push_str(&format!(
-        "AU {} (centre {:.1}, {:.1}): serving station {}, SINR {:.2} dB, loss P_i {:.4}\n",
-        p.au.id, p.au.x_m, p.au.y_m, p.au.serving_bs, p.au.sinr_db, p.au.p_loss
-    ));
-    out
 }
 
 /// Nodata value of the coverage GeoTIFF: pixels outside the area or its AUs.
@@ -329,7 +434,8 @@ pub enum CoverageRasterError {
 }
 
 /// The coverage map as a GeoTIFF: for every altitude layer (lowest first) a band of the loss
-/// `P_i` named `p_loss <z> m`, then for every layer a band of the SINR named `sinr_db <z> m`;
+/// `P_i` named `p_loss <z> m`, then for every layer a band of the SINR named `sinr_db <z> m`
+/// (with several networks, then for each network and layer its own loss, `p_loss_<name> <z> m`);
 /// each band also carries the metadata items `quantity` and `altitude_m`. A pixel takes the value
 /// of the AU containing its centre; pixels whose centre is outside the area (or in no AU) are
 /// [`COVERAGE_GEOTIFF_NODATA`].
@@ -405,7 +511,8 @@ pub fn coverage_geotiff(
         }
     };
     let (transform, width, height) = transform;
-    let bands = 2 * layers.len() as u64;
+    let networks = layers.first().map_or(0, |(_, m)| m.networks().len());
+    let bands = (2 + networks as u64) * layers.len() as u64;
     if width * height * bands as f64 > COVERAGE_GEOTIFF_MAX_SAMPLES as f64 {
         return Err(CoverageRasterError::TooLarge {
             width: width as u64,
@@ -450,6 +557,27 @@ pub fn coverage_geotiff(
     }
     for (z, map) in layers {
         out.push(band(*z, "sinr_db", &|c| c.sinr_db, map));
+    }
+    for k in 0..networks {
+        for (z, map) in layers {
+            let n = &map.networks()[k];
+            let quantity = format!("p_loss_{}", n.name());
+            out.push(RasterBand {
+                description: format!("{quantity} {z} m"),
+                metadata: vec![
+                    ("altitude_m".to_string(), format!("{z}")),
+                    ("quantity".to_string(), quantity),
+                ],
+                values: aus
+                    .iter()
+                    .map(|au| {
+                        au.map_or(COVERAGE_GEOTIFF_NODATA, |id| {
+                            n.cells()[id.index()].p_loss as f32
+                        })
+                    })
+                    .collect(),
+            });
+        }
     }
     let image = RasterImage {
         width,

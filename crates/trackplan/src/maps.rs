@@ -176,9 +176,23 @@ pub fn instance_map(instance: &Instance, plan: Option<&Plan>) -> HexMap {
 }
 
 /// Where a scenario's stations came from, for map titles: `25 stations drawn at random (seed 7)`,
-/// or `19 stations listed in <name>` (a scenario file, or the station file it was made from).
+/// or `19 stations listed in <name>` (a scenario file, or the station file it was made from), or
+/// `38 stations of 2 networks (a 19, b 19) in <name>`.
 pub fn stations_source(sc: &Scenario) -> String {
     let n = count(sc.stations().len(), "station");
+    if !sc.networks().is_empty() {
+        let parts: Vec<String> = sc
+            .networks()
+            .iter()
+            .map(|net| format!("{} {}", net.name(), net.station_range().len()))
+            .collect();
+        return format!(
+            "{n} of {} ({}) in {}",
+            count(sc.networks().len(), "network"),
+            parts.join(", "),
+            sc.name()
+        );
+    }
     match sc.station_source() {
         StationSource::Random { seed, .. } => format!("{n} drawn at random (seed {seed})"),
         StationSource::List => format!("{n} listed in {}", sc.name()),

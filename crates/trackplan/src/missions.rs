@@ -222,8 +222,9 @@ pub fn mission_file(
 }
 
 /// The loss map as GeoJSON: one hexagon polygon per AU in WGS84 with every column of the coverage
-/// table as a property (ids, axial coordinates, server and MCS as integers); indented when
-/// `pretty`.
+/// table as a property (ids, axial coordinates, server and MCS as integers); with several
+/// networks also `network` (the best one's name) and each network's `p_loss_<name>`,
+/// `serving_bs_<name>` and `sinr_db_<name>`; indented when `pretty`.
 pub fn coverage_layer(
     prepared: &Prepared,
     plane: &LocalTangentPlane,
@@ -246,8 +247,34 @@ pub fn coverage_layer(
     ];
     let int = |v: i64| GisValue::Int(v);
     let real = GisValue::Real;
-    let cells: Vec<GisCell> = prepared
-        .coverage()
+    let map = prepared.coverage();
+    let nets = map.networks();
+    let mut names: Vec<String> = Vec::new();
+    if !nets.is_empty() {
+        names.push("network".into());
+        for n in nets {
+            for c in ["p_loss", "serving_bs", "sinr_db"] {
+                names.push(format!("{c}_{}", n.name()));
+            }
+        }
+    }
+    let columns: Vec<&str> = columns
+        .iter()
+        .copied()
+        .chain(names.iter().map(String::as_str))
+        .collect();
+    let per_network = |c: &crate::coverage::AuCoverage| {
+        let mut v = Vec::new();
+        if let Some(best) = map.best_network(c.id) {
+            v.push(GisValue::Text(nets[best].name().to_string()));
+            for n in nets {
+                let nc = &n.cells()[c.id.index()];
+                v.extend([real(nc.p_loss), int(nc.serving_bs as i64), real(nc.sinr_db)]);
+            }
+        }
+        v
+    };
+    let cells: Vec<GisCell> = map
         .cells()
         .iter()
         .map(|c| GisCell {
@@ -269,7 +296,10 @@ pub fn coverage_layer(
                 real(c.ber),
                 real(c.frame_success),
                 real(c.p_loss),
-            ],
+            ]
+            .into_iter()
+            .chain(per_network(c))
+            .collect(),
         })
         .collect();
     Ok(coverage_geojson(

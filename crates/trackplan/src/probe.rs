@@ -30,28 +30,88 @@ pub struct Probe {
     pub budget: LinkBudget,
     /// The AU that contains the point, as the loss map has it.
     pub au: AuCoverage,
+    /// With several networks, each network's link budget and AU (station indices count every
+    /// network's stations); the budget above is then the best network's (the lowest loss at the
+    /// point) with the combined loss, and the AU the map's (combined).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub networks: Vec<NetworkProbe>,
+}
+
+/// One network's part of a [`Probe`] of a scenario with several networks.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NetworkProbe {
+    /// The network's name.
+    pub name: String,
+    /// Its propagation model's name.
+    pub model: &'static str,
+    /// Its link budget at the point.
+    #[serde(flatten)]
+    pub budget: LinkBudget,
+    /// The AU that contains the point, in the network's map.
+    pub au: AuCoverage,
 }
 
 /// The link budget at `point` with the drone at `altitude_m` (the scenario's altitude when
 /// `None`). The point must lie in the area (the caller checks it).
 pub fn probe(scenario: &Scenario, point: PointM, altitude_m: Option<f64>) -> Probe {
     let z = altitude_m.unwrap_or(scenario.uav().altitude_m);
-    let budget = match &scenario.radio().cellular {
-        Some(c) => cellular::link_budget(scenario, c, point, z),
-        None => paper_budget(scenario, point, z),
-    };
     let area = scenario.area();
     let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
     let au_id = grid
         .au_containing(point)
         .unwrap_or(trackplan_hex::AuId::new(0));
+    if scenario.networks().is_empty() {
+        return Probe {
+            x_m: point.x_m,
+            y_m: point.y_m,
+            altitude_m: z,
+            model: scenario.radio().model().name(),
+            budget: budget_at(scenario, point, z),
+            au: coverage::cell_at(scenario, &grid, au_id, z),
+            networks: Vec::new(),
+        };
+    }
+    let aus = coverage::network_cells_at(scenario, &grid, au_id, z);
+    let networks: Vec<NetworkProbe> = scenario
+        .networks()
+        .iter()
+        .zip(aus)
+        .enumerate()
+        .map(|(k, (n, au))| {
+            let view = scenario.network_view(k);
+            let mut budget = budget_at(&view, point, z);
+            for s in &mut budget.sectors {
+                s.station += n.station_range().start;
+            }
+            NetworkProbe {
+                name: n.name().to_string(),
+                model: n.radio().model().name(),
+                budget,
+                au,
+            }
+        })
+        .collect();
+    let losses: Vec<f64> = networks.iter().map(|n| n.budget.p_loss).collect();
+    let best = (0..networks.len()).fold(0, |b, k| if losses[k] < losses[b] { k } else { b });
+    let mut budget = networks[best].budget.clone();
+    budget.p_loss = crate::networks::combined_loss(&losses);
+    let au_row: Vec<&AuCoverage> = networks.iter().map(|n| &n.au).collect();
     Probe {
         x_m: point.x_m,
         y_m: point.y_m,
         altitude_m: z,
-        model: scenario.radio().model().name(),
+        model: networks[best].model,
         budget,
-        au: coverage::cell_at(scenario, &grid, au_id, z),
+        au: crate::networks::combine_cell(&au_row).1,
+        networks,
+    }
+}
+
+/// The link budget of a scenario of one network at `point`.
+fn budget_at(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
+    match &scenario.radio().cellular {
+        Some(c) => cellular::link_budget(scenario, c, point, z),
+        None => paper_budget(scenario, point, z),
     }
 }
 

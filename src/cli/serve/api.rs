@@ -371,7 +371,7 @@ fn summary(l: &Loaded, tiles: Option<&String>) -> Summary {
             .iter()
             .map(|p| p.name())
             .find(|n| *n == sc.name()),
-        cellular: sc.radio().cellular.is_some(),
+        cellular: sc.is_cellular(),
         uav: UavView {
             altitude_m: sc.uav().altitude_m,
             speed_m_per_s: sc.uav().speed_m_per_s,

@@ -255,12 +255,12 @@ pub fn au_readout(
     let cell = map.cell(id).clone();
     let sc = prepared.scenario();
     let probe = sc
-        .radio()
-        .cellular
-        .is_some()
+        .is_cellular()
         .then(|| trackplan::probe::probe(sc, PointM::new(x_m, y_m), Some(altitude_m)));
     let st = &sc.stations()[cell.serving_bs];
-    let mcs = cell.mcs.map(|k| &sc.radio().amc[k]);
+    let mcs = cell
+        .mcs
+        .and_then(|k| sc.radio_of_station(cell.serving_bs).amc.get(k));
     Ok(AuReadout {
         serving: ServingStation {
             index: cell.serving_bs,

@@ -732,6 +732,12 @@ pub fn calibrate(
     log: &CalibrationLog,
     options: &CalibrateOptions,
 ) -> Result<Calibration, CalibrationError> {
+    if !scenario.networks().is_empty() {
+        return Err(CalibrationError::Input(format!(
+            "calibration fits one network: this scenario has {} [[networks]]; calibrate a scenario of one of them",
+            scenario.networks().len()
+        )));
+    }
     let cellular = scenario
         .radio()
         .cellular

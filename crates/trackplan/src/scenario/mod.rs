@@ -14,6 +14,7 @@
 
 mod cellular;
 mod flight;
+mod network;
 mod preset;
 mod raw;
 mod strict;
@@ -26,7 +27,10 @@ use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, Propa
 
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
 pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
-pub use preset::{city_3d_demo, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
+pub use network::{network_seed, Network, RawNetwork, MAX_NETWORKS};
+pub use preset::{
+    city_3d_demo, city_two_operators, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT,
+};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
     RawUav,
@@ -235,6 +239,9 @@ pub struct Scenario {
     pub(crate) terrain: Option<TerrainSpec>,
     /// The elevation model, once the caller has read it ([`Scenario::with_terrain`]).
     pub(crate) terrain_model: Option<TerrainModel>,
+    /// `[[networks]]`, if given (then `radio` is the first network's and `stations` every
+    /// network's); empty for a scenario of one network.
+    pub(crate) networks: Vec<Network>,
 }
 
 impl Scenario {
@@ -271,9 +278,11 @@ impl Scenario {
         if self.flight.altitudes_m.len() == 1 {
             self.flight.altitudes_m = vec![altitude_m];
         }
-        if let Some(c) = &self.radio.cellular {
-            let h_bs = c.channel.scenario.nominal_station_height_m();
-            cellular::check_height(c, "--altitude", h_bs, altitude_m)?;
+        for radio in std::iter::once(&self.radio).chain(self.networks.iter().map(|n| &n.radio)) {
+            if let Some(c) = &radio.cellular {
+                let h_bs = c.channel.scenario.nominal_station_height_m();
+                cellular::check_height(c, "--altitude", h_bs, altitude_m)?;
+            }
         }
         Ok(self)
     }
@@ -304,12 +313,13 @@ impl Scenario {
         &self.uav
     }
 
-    /// The radio parameters shared by every station.
+    /// The radio parameters shared by every station (with several networks: the first
+    /// network's; see [`Scenario::networks`] and [`Scenario::radio_of_station`]).
     pub fn radio(&self) -> &Radio {
         &self.radio
     }
 
-    /// The base stations.
+    /// The base stations (with several networks: every network's, in network order).
     pub fn stations(&self) -> &[Station] {
         &self.stations
     }

@@ -9,6 +9,7 @@ use trackplan_radio::{AerialScenario, LinkDirection};
 
 use super::cellular::PropagationModel;
 use super::flight::RawZone;
+use super::network::RawNetwork;
 use super::raw::{
     default_bs_gain, default_bs_height, RawArea, RawMission, RawRadio, RawRandomLayout,
     RawScenario, RawStation, RawStations, RawUav,
@@ -82,8 +83,7 @@ impl FromStr for Preset {
 
 /// Default number of stations of a preset without `--bs`.
 pub const DEFAULT_STATION_COUNT: usize = 25;
-/// Default seed of a preset without `--seed`.
-pub const DEFAULT_SEED: u64 = 7;
+pub use super::raw::DEFAULT_SEED;
 
 impl RawScenario {
     /// The raw form of a preset.
@@ -108,6 +108,7 @@ impl RawScenario {
             geo: None,
             airspace: Default::default(),
             terrain: None,
+            networks: None,
         };
         match preset {
             Preset::Paper => {}
@@ -200,5 +201,43 @@ pub fn city_3d_demo(seed: u64) -> RawScenario {
         floor_m: None,
         ceiling_m: Some(100.0),
     }];
+    raw
+}
+
+/// The `city` preset served by two operators (`[[networks]]`): `a`, the preset's 19 sites, and
+/// `b`, the same layout turned by 30° about the area's centre (its sectors too), so that b's
+/// sites stand between a's; the two share only the centre mast. Both are LTE at 2 GHz with the
+/// preset's settings.
+pub fn city_two_operators(seed: u64) -> RawScenario {
+    let city = RawScenario::preset(Preset::City, 0, seed);
+    let mut b = city.stations.clone();
+    let (cx, cy) = (1000.0, 1000.0);
+    let (sin, cos) = 30f64.to_radians().sin_cos();
+    let round = |v: f64| (v * 1000.0).round() / 1000.0;
+    for (k, st) in b.list.iter_mut().enumerate() {
+        let (x, y) = (st.x_m.unwrap_or(cx) - cx, st.y_m.unwrap_or(cy) - cy);
+        st.x_m = Some(round(cx + x * cos - y * sin));
+        st.y_m = Some(round(cy + x * sin + y * cos));
+        st.label = Some(format!("b site {k}"));
+    }
+    for az in &mut b.sectors.azimuths_deg {
+        *az += 30.0;
+    }
+    let mut raw = city.clone();
+    raw.name = "city-two-operators".to_string();
+    raw.radio = RawRadio::default();
+    raw.stations = RawStations::default();
+    raw.networks = Some(vec![
+        RawNetwork {
+            name: Some("a".to_string()),
+            radio: city.radio.clone(),
+            stations: Some(city.stations.clone()),
+        },
+        RawNetwork {
+            name: Some("b".to_string()),
+            radio: city.radio,
+            stations: Some(b),
+        },
+    ]);
     raw
 }

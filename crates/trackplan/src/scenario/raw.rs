@@ -12,7 +12,6 @@ use super::flight::{
     DEFAULT_GAP_LOSS_THRESHOLD,
 };
 
-use super::preset::DEFAULT_SEED;
 use super::strict;
 use super::ScenarioError;
 
@@ -35,8 +34,9 @@ pub struct RawScenario {
     /// The radio shared by every station.
     #[serde(default, deserialize_with = "strict::table")]
     pub radio: RawRadio,
-    /// The base stations: a random layout or a list.
-    #[serde(deserialize_with = "strict::table")]
+    /// The base stations: a random layout or a list (with `networks`: none here, each network
+    /// has its own).
+    #[serde(default, deserialize_with = "strict::table")]
     pub stations: RawStations,
     /// O, D and delta.
     #[serde(default, deserialize_with = "strict::table")]
@@ -59,6 +59,14 @@ pub struct RawScenario {
         skip_serializing_if = "Option::is_none"
     )]
     pub terrain: Option<super::RawTerrain>,
+    /// Several networks, each with its own name, radio and stations, instead of `radio` and
+    /// `stations` (`[[networks]]`).
+    #[serde(
+        default,
+        deserialize_with = "strict::opt_table_vec",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub networks: Option<Vec<super::RawNetwork>>,
 }
 
 fn default_name() -> String {
@@ -276,6 +284,18 @@ pub struct RawStations {
     #[serde(default, skip_serializing_if = "is_default")]
     pub sectors: RawSectors,
 }
+impl Default for RawStations {
+    /// No stations, at the default height and gain.
+    fn default() -> Self {
+        RawStations {
+            height_m: default_bs_height(),
+            antenna_gain_dbi: default_bs_gain(),
+            random: None,
+            list: Vec::new(),
+            sectors: RawSectors::default(),
+        }
+    }
+}
 pub(super) fn default_bs_height() -> f64 {
     8.0
 }
@@ -378,6 +398,8 @@ impl RawScenario {
     }
 }
 
+/// Default seed of a scenario, and of a preset without `--seed`.
+pub const DEFAULT_SEED: u64 = 7;
 /// Default sector transmit power of the cellular models, dBm (46 dBm: a 3GPP macro cell at 10 MHz).
 pub const DEFAULT_SECTOR_POWER_DBM: f64 = 46.0;
 /// Default noise figure of the UAV's receiver, dB (9 dB: the 3GPP UE).

@@ -14,10 +14,11 @@ use super::cellular::{
     check_height, validate_cellular, validate_sectors, PropagationModel, RawCellular,
 };
 use super::flight::{polygon, validate_flight, RawAirspace, RawFlight};
+use super::network::{check_network_name, in_network};
 use super::raw::{RawArea, RawGeo, RawMission, RawRadio, RawStation, RawStations, RawUav};
 use super::{
-    field_error, Area, GeoOrigin, Mission, Radio, RawScenario, Scenario, ScenarioError, Station,
-    StationSource, Uav,
+    field_error, Area, GeoOrigin, Mission, Network, Radio, RawNetwork, RawScenario, Scenario,
+    ScenarioError, Station, StationSource, Uav, MAX_NETWORKS,
 };
 use crate::airspace::NoFlyZone;
 
@@ -61,10 +62,14 @@ impl RawScenario {
         check_name("name", &self.name)?;
         let area = validate_area(&self.area)?;
         let uav = validate_uav(&self.uav)?;
-        let mut radio = validate_radio(&self.radio, &uav)?;
-        if let Some(c) = &mut radio.cellular {
-            c.sector_defaults = self.stations.sectors.clone();
-        }
+        // One network: its radio is checked before [geo], as the file lists it.
+        let single_radio = match &self.networks {
+            None => Some(validate_radio(&self.radio, &uav)?),
+            Some(list) => {
+                check_network_list(&self, list)?;
+                None
+            }
+        };
         let geo = self
             .geo
             .as_ref()
@@ -84,30 +89,22 @@ impl RawScenario {
             area: &area,
             plane: plane.as_ref(),
         };
-        let (station_defaults, stations, station_source) =
-            validate_stations(&self.stations, self.seed, &frame, radio.cellular.is_some())?;
-        check_station_density(&area, stations.len())?;
-        if let Some(c) = &mut radio.cellular {
-            if c.wrap_around() {
-                let sites: Vec<(f64, f64)> = stations.iter().map(|s| (s.x_m, s.y_m)).collect();
-                c.set_wrap(super::cellular::hex_wrap_translations(&sites)?);
+        let (first, stations, networks) = match (single_radio, &self.networks) {
+            (Some(radio), _) => {
+                check_uav_height(&radio, &uav)?;
+                let (parts, stations) =
+                    validate_network(radio, &self.stations, self.seed, &frame, &uav)?;
+                (parts, stations, Vec::new())
             }
-        }
-        if let Some(c) = &radio.cellular {
-            check_height(
-                c,
-                "uav.altitude_m",
-                c.channel.scenario.nominal_station_height_m(),
-                uav.altitude_m,
-            )?;
-            for (k, st) in stations.iter().enumerate() {
-                let field = match station_source {
-                    StationSource::List => format!("stations.list[{k}].height_m"),
-                    StationSource::Random { .. } => "stations.height_m".to_string(),
-                };
-                check_height(c, &field, st.height_m, uav.altitude_m)?;
+            (None, list) => {
+                validate_networks(list.as_deref().unwrap_or_default(), self.seed, &frame, &uav)?
             }
-        }
+        };
+        let NetworkParts {
+            radio,
+            station_defaults,
+            station_source,
+        } = first;
         let mission = validate_mission(&self.mission, &frame)?;
         let zones = validate_zones(&self.airspace, &frame, &mission)?;
         let flight = validate_flight(
@@ -132,14 +129,22 @@ impl RawScenario {
         // The lowest layer is the drone's altitude for everything that has one altitude.
         let mut uav = uav;
         uav.altitude_m = flight.altitudes_m[0];
-        if let Some(c) = &radio.cellular {
-            for (k, &z) in flight.altitudes_m.iter().enumerate() {
-                check_height(
-                    c,
-                    &format!("uav.altitudes_m[{k}]"),
-                    c.channel.scenario.nominal_station_height_m(),
-                    z,
-                )?;
+        let radios: Vec<&Radio> = if networks.is_empty() {
+            vec![&radio]
+        } else {
+            networks.iter().map(|n: &Network| &n.radio).collect()
+        };
+        for (n, r) in radios.into_iter().enumerate() {
+            if let Some(c) = &r.cellular {
+                for (k, &z) in flight.altitudes_m.iter().enumerate() {
+                    check_height(
+                        c,
+                        &format!("uav.altitudes_m[{k}]"),
+                        c.channel.scenario.nominal_station_height_m(),
+                        z,
+                    )
+                    .map_err(for_network(&networks, n))?;
+                }
             }
         }
         Ok(Scenario {
@@ -160,8 +165,198 @@ impl RawScenario {
                 .map(|t| super::terrain::validate_terrain(t, geo.is_some()))
                 .transpose()?,
             terrain_model: None,
+            networks,
         })
     }
+}
+
+/// A network's radio, station defaults and station source (its stations are returned apart).
+struct NetworkParts {
+    radio: Radio,
+    station_defaults: (f64, Db),
+    station_source: StationSource,
+}
+
+/// With `[[networks]]`: a list of 1 to [`MAX_NETWORKS`] networks, and no top-level `[radio]` or
+/// `[stations]` (each network has its own).
+fn check_network_list(raw: &RawScenario, list: &[RawNetwork]) -> Result<(), ScenarioError> {
+    if list.is_empty() {
+        return Err(field_error(
+            "networks",
+            "an empty list: give at least one [[networks]] entry with its name, radio and stations (or no `networks`, and [radio] and [stations])",
+        ));
+    }
+    if list.len() > MAX_NETWORKS {
+        return Err(field_error(
+            "networks",
+            format!("{} networks; at most {MAX_NETWORKS}", list.len()),
+        ));
+    }
+    let given = |a: serde_json::Result<serde_json::Value>,
+                 b: serde_json::Result<serde_json::Value>| { a.ok() != b.ok() };
+    if given(
+        serde_json::to_value(&raw.radio),
+        serde_json::to_value(RawRadio::default()),
+    ) {
+        return Err(field_error(
+            "radio",
+            "with [[networks]], each network has its own radio: move these fields into [networks.radio]",
+        ));
+    }
+    if given(
+        serde_json::to_value(&raw.stations),
+        serde_json::to_value(RawStations::default()),
+    ) {
+        return Err(field_error(
+            "stations",
+            "with [[networks]], each network has its own stations: move them into [networks.stations]",
+        ));
+    }
+    Ok(())
+}
+
+/// An error about the drone's altitude from network `n`'s model: the field stays the drone's,
+/// the message names the network (nothing to add with one network).
+fn for_network(networks: &[Network], n: usize) -> impl Fn(ScenarioError) -> ScenarioError + '_ {
+    move |e| match (e, networks.get(n)) {
+        (ScenarioError::Field { field, message }, Some(net)) => ScenarioError::Field {
+            field,
+            message: format!("networks[{n}] ({}): {message}", net.name),
+        },
+        (e, _) => e,
+    }
+}
+
+/// Every network of `[[networks]]`: names, radios, stations, and station labels that are unique
+/// across the networks. Returns the first network's parts, every station in network order, and
+/// the networks.
+fn validate_networks(
+    list: &[RawNetwork],
+    seed: u64,
+    frame: &Frame,
+    uav: &Uav,
+) -> Result<(NetworkParts, Vec<Station>, Vec<Network>), ScenarioError> {
+    let mut stations: Vec<Station> = Vec::new();
+    let mut networks: Vec<Network> = Vec::new();
+    for (k, n) in list.iter().enumerate() {
+        let at = in_network(k);
+        let name = n.name.as_deref().ok_or_else(|| {
+            field_error(
+                format!("networks[{k}].name"),
+                "missing: every network needs a name (letters, digits, `_`, `-`)",
+            )
+        })?;
+        check_network_name(&format!("networks[{k}].name"), name)?;
+        if let Some(j) = networks.iter().position(|o| o.name == name) {
+            return Err(field_error(
+                format!("networks[{k}].name"),
+                format!("{name:?} is also the name of networks[{j}]: network names must be unique"),
+            ));
+        }
+        let raw_stations = n.stations.as_ref().ok_or_else(|| {
+            field_error(
+                format!("networks[{k}].stations"),
+                "missing: every network needs its stations ([networks.stations] with `random` or a list)",
+            )
+        })?;
+        let radio = validate_radio(&n.radio, uav).map_err(&at)?;
+        check_uav_height(&radio, uav).map_err(|e| match e {
+            ScenarioError::Field { field, message } => ScenarioError::Field {
+                field,
+                message: format!("networks[{k}] ({name}): {message}"),
+            },
+            e => e,
+        })?;
+        let (parts, own) = validate_network(radio, raw_stations, seed, frame, uav).map_err(&at)?;
+        // A label names one station: no two networks may share one.
+        for (j, st) in own.iter().enumerate() {
+            let Some(label) = &st.label else { continue };
+            if let Some(other) = stations
+                .iter()
+                .position(|o| o.label.as_ref() == Some(label))
+            {
+                let net = networks
+                    .iter()
+                    .position(|x| x.stations.contains(&other))
+                    .unwrap_or(0);
+                return Err(field_error(
+                    format!("networks[{k}].stations.list[{j}].label"),
+                    format!(
+                        "{label:?} is also the label of a station of networks[{net}] ({}): station labels must be unique across the networks",
+                        networks[net].name
+                    ),
+                ));
+            }
+        }
+        let range = stations.len()..stations.len() + own.len();
+        stations.extend(own);
+        networks.push(Network {
+            name: name.to_string(),
+            radio: parts.radio,
+            station_defaults: parts.station_defaults,
+            stations: range,
+            station_source: parts.station_source,
+        });
+    }
+    let first = NetworkParts {
+        radio: networks[0].radio.clone(),
+        station_defaults: networks[0].station_defaults,
+        station_source: networks[0].station_source.clone(),
+    };
+    Ok((first, stations, networks))
+}
+
+/// The drone's altitude against a cellular model's validity range.
+fn check_uav_height(radio: &Radio, uav: &Uav) -> Result<(), ScenarioError> {
+    match &radio.cellular {
+        Some(c) => check_height(
+            c,
+            "uav.altitude_m",
+            c.channel.scenario.nominal_station_height_m(),
+            uav.altitude_m,
+        ),
+        None => Ok(()),
+    }
+}
+
+/// One network's stations over its radio: the stations, their density, wrap-around and the
+/// heights the radio's model allows.
+fn validate_network(
+    mut radio: Radio,
+    raw: &RawStations,
+    seed: u64,
+    frame: &Frame,
+    uav: &Uav,
+) -> Result<(NetworkParts, Vec<Station>), ScenarioError> {
+    if let Some(c) = &mut radio.cellular {
+        c.sector_defaults = raw.sectors.clone();
+    }
+    let (station_defaults, stations, station_source) =
+        validate_stations(raw, seed, frame, radio.cellular.is_some())?;
+    check_station_density(frame.area, stations.len())?;
+    if let Some(c) = &mut radio.cellular {
+        if c.wrap_around() {
+            let sites: Vec<(f64, f64)> = stations.iter().map(|s| (s.x_m, s.y_m)).collect();
+            c.set_wrap(super::cellular::hex_wrap_translations(&sites)?);
+        }
+    }
+    if let Some(c) = &radio.cellular {
+        for (k, st) in stations.iter().enumerate() {
+            let field = match station_source {
+                StationSource::List => format!("stations.list[{k}].height_m"),
+                StationSource::Random { .. } => "stations.height_m".to_string(),
+            };
+            check_height(c, &field, st.height_m, uav.altitude_m)?;
+        }
+    }
+    Ok((
+        NetworkParts {
+            radio,
+            station_defaults,
+            station_source,
+        },
+        stations,
+    ))
 }
 
 /// The no-fly zones, each a validated polygon; O or D inside a zone (at any altitude the drone

@@ -2,7 +2,7 @@
 
 use trackplan_radio::{Decoder, LinkDirection, Mcs, RangePolicy};
 
-use super::{Scenario, StationSource};
+use super::{Radio, Scenario, Station, StationSource};
 
 /// A complete, commented TOML scenario that [`Scenario::from_toml`] reads back to the same scenario.
 /// Stations are written as an explicit list (a random layout is resolved), with the layout's origin in
@@ -40,23 +40,92 @@ pub fn to_toml(s: &Scenario) -> String {
     line(&format!("message_bytes = {}", s.uav.message_bytes));
     write_flight(&mut line, s);
     line("");
-    line("[radio]");
-    line(&format!("frequency_hz = {}", f(s.radio.frequency_hz)));
+    if s.networks.is_empty() {
+        write_radio(&mut line, &s.radio, "");
+    }
+    if let Some(g) = s.geo {
+        line(
+            "# Geographic origin: the area's south-west corner (0, 0); WGS84 degrees, metres AMSL.",
+        );
+        line("[geo]");
+        line(&format!("origin_lat_deg = {}", f(g.lat_deg)));
+        line(&format!("origin_lon_deg = {}", f(g.lon_deg)));
+        line(&format!("ground_alt_m = {}", f(g.ground_alt_m)));
+        line("");
+    }
+    if let Some(t) = &s.terrain {
+        line("# The elevation model under the area (a GeoTIFF, relative to this file).");
+        line("[terrain]");
+        line(&format!("dem = {}", toml::Value::String(t.dem.clone())));
+        line("");
+    }
+    line("[mission]");
+    line("# O and D, snapped to the AUs that contain them (with [geo], origin_latlon = [LAT, LON] and");
+    line("# destination_latlon may replace them).");
+    line(&format!(
+        "origin_m = [{}, {}]",
+        f(s.mission.origin_m.x_m),
+        f(s.mission.origin_m.y_m)
+    ));
+    line(&format!(
+        "destination_m = [{}, {}]",
+        f(s.mission.destination_m.x_m),
+        f(s.mission.destination_m.y_m)
+    ));
+    line("# Required expected ratio of delivered position messages, in (0, 1].");
+    line(&format!("delta = {}", f(s.mission.delta)));
+    if let Some((threshold, max_s)) = s.flight.gap {
+        line("# Longest time the drone may fly in outage (moves losing at least gap_loss_threshold).");
+        line(&format!("max_gap_s = {}", f(max_s)));
+        line(&format!("gap_loss_threshold = {}", f(threshold)));
+    }
+    line("");
+    write_airspace(&mut line, s);
+    if s.networks.is_empty() {
+        write_stations(
+            &mut line,
+            &s.radio,
+            s.station_defaults,
+            &s.station_source,
+            &s.stations,
+            "",
+        );
+    }
+    for n in &s.networks {
+        line("# A network: its name (in column names), its radio and its stations.");
+        line("[[networks]]");
+        line(&format!("name = {}", toml_str(&n.name)));
+        line("");
+        write_radio(&mut line, &n.radio, "networks.");
+        write_stations(
+            &mut line,
+            &n.radio,
+            n.station_defaults,
+            &n.station_source,
+            &s.stations[n.stations.clone()],
+            "networks.",
+        );
+        line("");
+    }
+    out
+}
+
+/// `[radio]` (`prefix` `networks.`: a network's), ending with a blank line.
+fn write_radio(line: &mut impl FnMut(&str), radio: &Radio, prefix: &str) {
+    line(&format!("[{prefix}radio]"));
+    line(&format!("frequency_hz = {}", f(radio.frequency_hz)));
     line("# Noise plus interference at the station, constant (eq. 9).");
     line(&format!(
         "noise_plus_interference_dbm = {}",
-        f(s.radio.noise_plus_interference.0)
+        f(radio.noise_plus_interference.0)
     ));
     line("# crossover (Friis up to 4 pi Ht Hr / lambda, two-ray beyond; continuous), fresnel (the paper's");
     line("# first-Fresnel-zone rule; jumps at its switch), free-space or two-ray (forced).");
-    if s.radio.cellular.is_some() {
+    if radio.cellular.is_some() {
         line("# uma-av, umi-av, rma-av: the 3GPP aerial channels of TR 36.777 Annex B (cellular).");
     }
-    line(&format!(
-        "propagation = {}",
-        toml_str(s.radio.model().name())
-    ));
-    if let Some(c) = &s.radio.cellular {
+    line(&format!("propagation = {}", toml_str(radio.model().name())));
+    if let Some(c) = &radio.cellular {
         line("# Which links a position message needs: uplink (the station hears the drone against");
         line("# noise_plus_interference_dbm), downlink (the drone hears its sector against kTB + NF plus");
         line("# load x the other sectors) or both.");
@@ -125,81 +194,51 @@ pub fn to_toml(s: &Scenario) -> String {
         ));
     }
     line("# System loss L of the two-ray and free-space models, dB (>= 0).");
-    line(&format!("system_loss_db = {}", f(s.radio.system_loss.0)));
+    line(&format!("system_loss_db = {}", f(radio.system_loss.0)));
     line("# Es/N0 = SINR * B / R: B the channel bandwidth, R the symbol rate (52 data subcarriers x 250 k");
     line("# OFDM symbols/s for 802.11n at 20 MHz, 800 ns guard interval).");
-    line(&format!("bandwidth_hz = {}", f(s.radio.link.bandwidth_hz)));
+    line(&format!("bandwidth_hz = {}", f(radio.link.bandwidth_hz)));
     line(&format!(
         "symbol_rate_hz = {}",
-        f(s.radio.link.symbol_rate_hz)
+        f(radio.link.symbol_rate_hz)
     ));
     line("# paper: eq. 12, up to (n - k)/2 bit errors corrected (a Singleton bound, very optimistic);");
     line("# nist: ns-3's NistErrorRateModel for the 802.11 convolutional code (realistic).");
     line(&format!(
         "decoder = {}",
-        toml_str(match s.radio.link.decoder {
+        toml_str(match radio.link.decoder {
             Decoder::Paper => "paper",
             Decoder::Nist => "nist",
         })
     ));
-    if s.radio.cellular.is_some() {
+    if radio.cellular.is_some() {
         line("# Link adaptation: the LTE CQI table (TS 36.213 Table 7.2.3-1) with its block-error curves.");
         line("");
     } else {
-        write_amc(&mut line, s);
+        write_amc(line, radio);
     }
-    if let Some(g) = s.geo {
-        line(
-            "# Geographic origin: the area's south-west corner (0, 0); WGS84 degrees, metres AMSL.",
-        );
-        line("[geo]");
-        line(&format!("origin_lat_deg = {}", f(g.lat_deg)));
-        line(&format!("origin_lon_deg = {}", f(g.lon_deg)));
-        line(&format!("ground_alt_m = {}", f(g.ground_alt_m)));
-        line("");
-    }
-    if let Some(t) = &s.terrain {
-        line("# The elevation model under the area (a GeoTIFF, relative to this file).");
-        line("[terrain]");
-        line(&format!("dem = {}", toml::Value::String(t.dem.clone())));
-        line("");
-    }
-    line("[mission]");
-    line("# O and D, snapped to the AUs that contain them (with [geo], origin_latlon = [LAT, LON] and");
-    line("# destination_latlon may replace them).");
-    line(&format!(
-        "origin_m = [{}, {}]",
-        f(s.mission.origin_m.x_m),
-        f(s.mission.origin_m.y_m)
-    ));
-    line(&format!(
-        "destination_m = [{}, {}]",
-        f(s.mission.destination_m.x_m),
-        f(s.mission.destination_m.y_m)
-    ));
-    line("# Required expected ratio of delivered position messages, in (0, 1].");
-    line(&format!("delta = {}", f(s.mission.delta)));
-    if let Some((threshold, max_s)) = s.flight.gap {
-        line("# Longest time the drone may fly in outage (moves losing at least gap_loss_threshold).");
-        line(&format!("max_gap_s = {}", f(max_s)));
-        line(&format!("gap_loss_threshold = {}", f(threshold)));
-    }
-    line("");
-    write_airspace(&mut line, s);
-    line("[stations]");
+}
+
+/// `[stations]` (`prefix` `networks.`: a network's) and its list.
+fn write_stations(
+    line: &mut impl FnMut(&str),
+    radio: &Radio,
+    defaults: (f64, trackplan_radio::Db),
+    source: &StationSource,
+    stations: &[Station],
+    prefix: &str,
+) {
+    line(&format!("[{prefix}stations]"));
     line("# Defaults for every station below. Each station entry has x_m and y_m (or, with");
     line("# [geo], lat_deg and lon_deg) and may set height_m, antenna_gain_dbi, power_dbm (the transmit");
     line("# power of the link with this station, default the UAV's) and label.");
-    line(&format!("height_m = {}", f(s.station_defaults.0)));
-    line(&format!(
-        "antenna_gain_dbi = {}",
-        f(s.station_defaults.1 .0)
-    ));
-    if let Some(c) = &s.radio.cellular {
+    line(&format!("height_m = {}", f(defaults.0)));
+    line(&format!("antenna_gain_dbi = {}", f(defaults.1 .0)));
+    if let Some(c) = &radio.cellular {
         let d = &c.sector_defaults;
         line("# Sectors of every station without azimuths_deg of its own (TR 38.901 antennas):");
         line("# azimuths counter-clockwise from east, tilts positive down, a vertical array of elements.");
-        line("[stations.sectors]");
+        line(&format!("[{prefix}stations.sectors]"));
         line(&format!("azimuths_deg = {}", f_list(&d.azimuths_deg)));
         line(&format!("mech_tilt_deg = {}", f(d.mech_tilt_deg)));
         line(&format!("elec_tilt_deg = {}", f(d.elec_tilt_deg)));
@@ -213,38 +252,37 @@ pub fn to_toml(s: &Scenario) -> String {
             line("vertical = \"envelope\"");
         }
     }
-    match &s.station_source {
+    match source {
         StationSource::Random { count, seed } => line(&format!(
             "# {count} stations drawn uniformly over the area with seed {seed}; to draw them anew, replace\n\
              # the list with: random = {{ count = {count}, seed = {seed} }}"
         )),
-        StationSource::List => line(&format!("# {} stations.", s.stations.len())),
+        StationSource::List => line(&format!("# {} stations.", stations.len())),
     }
-    for st in &s.stations {
+    for st in stations {
         line("");
-        line("[[stations.list]]");
+        line(&format!("[[{prefix}stations.list]]"));
         if let Some(label) = &st.label {
             line(&format!("label = {}", toml_str(label)));
         }
         line(&format!("x_m = {}", f(st.x_m)));
         line(&format!("y_m = {}", f(st.y_m)));
-        if st.height_m != s.station_defaults.0 {
+        if st.height_m != defaults.0 {
             line(&format!("height_m = {}", f(st.height_m)));
         }
-        if st.antenna_gain != s.station_defaults.1 {
+        if st.antenna_gain != defaults.1 {
             line(&format!("antenna_gain_dbi = {}", f(st.antenna_gain.0)));
         }
         if let Some(p) = st.power {
             line(&format!("power_dbm = {}", f(p.0)));
         }
-        if let Some(c) = &s.radio.cellular {
+        if let Some(c) = &radio.cellular {
             let azimuths: Vec<f64> = st.sectors.iter().map(|x| x.azimuth_deg).collect();
             if azimuths != c.sector_defaults.azimuths_deg {
                 line(&format!("azimuths_deg = {}", f_list(&azimuths)));
             }
         }
     }
-    out
 }
 
 /// The flight fields of `[uav]` that differ from the paper's single layer and speed.
@@ -313,13 +351,13 @@ fn write_airspace(line: &mut impl FnMut(&str), s: &Scenario) {
 }
 
 /// The 802.11n-style AMC table of the paper's models.
-fn write_amc(line: &mut impl FnMut(&str), s: &Scenario) {
+fn write_amc(line: &mut impl FnMut(&str), radio: &Radio) {
     line("# AMC table: the highest MCS whose SINR threshold is met is used; below the lowest, no link.");
-    if s.radio.amc_is_default {
+    if radio.amc_is_default {
         line("# (this is the built-in 802.11n 20 MHz single-stream table; remove it to use the default)");
     }
     line("amc = [");
-    for m in &s.radio.amc {
+    for m in &radio.amc {
         line(&format!(
             "  {{ name = {}, modulation = {}, code_rate = {}, rate_mbps = {}, min_sinr_db = {} }},",
             toml_str(&m.name),
