@@ -17,8 +17,8 @@ use trackplan::scenario::Scenario;
 use crate::columns::{f64s, frozen, i64s, Columns};
 use crate::errors::{io_error, value_error};
 
-/// Default time budget of `Scenario.plan`, ms: the CLI's (a minute).
-pub const DEFAULT_PLAN_BUDGET_MS: u64 = 60_000;
+/// Default time budget of `Scenario.plan`, ms: the domain's, as for the CLI.
+pub use trackplan::budgets::DEFAULT_PLAN_BUDGET_MS;
 
 /// What a plan needs of its scenario: the name for its file, the altitude and speed of a flat
 /// flight, and the origin for its mission.

@@ -9,7 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyString;
 use rayon::prelude::*;
 use trackplan::scenario::{
-    check_delta, Preset, RawRandomLayout, RawScenario, DEFAULT_SEED, DEFAULT_STATION_COUNT,
+    Preset, RawScenario, DEFAULT_SEED, DEFAULT_STATION_COUNT,
 };
 use trackplan::sweep::{
     parse_counts, parse_range, run_layout, summarize, RunRow, SummaryRow, SweepError, SweepSpec,
@@ -20,11 +20,8 @@ use crate::errors::{non_negative, value_error};
 use crate::scenario::{budget_of, PyScenario};
 use crate::work::{self, OnInterrupt};
 
-/// Default label budget of a sweep: the CLI's (deterministic, a few seconds of search at most).
-pub const DEFAULT_SWEEP_BUDGET_LABELS: u64 = 20_000_000;
-
-/// At most this many planning instances in one call (the CLI's limit).
-const MAX_INSTANCES: usize = 10_000_000;
+/// Default label budget of a sweep: the domain's, as for the CLI.
+pub use trackplan::budgets::DEFAULT_SWEEP_BUDGET_LABELS;
 
 /// A list argument: a sequence of numbers, or the CLI's text form (`"5..35:5"`, `"5,10,15"`).
 fn numbers(arg: &Bound<'_, PyAny>, field: &str, counts: bool) -> PyResult<Vec<f64>> {
@@ -68,9 +65,6 @@ fn deltas_of(arg: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
         None => (1..=9).map(|k| k as f64 / 10.0).collect(),
         Some(arg) => numbers(arg, "deltas", false)?,
     };
-    for (i, &d) in deltas.iter().enumerate() {
-        check_delta(&format!("deltas[{i}]"), d).map_err(value_error)?;
-    }
     Ok(deltas)
 }
 
@@ -144,38 +138,31 @@ pub fn sweep<'py>(
             "table: give \"summary\" or \"runs\", got {table:?}"
         )));
     }
-    // Validate the base once, with a placeholder layout, so that errors name its fields.
-    {
-        let mut probe = base.clone();
-        probe.stations.list.clear();
-        probe.stations.random = Some(RawRandomLayout {
-            count: 1,
-            seed: Some(0),
-        });
-        probe
-            .validate()
-            .map_err(|e| value_error(format!("scenario: {e}")))?;
-    }
-    let runs = non_negative("runs", runs)? as usize;
-    if runs == 0 || runs > 1_000_000 {
-        return Err(value_error(format!("runs: give 1 to 1000000, got {runs}")));
-    }
+    trackplan::sweep::check_base(&base).map_err(|e| value_error(format!("scenario: {e}")))?;
     let spec = SweepSpec {
         station_counts: station_counts(bs)?,
         deltas: deltas_of(deltas)?,
-        runs,
+        runs: non_negative("runs", runs)? as usize,
         seed: non_negative("seed", seed)?,
     };
-    if spec.instances() > MAX_INSTANCES {
-        return Err(value_error(
-            "bs x runs x deltas: at most 10 million instances in one call",
-        ));
-    }
+    // The domain's rule, with Python's argument names.
+    spec.check(|field| match field.strip_prefix("delta") {
+        Some(index) => format!("deltas{index}"),
+        None => field.to_string(),
+    })
+    .map_err(value_error)?;
     let budget = budget_of(budget_ms, budget_labels)?;
     let threads = match jobs {
         None => 0,
-        Some(j) if (1..=1024).contains(&j) => j as usize,
-        Some(j) => return Err(value_error(format!("jobs: give 1 to 1024, got {j}"))),
+        Some(j) => {
+            let j = usize::try_from(j).map_err(|_| {
+                value_error(format!(
+                    "jobs: give 1 to {}, got {j}",
+                    trackplan::sweep::MAX_JOBS
+                ))
+            })?;
+            trackplan::sweep::check_jobs("jobs", j).map_err(value_error)?
+        }
     };
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();

@@ -160,7 +160,8 @@ fn bench_planner(quick: bool) -> Result<()> {
                 let mut instance = prepared.instance(&PlanRequest::new()).map_err(bad)?;
                 for delta in [0.1, 0.3, 0.5, 0.7, 0.9] {
                     instance.delta = delta;
-                    let report = plan(&instance, &super::default_sweep_budget()).map_err(bad)?;
+                    let report = plan(&instance, &trackplan::budgets::default_sweep_budget())
+                        .map_err(bad)?;
                     tally.add(&report, format!("bs {bs}, seed {seed}, delta {delta}"));
                 }
             }
@@ -245,7 +246,7 @@ fn bench_sweep(quick: bool) -> Result<()> {
                     &spec,
                     l,
                     &spec.deltas,
-                    &super::default_sweep_budget(),
+                    &trackplan::budgets::default_sweep_budget(),
                     true,
                 )
             })

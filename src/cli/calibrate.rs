@@ -11,8 +11,9 @@ use trackplan::calibrate::{
 use trackplan::scenario::to_toml;
 
 use super::files::{bad, read_text};
+use super::input::{inputs_of, plane_of, ScenarioInput};
+use super::maps;
 use super::output::{check_paths, Outputs};
-use super::{inputs_of, maps, plane_of, ScenarioInput};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum FormatArg {

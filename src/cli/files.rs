@@ -117,8 +117,6 @@ pub fn extension(path: &Path) -> String {
         .to_ascii_lowercase()
 }
 
-pub use super::output::write_atomic;
-
 /// Creates the output folder of a command that writes several files; an existing file there is bad
 /// input.
 pub fn create_folder(dir: &Path) -> Result<()> {

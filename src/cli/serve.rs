@@ -32,7 +32,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::ScenarioInput;
+use super::input::ScenarioInput;
 use trackplan::scenario::{Preset, RawScenario, DEFAULT_SEED, DEFAULT_STATION_COUNT};
 
 pub use state::{AppState, Loaded};

@@ -32,8 +32,10 @@ use trackplan::sweep::{
     LayoutKey, RowCheck, RunRow, SweepSpec, TaskEstimate,
 };
 
-use super::files::{bad, create_folder, write_atomic};
-use super::{BudgetArgs, ScenarioInput};
+use super::files::{bad, create_folder};
+use super::input::{BudgetArgs, ScenarioInput};
+use super::output::write_atomic;
+use trackplan::budgets::default_sweep_budget;
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -555,15 +557,6 @@ fn progress_bar(total: u64) -> ProgressBar {
 }
 
 /// A list of station counts or deltas with no value twice.
-fn no_repeats<T: PartialEq + std::fmt::Display>(flag: &str, values: &[T]) -> Result<()> {
-    for (k, v) in values.iter().enumerate() {
-        if values[..k].contains(v) {
-            return Err(bad(format!("{flag}: {v} is given twice")));
-        }
-    }
-    Ok(())
-}
-
 pub fn sweep(a: &SweepArgs) -> Result<()> {
     if a.verify {
         return verify(a);
@@ -583,27 +576,11 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         runs: a.runs,
         seed: a.seed,
     };
-    if spec.runs == 0 || spec.runs > 1_000_000 {
-        return Err(bad(format!("--runs: give 1 to 1000000, got {}", spec.runs)));
-    }
-    if spec
-        .station_counts
-        .len()
-        .saturating_mul(spec.runs)
-        .saturating_mul(spec.deltas.len())
-        > 10_000_000
-    {
-        return Err(bad(
-            "--bs x --runs x --delta: at most 10 million instances in one sweep (use --shard)",
-        ));
-    }
-    for &d in &spec.deltas {
-        trackplan::scenario::check_delta("--delta", d).map_err(bad)?;
-    }
-    no_repeats("--bs", &spec.station_counts)?;
-    no_repeats("--delta", &spec.deltas)?;
-    if let Some(j) = a.jobs.filter(|&j| j == 0 || j > 1024) {
-        return Err(bad(format!("--jobs: give 1 to 1024, got {j}")));
+    // The CLI names a list by its flag (`--delta`, not `--delta[2]`).
+    spec.check(|field| format!("--{}", field.split('[').next().unwrap_or(field)))
+        .map_err(bad)?;
+    if let Some(j) = a.jobs {
+        trackplan::sweep::check_jobs("--jobs", j).map_err(bad)?;
     }
     if let Some(script) = &a.slurm_script {
         return write_slurm_script(a, &base, &spec, script);
@@ -621,8 +598,8 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         spec: spec.clone(),
         base: base.clone(),
         shard,
-        budget_ms: a.budget.budget_or(super::default_sweep_budget()).time_ms,
-        budget_labels: a.budget.budget_or(super::default_sweep_budget()).max_labels,
+        budget_ms: a.budget.budget_or(default_sweep_budget()).time_ms,
+        budget_labels: a.budget.budget_or(default_sweep_budget()).max_labels,
         timing: !a.no_timing,
         missing_instances: None,
     };
@@ -716,7 +693,7 @@ pub fn sweep(a: &SweepArgs) -> Result<()> {
         .num_threads(jobs)
         .build()
         .context("cannot start the worker threads")?;
-    let budget = a.budget.budget_or(super::default_sweep_budget());
+    let budget = a.budget.budget_or(default_sweep_budget());
     let timing = !a.no_timing;
     let (tx, rx) = mpsc::channel::<Result<Vec<RunRow>, String>>();
     let mut failure: Option<String> = None;
@@ -856,7 +833,7 @@ fn write_slurm_script(
     let scenario = probe_validated(base)?;
     let area = scenario.area();
     let threads = a.jobs.unwrap_or(1);
-    let budget = a.budget.budget_or(super::default_sweep_budget());
+    let budget = a.budget.budget_or(default_sweep_budget());
     let est: TaskEstimate = estimate_tasks(
         spec,
         (area.width_m, area.height_m, area.au_radius_m),
@@ -1002,13 +979,7 @@ exec "$TRACKPLAN" "${{SWEEP[@]}}" --shard slurm --jobs "${{SLURM_CPUS_PER_TASK:-
 
 /// The base scenario validated with a placeholder layout.
 fn probe_validated(base: &RawScenario) -> Result<trackplan::scenario::Scenario> {
-    let mut probe = base.clone();
-    probe.stations.list.clear();
-    probe.stations.random = Some(trackplan::scenario::RawRandomLayout {
-        count: 1,
-        seed: Some(0),
-    });
-    probe.validate().map_err(|e| bad(format!("scenario: {e}")))
+    trackplan::sweep::check_base(base).map_err(|e| bad(format!("scenario: {e}")))
 }
 
 /// The figures' title: the scenario's name (the same for a sweep and for its merged shards).

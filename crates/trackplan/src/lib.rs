@@ -19,6 +19,7 @@
 //! - [`pipeline`]: [`pipeline::Prepared`] (grid and loss maps) and [`pipeline::Prepared::plan`], the
 //!   one planning path of every front end; [`layered`] builds the [`graph::PlanningGraph`] (nodes
 //!   and moves that know their AU, layer, kind and speed); [`plan`] is what a plan reports;
+//! - [`budgets`]: the front ends' default budgets and the rule for user limits;
 //! - [`planner`]: the exact constrained search, which knows nothing of radio;
 //! - [`formats`], [`maps`]: the output files as strings and the pictures' inputs;
 //! - [`simulate`], [`sweep`]: Monte Carlo flights and the paper's experiments;
@@ -52,6 +53,7 @@
 #![deny(missing_docs)]
 
 pub mod airspace;
+pub mod budgets;
 pub mod calibrate;
 pub mod cellular;
 pub mod coverage;

@@ -22,6 +22,9 @@ pub enum SweepError {
     /// The layout's scenario is invalid (the message names the field).
     #[error("{0}")]
     Scenario(#[from] ScenarioError),
+    /// The sweep's own settings are out of range (the message names the field).
+    #[error("{0}")]
+    Spec(String),
     /// The planner refused the layout's instance.
     #[error("{0}")]
     Planning(#[from] PlanningError),
@@ -75,6 +78,80 @@ impl SweepSpec {
     /// Number of planning instances (layouts x deltas).
     pub fn instances(&self) -> usize {
         self.station_counts.len() * self.runs * self.deltas.len()
+    }
+
+    /// Checks the sweep's size and values: 1 to [`MAX_RUNS`] runs, at most [`MAX_INSTANCES`]
+    /// instances, every delta in (0, 1], no station count or delta given twice. `name` gives the
+    /// front end's name of a field (`"bs"`, `"delta"`, `"delta[2]"`, `"runs"`) for the messages,
+    /// e.g. `--runs` for the CLI.
+    pub fn check(&self, name: impl Fn(&str) -> String) -> Result<(), SweepError> {
+        let spec = |m: String| Err(SweepError::Spec(m));
+        if self.runs == 0 || self.runs > MAX_RUNS {
+            return spec(format!(
+                "{}: give 1 to {MAX_RUNS}, got {}",
+                name("runs"),
+                self.runs
+            ));
+        }
+        let instances = self
+            .station_counts
+            .len()
+            .saturating_mul(self.runs)
+            .saturating_mul(self.deltas.len());
+        if instances > MAX_INSTANCES {
+            return spec(format!(
+                "{} x {} x {}: at most {} million instances in one sweep, got {instances} (shard it)",
+                name("bs"),
+                name("runs"),
+                name("delta"),
+                MAX_INSTANCES / 1_000_000
+            ));
+        }
+        for (i, &d) in self.deltas.iter().enumerate() {
+            crate::scenario::check_delta(&name(&format!("delta[{i}]")), d)?;
+        }
+        repeats(&name("bs"), &self.station_counts)?;
+        repeats(&name("delta"), &self.deltas)
+    }
+}
+
+/// Validates a sweep's base scenario once, with a one-station placeholder layout in place of its
+/// stations (each layout draws its own), so that an error names the base's field.
+pub fn check_base(base: &RawScenario) -> Result<crate::scenario::Scenario, ScenarioError> {
+    let mut probe = base.clone();
+    probe.stations.list.clear();
+    probe.stations.random = Some(RawRandomLayout {
+        count: 1,
+        seed: Some(0),
+    });
+    probe.validate()
+}
+
+/// Most random layouts per station count in one sweep.
+pub const MAX_RUNS: usize = 1_000_000;
+/// Most planning instances (station counts x runs x deltas) in one sweep or shard.
+pub const MAX_INSTANCES: usize = 10_000_000;
+/// Most worker threads a sweep may be given.
+pub const MAX_JOBS: usize = 1024;
+
+/// Checks a worker-thread count: 1 to [`MAX_JOBS`]; `name` is the front end's name of the field.
+pub fn check_jobs(name: &str, jobs: usize) -> Result<usize, SweepError> {
+    if jobs == 0 || jobs > MAX_JOBS {
+        return Err(SweepError::Spec(format!(
+            "{name}: give 1 to {MAX_JOBS}, got {jobs}"
+        )));
+    }
+    Ok(jobs)
+}
+
+fn repeats<T: PartialEq + std::fmt::Display>(name: &str, values: &[T]) -> Result<(), SweepError> {
+    match values
+        .iter()
+        .enumerate()
+        .find(|(k, v)| values[..*k].contains(v))
+    {
+        Some((_, v)) => Err(SweepError::Spec(format!("{name}: {v} is given twice"))),
+        None => Ok(()),
     }
 }
 
@@ -1499,6 +1576,42 @@ mod tests {
         assert_eq!(fingerprint(""), 0xcbf2_9ce4_8422_2325);
         assert_eq!(fingerprint("a"), 0xaf63_dc4c_8601_ec8c);
         assert_eq!(fingerprint("foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn a_sweep_spec_is_checked_with_the_front_ends_names() {
+        let ok = SweepSpec {
+            station_counts: vec![5, 10],
+            deltas: vec![0.1, 0.9],
+            runs: 3,
+            seed: 1,
+        };
+        let cli = |f: &str| format!("--{}", f.split('[').next().unwrap());
+        assert!(ok.check(cli).is_ok());
+        let msg = |spec: SweepSpec| spec.check(cli).unwrap_err().to_string();
+        let runs0 = SweepSpec {
+            runs: 0,
+            ..ok.clone()
+        };
+        assert_eq!(msg(runs0), "--runs: give 1 to 1000000, got 0");
+        let twice = SweepSpec {
+            station_counts: vec![5, 10, 5],
+            ..ok.clone()
+        };
+        assert_eq!(msg(twice), "--bs: 5 is given twice");
+        let bad_delta = SweepSpec {
+            deltas: vec![0.5, 1.5],
+            ..ok.clone()
+        };
+        assert!(msg(bad_delta).starts_with("--delta"), "names the flag");
+        let huge = SweepSpec {
+            station_counts: (1..=100).collect(),
+            runs: 1_000_000,
+            ..ok.clone()
+        };
+        assert!(msg(huge).contains("at most 10 million"));
+        assert!(check_jobs("--jobs", 0).is_err() && check_jobs("--jobs", 1025).is_err());
+        assert_eq!(check_jobs("--jobs", 2).unwrap(), 2);
     }
 
     #[test]

@@ -26,7 +26,8 @@ use super::guard::HostGuard;
 use super::plans::CancelOnDrop;
 use super::state::{au_readout, AppState, Loaded, PlannedScenario, Refused, StationEdit};
 use super::MAX_BODY_BYTES;
-use crate::cli::{default_plan_budget, BudgetArgs};
+use crate::cli::input::BudgetArgs;
+use trackplan::budgets::default_plan_budget;
 
 /// Longest time budget of one plan, ms (a superseded plan stops at once; this bounds the one that
 /// runs).
