@@ -8,9 +8,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use rayon::prelude::*;
-use trackplan::scenario::{
-    Preset, RawScenario, DEFAULT_SEED, DEFAULT_STATION_COUNT,
-};
+use trackplan::scenario::{Preset, RawScenario, DEFAULT_SEED, DEFAULT_STATION_COUNT};
 use trackplan::sweep::{
     parse_counts, parse_range, run_layout, summarize, RunRow, SummaryRow, SweepError, SweepSpec,
 };
