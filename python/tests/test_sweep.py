@@ -100,6 +100,8 @@ def test_the_thread_count_does_not_change_the_answer():
         ({"bs": [5, 0]}, r"bs\[1\]"),
         ({"bs": [2.5]}, r"bs\[0\]"),
         ({"runs": 0}, "runs"),
+        ({"bs": [5, 5]}, "bs: 5 is given twice"),
+        ({"deltas": [0.5, 0.5]}, "deltas: 0.5 is given twice"),
         ({"seed": -1}, "seed"),
         ({"jobs": 0}, "jobs"),
         ({"budget_labels": -1}, "budget_labels"),
