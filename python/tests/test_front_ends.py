@@ -1,6 +1,6 @@
 """One planning path: Python plans what the CLI plans, 3-D flights included.
 
-The same scenario files as the Rust test `tests/front_ends.rs` (the paper and demo presets, the
+The same scenario files as the Rust test `tests/cli/front_ends.rs` (the paper and demo presets, the
 demo's 3-D flight with its battery and no-fly zone, a cellular scenario): `Plan.to_json()` is the
 CLI's `--out` file byte for byte, `Plan.export()` the CLI's `--export` mission, and a 3-D plan's
 path carries its altitudes, speeds and times.

@@ -32,7 +32,7 @@
 //!
 //! Measured on 61,677 AUs (200 stations): 44 MB at start, 125 MB at the peak of 24 coverage requests
 //! at once, 195 MB at the peak of a plan; on the 986-AU demo, under 16 MB with 400 idle connections.
-//! `tests/serve_hardening.rs` checks the peak against 128 MiB (demo) and 384 MiB (61,677 AUs; 30
+//! `tests/cli/serve_hardening.rs` checks the peak against 128 MiB (demo) and 384 MiB (61,677 AUs; 30
 //! plan requests 0.1 s apart, which reached 600 MB with eight plans at once).
 
 use std::collections::BTreeMap;

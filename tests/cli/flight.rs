@@ -1,7 +1,7 @@
 //! 3-D flights and cellular scenarios through the real binary: altitude layers, speeds, a battery,
 //! no-fly zones, the gap limit, the 3GPP aerial channels and `probe`.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -5,9 +5,7 @@
 //!
 //! Every loop here is bounded and every wait has a limit that only turns a hang into a failure.
 
-#![cfg(target_os = "linux")]
-
-mod common;
+use crate::common;
 
 use std::io::{BufRead, BufReader, ErrorKind, Read, Write};
 use std::net::TcpStream;

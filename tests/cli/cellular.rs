@@ -1,7 +1,7 @@
 //! Cellular scenarios through the real binary: the loss over the joint large-scale states, its
 //! columns, `probe`'s distribution per direction, and the refusal of bad link-layer values.
 
-mod common;
+use crate::common;
 
 use common::*;
 

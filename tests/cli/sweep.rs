@@ -1,7 +1,7 @@
 //! Integration tests of `trackplan sweep` and `trackplan merge` through the real binary: the same
 //! bytes on any thread count, resuming, sharding and merging.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::path::Path;

@@ -8,7 +8,7 @@
 //! The default run is 100,000 inputs (about 3 s); a longer run:
 //!
 //! ```text
-//! TRACKPLAN_FUZZ_INPUTS=2000000 TRACKPLAN_FUZZ_SEED=7 cargo test --release --test sweep_journal_fuzz -- --nocapture
+//! TRACKPLAN_FUZZ_INPUTS=2000000 TRACKPLAN_FUZZ_SEED=7 cargo test --release --test cli sweep_journal_fuzz -- --nocapture
 //! ```
 
 use std::collections::{BTreeMap, HashSet};

@@ -13,10 +13,10 @@
 //! The test runs [`DEFAULT_CASES`] inputs per target; a longer run:
 //!
 //! ```text
-//! TRACKPLAN_FUZZ_CASES=20000 TRACKPLAN_FUZZ_SEED=7 cargo test --release --test fuzz -- --nocapture
+//! TRACKPLAN_FUZZ_CASES=20000 TRACKPLAN_FUZZ_SEED=7 cargo test --release --test cli fuzz:: -- --nocapture
 //! ```
 
-mod common;
+use crate::common;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 

@@ -5,7 +5,7 @@
 //! The scenarios: the paper's preset, the demo preset, the demo's 3-D flight (four layers, two
 //! speeds, a battery, a no-fly zone) and a cellular scenario.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

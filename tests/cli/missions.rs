@@ -2,7 +2,7 @@
 //! inputs (negative coordinates, compressed station files, option messages), through the real
 //! binary. External readers (pymavlink, GDAL's ogrinfo) check the files when they are installed.
 
-mod common;
+use crate::common;
 
 use std::io::Write;
 use std::process::Command;

@@ -13,13 +13,13 @@
 //! **Bless mode.** When an output changes on purpose, rewrite the manifest with
 //!
 //! ```text
-//! TRACKPLAN_BLESS=1 cargo test --release --test golden
+//! TRACKPLAN_BLESS=1 cargo test --release --test cli golden
 //! ```
 //!
 //! and review the diff of `tests/golden/manifest.txt` (it names exactly the files that changed)
 //! before committing it. See also `tests/golden/README.md`.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -398,8 +398,8 @@ fn parse_manifest(text: &str) -> BTreeMap<String, String> {
 /// The manifest's text for `hashes`.
 fn format_manifest(hashes: &BTreeMap<String, String>) -> String {
     let mut text = String::from(
-        "# SHA-256 of every file the golden cases write (tests/golden.rs); see tests/golden/README.md.\n\
-         # Regenerate with TRACKPLAN_BLESS=1 cargo test --release --test golden\n",
+        "# SHA-256 of every file the golden cases write (tests/cli/golden.rs); see tests/golden/README.md.\n\
+         # Regenerate with TRACKPLAN_BLESS=1 cargo test --release --test cli golden\n",
     );
     for (file, hash) in hashes {
         let _ = writeln!(text, "{file} {hash}");

@@ -3,7 +3,7 @@
 //! with `mkfifo`); the real `/dev` is never written, only the test's own standard output through
 //! `/dev/stdout`.
 
-mod common;
+use crate::common;
 
 use std::fs;
 use std::io::Read;

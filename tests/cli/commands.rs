@@ -1,6 +1,6 @@
 //! Integration tests of `trackplan scenario|coverage|plan|export|demo` through the real binary.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -1363,7 +1363,7 @@ fn huge_simulation_counts_are_refused() {
 #[test]
 fn origin_and_destination_in_one_au_are_refused() {
     // A zero-move plan was reported "optimal" and its LP could not be solved: O and D in one AU
-    // are refused with a message naming the field (tests/safety.rs has the other cases).
+    // are refused with a message naming the field (tests/cli/safety.rs has the other cases).
     let dir = tempdir();
     let d = dir.path();
     std::fs::write(

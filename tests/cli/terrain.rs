@@ -5,7 +5,7 @@
 //! The GDAL tools come from `gdal-bin` (installed by `.ci/run`). Without them a test says it is
 //! skipped, except under `CI=true`, where it fails.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

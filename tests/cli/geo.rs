@@ -2,7 +2,7 @@
 //! from an OpenCelliD file, missions out as QGroundControl `.plan`, Mission Planner `.waypoints`,
 //! KML and GeoJSON.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -7,9 +7,8 @@
 //! the page's screenshots there; `TRACKPLAN_MEASURE=N` repeats N drags and prints the timings (never
 //! asserted).
 
-#[path = "serve/cdp.rs"]
 mod cdp;
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::time::Duration;

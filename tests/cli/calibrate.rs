@@ -1,7 +1,7 @@
 //! `trackplan calibrate`: a synthetic log in, a fitted scenario, a report and a residual map out;
 //! bad logs refused with their line and nothing written.
 
-mod common;
+use crate::common;
 
 use std::fs;
 
