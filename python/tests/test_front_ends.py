@@ -1,7 +1,8 @@
 """One planning path: Python plans what the CLI plans, 3-D flights included.
 
 The same scenario files as the Rust test `tests/cli/front_ends.rs` (the paper and demo presets, the
-demo's 3-D flight with its battery and no-fly zone, a cellular scenario): `Plan.to_json()` is the
+demo's 3-D flight with its battery and no-fly zone, a cellular scenario, a scenario of two networks,
+LTE and WiFi): `Plan.to_json()` is the
 CLI's `--out` file byte for byte, `Plan.export()` the CLI's `--export` mission, and a 3-D plan's
 path carries its altitudes, speeds and times.
 """
@@ -25,8 +26,34 @@ def _with_geo(path: Path, text: str) -> Path:
     return path
 
 
+def _lte_and_wifi(city: str) -> str:
+    """The city's text as two networks: its LTE as `lte`, 40 random WiFi stations as `wifi`
+    (as `lte_and_wifi` in tests/cli/common/mod.rs)."""
+    text = city.replace("au_radius_m = 10.0", "au_radius_m = 40.0", 1)
+    radio_at, mission_at = text.index("[radio]\n"), text.index("[mission]")
+    stations_at = text.index("[stations]\n")
+    radio = text[radio_at + len("[radio]\n") : mission_at]
+    stations = (
+        text[stations_at + len("[stations]\n") :]
+        .replace("[stations.sectors]", "[networks.stations.sectors]")
+        .replace("[[stations.list]]", "[[networks.stations.list]]")
+    )
+    return (
+        text[:radio_at]
+        + text[mission_at:stations_at]
+        + '[[networks]]\nname = "lte"\n[networks.radio]\n'
+        + radio
+        + "[networks.stations]\n"
+        + stations
+        + '\n[[networks]]\nname = "wifi"\n[networks.radio]\nfrequency_hz = 2.4e9\n'
+        + "[networks.stations]\nantenna_gain_dbi = 0.0\nrandom = { count = 40, seed = 3 }\n"
+    )
+
+
 def _scenario(cli, tmp_path: Path, kind: str) -> Path:
-    if kind in ("paper", "demo"):
+    if kind == "two-networks":
+        text = _lte_and_wifi(cli("scenario", "--preset", "city"))
+    elif kind in ("paper", "demo"):
         text = cli("scenario", "--preset", kind, "--bs", "25", "--seed", "11")
     elif kind == "city":
         text = cli("scenario", "--preset", "city").replace(
@@ -40,7 +67,8 @@ def _scenario(cli, tmp_path: Path, kind: str) -> Path:
 
 
 @pytest.mark.parametrize(
-    "kind, delta", [("paper", 0.9), ("demo", 0.9), ("city-3d", 0.9), ("city", 0.8)]
+    "kind, delta",
+    [("paper", 0.9), ("demo", 0.9), ("city-3d", 0.9), ("city", 0.8), ("two-networks", 0.95)],
 )
 def test_python_plans_and_exports_what_the_cli_does(cli, tmp_path, kind, delta):
     path = _scenario(cli, tmp_path, kind)

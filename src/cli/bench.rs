@@ -283,8 +283,12 @@ fn bench_cellular(quick: bool) -> Result<()> {
         "\n## cellular loss maps (preset city: 19 sites x 3 sectors, wrap-around, UMa-AV, uplink and downlink)"
     );
     let altitudes = [1.5, 30.0, 60.0, 120.0];
-    for a_m in [10.0, 5.0] {
-        let mut raw = RawScenario::preset(Preset::City, 0, 7);
+    // The last row: the city with a second operator (`[[networks]]`), about twice the first.
+    for (a_m, operators) in [(10.0, 1), (5.0, 1), (10.0, 2)] {
+        let mut raw = match operators {
+            1 => RawScenario::preset(Preset::City, 0, 7),
+            _ => trackplan::scenario::city_two_operators(7),
+        };
         raw.area.au_radius_m = a_m;
         raw.uav.altitudes_m = Some(altitudes.to_vec());
         let sc = raw.validate().map_err(bad)?;
@@ -313,7 +317,12 @@ fn bench_cellular(quick: bool) -> Result<()> {
         };
         let draws = sc.radio().cellular.as_ref().map_or(0, |c| c.state_draws);
         println!(
-            "2 km x 2 km at a = {a_m} m ({} AUs), altitudes 1.5/30/60/120 m, {draws} states per AU, all cores: median {:.0} ms over {reps} runs{cpu} (targets on 2 cores: a = 10 m < 2000 ms, a = 5 m < 8000 ms); area mean loss {}",
+            "{}2 km x 2 km at a = {a_m} m ({} AUs), altitudes 1.5/30/60/120 m, {draws} states per AU, all cores: median {:.0} ms over {reps} runs{cpu} (targets on 2 cores: a = 10 m < 2000 ms, a = 5 m < 8000 ms; two operators: about twice one); area mean loss {}",
+            if operators == 2 {
+                "two operators (2 x 19 sites): "
+            } else {
+                ""
+            },
             grid.len(),
             median(&mut t),
             losses
