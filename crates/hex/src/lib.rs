@@ -10,10 +10,21 @@
 //! ```
 //!
 //! so `(0, 0)` sits on the area's south-west corner. [`HexLayout`] holds `a` and does every
-//! conversion (centres, vertices, point location); [`HexGrid`] is the set of hexagons whose centre
-//! lies in the closed rectangle `[0, X] x [0, Y]` (986 AUs for the paper's Table 1: X = Y = 250 m,
-//! a = 5 m), stored densely column by column (`q` ascending, then `r` ascending). An AU's [`AuId`] is
-//! its index in that order.
+//! conversion (centres, vertices, point location); [`HexGrid`] is a set of hexagons over the
+//! rectangle `[0, X] x [0, Y]`, chosen by an [`AuSet`] rule:
+//!
+//! - [`AuSet::Centres`], the paper's rule: every hexagon whose centre lies in the closed rectangle
+//!   (986 AUs for the paper's Table 1: X = Y = 250 m, a = 5 m). Slivers along the edges, between
+//!   the outermost centres and the boundary, lie in no AU.
+//! - [`AuSet::Cover`]: every hexagon that overlaps the rectangle by more than zero area (1,003 AUs
+//!   for Table 1), so that every point of the area lies in an AU. A hexagon whose centre is at
+//!   distances `dx` and `dy` from the rectangle (0 inside it) overlaps it exactly when
+//!   `dy < sqrt(3) a / 2` and `dx + dy / sqrt(3) < a` (the hexagon is `|y| < sqrt(3) a / 2`,
+//!   `|x| + |y| / sqrt(3) < a` around its centre). Centres of edge AUs lie outside the area, at
+//!   most `a` east or west and `sqrt(3) a / 2` north or south of it.
+//!
+//! The AUs are stored densely column by column (`q` ascending, then `r` ascending); an AU's
+//! [`AuId`] is its index in that order.
 //!
 //! The six neighbours, in the order [`NEIGHBOUR_OFFSETS`] lists them:
 //!
@@ -31,8 +42,10 @@
 //!
 //! ```
 //! use trackplan_hex::{HexGrid, PointM};
+//! use trackplan_hex::AuSet;
 //! let grid = HexGrid::new(250.0, 250.0, 5.0);
 //! assert_eq!(grid.len(), 986);
+//! assert_eq!(HexGrid::with_set(250.0, 250.0, 5.0, AuSet::Cover).len(), 1003);
 //! let au = grid.au_containing(PointM::new(125.0, 125.0)).unwrap();
 //! assert_eq!(grid.neighbours(au).count(), 6);
 //! assert!((grid.layout().move_length_m() - 8.660254037844387).abs() < 1e-12);
@@ -204,10 +217,42 @@ impl HexLayout {
     }
 }
 
+/// Which hexagons are the AUs of an area (see the crate docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AuSet {
+    /// Every hexagon whose centre lies in the closed area (the paper's rule).
+    #[default]
+    Centres,
+    /// Every hexagon that overlaps the area by more than zero area: every point of the area lies
+    /// in an AU.
+    Cover,
+}
+
+impl AuSet {
+    /// Both rules, in the order the docs list them.
+    pub const ALL: [AuSet; 2] = [AuSet::Centres, AuSet::Cover];
+
+    /// The rule's name as written in scenario files: `centres` or `cover`.
+    pub fn name(self) -> &'static str {
+        match self {
+            AuSet::Centres => "centres",
+            AuSet::Cover => "cover",
+        }
+    }
+}
+
+impl std::fmt::Display for AuSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The grid of AUs over `[0, width_m] x [0, height_m]`.
 #[derive(Clone, Debug)]
 pub struct HexGrid {
     layout: HexLayout,
+    set: AuSet,
     width_m: f64,
     height_m: f64,
     /// Axial coordinates by id.
@@ -224,18 +269,49 @@ struct Column {
 }
 
 impl HexGrid {
-    /// Builds the grid. The caller guarantees `au_radius_m > 0` and a positive, finite area (the
-    /// validated scenario does).
+    /// The grid of the paper's rule, [`AuSet::Centres`]. The caller guarantees `au_radius_m > 0`
+    /// and a positive, finite area (the validated scenario does).
     pub fn new(width_m: f64, height_m: f64, au_radius_m: f64) -> HexGrid {
+        HexGrid::with_set(width_m, height_m, au_radius_m, AuSet::Centres)
+    }
+
+    /// The grid of the AUs that `set` chooses. The caller guarantees `au_radius_m > 0` and a
+    /// positive, finite area (the validated scenario does).
+    ///
+    /// Column `q` (centre `x = 1.5 a q`) holds the rows `r` whose centre `y = sqrt(3) a (r + q/2)`
+    /// is in range: `[0, Y]` for [`AuSet::Centres`]; for [`AuSet::Cover`] the open interval
+    /// `(-m, Y + m)` with `m = min(sqrt(3) a / 2, sqrt(3) (a - dx))`, `dx` the column's distance
+    /// to `[0, X]`, and only the columns with `dx < a` (so no column west of `q = 0`). A hexagon
+    /// that only touches the area (within 1e-9 m) is not in it.
+    pub fn with_set(width_m: f64, height_m: f64, au_radius_m: f64, set: AuSet) -> HexGrid {
         let a = au_radius_m;
-        let q_max = ((width_m + EDGE_TOLERANCE_M) / (1.5 * a)).floor() as i32;
+        let q_max = match set {
+            AuSet::Centres => ((width_m + EDGE_TOLERANCE_M) / (1.5 * a)).floor() as i32,
+            // 1.5 a q - X < a
+            AuSet::Cover => ((width_m + a - EDGE_TOLERANCE_M) / (1.5 * a)).ceil() as i32 - 1,
+        };
         let mut cells = Vec::new();
         let mut columns = Vec::with_capacity(q_max.max(0) as usize + 1);
         for q in 0..=q_max {
-            // y = sqrt(3) a (r + q/2) in [0, Y]  <=>  r in [-q/2, Y/(sqrt(3) a) - q/2]
             let half_q = q as f64 / 2.0;
-            let r_min = (-half_q - EDGE_TOLERANCE_M).ceil() as i32;
-            let r_max = ((height_m + EDGE_TOLERANCE_M) / (SQRT_3 * a) - half_q).floor() as i32;
+            let row = SQRT_3 * a;
+            let (r_min, r_max) = match set {
+                AuSet::Centres => (
+                    // y = sqrt(3) a (r + q/2) in [0, Y]  <=>  r in [-q/2, Y/(sqrt(3) a) - q/2]
+                    (-half_q - EDGE_TOLERANCE_M).ceil() as i32,
+                    ((height_m + EDGE_TOLERANCE_M) / row - half_q).floor() as i32,
+                ),
+                AuSet::Cover => {
+                    let x = 1.5 * a * q as f64;
+                    let dx = (x - width_m).max(0.0);
+                    let m = (row / 2.0).min(SQRT_3 * (a - dx)) - EDGE_TOLERANCE_M;
+                    // y in (-m, Y + m), open at both ends
+                    (
+                        (-m / row - half_q).floor() as i32 + 1,
+                        ((height_m + m) / row - half_q).ceil() as i32 - 1,
+                    )
+                }
+            };
             let first_id = cells.len() as u32;
             for r in r_min..=r_max {
                 cells.push(Axial { q, r });
@@ -249,10 +325,26 @@ impl HexGrid {
         }
         HexGrid {
             layout: HexLayout::new(au_radius_m),
+            set,
             width_m,
             height_m,
             cells,
             columns,
+        }
+    }
+
+    /// The rule that chose the AUs.
+    pub fn au_set(&self) -> AuSet {
+        self.set
+    }
+
+    /// How far beyond the area any AU reaches at most, m: `a` under [`AuSet::Centres`] (a centre
+    /// on the boundary, its hexagon `a` to either side), `2 a` under [`AuSet::Cover`] (a centre
+    /// up to `a` outside).
+    pub fn reach_m(&self) -> f64 {
+        match self.set {
+            AuSet::Centres => self.layout.radius_m,
+            AuSet::Cover => 2.0 * self.layout.radius_m,
         }
     }
 
@@ -316,8 +408,10 @@ impl HexGrid {
         self.axial(id).neighbours().filter_map(|n| self.id_of(n))
     }
 
-    /// The AU that contains the point; where that hexagon's centre lies outside the area (a point near
-    /// the boundary), the AU whose centre is nearest. `None` only for an empty grid.
+    /// The AU that contains the point; where that hexagon is not in the grid (a point near the
+    /// boundary: under [`AuSet::Centres`] one in an edge sliver, under [`AuSet::Cover`] one on the
+    /// boundary where two hexagons meet), the AU whose centre is nearest. `None` only for an empty
+    /// grid.
     pub fn au_containing(&self, point: PointM) -> Option<AuId> {
         let axial = self.layout.axial_containing(point);
         if let Some(id) = self.id_of(axial) {
@@ -437,5 +531,151 @@ mod tests {
         for p in v {
             assert!((p.distance_m(g.centre(AuId::new(10))) - 5.0).abs() < 1e-12);
         }
+    }
+
+    /// Area of the part of a hexagon inside `[0, w] x [0, h]`: the polygon clipped by each side in
+    /// turn (Sutherland-Hodgman), then the shoelace formula.
+    fn overlap_m2(v: &[PointM; 6], w: f64, h: f64) -> f64 {
+        let mut poly: Vec<PointM> = v.to_vec();
+        let sides: [(fn(PointM) -> f64, f64, f64); 4] = [
+            (|p| p.x_m, 0.0, 1.0),
+            (|p| p.x_m, w, -1.0),
+            (|p| p.y_m, 0.0, 1.0),
+            (|p| p.y_m, h, -1.0),
+        ];
+        for (coord, limit, sign) in sides {
+            let inside = |p: PointM| sign * (coord(p) - limit) >= 0.0;
+            let mut out = Vec::new();
+            for k in 0..poly.len() {
+                let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+                if inside(p) {
+                    out.push(p);
+                }
+                if inside(p) != inside(q) {
+                    let t = (limit - coord(p)) / (coord(q) - coord(p));
+                    out.push(PointM::new(
+                        p.x_m + t * (q.x_m - p.x_m),
+                        p.y_m + t * (q.y_m - p.y_m),
+                    ));
+                }
+            }
+            poly = out;
+            if poly.is_empty() {
+                return 0.0;
+            }
+        }
+        let mut twice = 0.0;
+        for k in 0..poly.len() {
+            let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+            twice += p.x_m * q.y_m - q.x_m * p.y_m;
+        }
+        twice.abs() / 2.0
+    }
+
+    /// Whether `p` lies in the closed hexagon of circumradius `a` centred at `c`.
+    fn in_hexagon(p: PointM, c: PointM, a: f64) -> bool {
+        let (dx, dy) = ((p.x_m - c.x_m).abs(), (p.y_m - c.y_m).abs());
+        dy <= SQRT_3 * a / 2.0 + 1e-9 && dx + dy / SQRT_3 <= a + 1e-9
+    }
+
+    #[test]
+    fn the_cover_is_every_hexagon_that_overlaps_the_area() {
+        for (w, h, a) in [
+            (250.0, 250.0, 5.0),
+            (2000.0, 2000.0, 25.0),
+            (37.0, 11.0, 3.0),
+            (100.0, 7.5, 5.0),
+            (9.0, 9.0, 5.0),
+        ] {
+            let g = HexGrid::with_set(w, h, a, AuSet::Cover);
+            assert_eq!(g.au_set(), AuSet::Cover);
+            let layout = g.layout();
+            // Every hexagon of a window around the area: in the grid exactly when it overlaps.
+            let q_hi = (w / (1.5 * a)) as i32 + 3;
+            let r_hi = (h / (SQRT_3 * a)) as i32 + 3;
+            let mut inside = 0;
+            for q in -3..=q_hi {
+                for r in (-q_hi - 3)..=(r_hi + 3) {
+                    let ax = Axial::new(q, r);
+                    let area = overlap_m2(&layout.vertices(layout.centre(ax)), w, h);
+                    let expected = area > 1e-6;
+                    assert_eq!(
+                        g.id_of(ax).is_some(),
+                        expected,
+                        "{w}x{h} a={a} ({q},{r}): {area}"
+                    );
+                    inside += usize::from(expected);
+                }
+            }
+            assert_eq!(inside, g.len());
+            for id in g.ids() {
+                assert_eq!(g.id_of(g.axial(id)), Some(id));
+            }
+        }
+    }
+
+    #[test]
+    fn every_point_of_the_area_lies_in_an_au_of_the_cover() {
+        for (w, h, a) in [
+            (250.0, 250.0, 5.0),
+            (2000.0, 2000.0, 25.0),
+            (37.0, 11.0, 3.0),
+        ] {
+            let cover = HexGrid::with_set(w, h, a, AuSet::Cover);
+            let centres = HexGrid::new(w, h, a);
+            let n = 200;
+            let mut outside_centres = 0;
+            for i in 0..=n {
+                for j in 0..=n {
+                    let p = PointM::new(w * i as f64 / n as f64, h * j as f64 / n as f64);
+                    let id = cover.au_containing(p).unwrap();
+                    assert!(
+                        in_hexagon(p, cover.centre(id), a),
+                        "{p:?} not in its AU {id} at {:?}",
+                        cover.centre(id)
+                    );
+                    let c = centres.au_containing(p).unwrap();
+                    outside_centres += usize::from(!in_hexagon(p, centres.centre(c), a));
+                }
+            }
+            // The paper's rule leaves slivers along the edges.
+            assert!(outside_centres > 0, "{w}x{h} a={a}");
+        }
+        // A point in the sliver above the top centre of column 32 (at y = 242.49 m, reaching
+        // 246.82 m): in no centre-rule AU, in a cover AU whose centre is north of the area.
+        let p = PointM::new(240.0, 248.0);
+        let centres = HexGrid::new(250.0, 250.0, 5.0);
+        let c = centres.centre(centres.au_containing(p).unwrap());
+        let cover = HexGrid::with_set(250.0, 250.0, 5.0, AuSet::Cover);
+        let k = cover.centre(cover.au_containing(p).unwrap());
+        assert!(in_hexagon(p, k, 5.0) && k.y_m > 250.0, "{k:?}");
+        assert!(!in_hexagon(p, c, 5.0), "{c:?}");
+    }
+
+    #[test]
+    fn the_cover_contains_the_centres_and_reaches_at_most_a_beyond() {
+        let (w, h, a) = (250.0, 250.0, 5.0);
+        let centres = HexGrid::new(w, h, a);
+        let cover = HexGrid::with_set(w, h, a, AuSet::Cover);
+        assert!(cover.len() > centres.len());
+        for id in centres.ids() {
+            assert!(cover.id_of(centres.axial(id)).is_some());
+        }
+        for (grid, reach) in [(&centres, a), (&cover, 2.0 * a)] {
+            assert_eq!(grid.reach_m(), reach);
+            for id in grid.ids() {
+                let c = grid.centre(id);
+                assert!(
+                    c.x_m > -a && c.x_m < w + a && c.y_m > -a && c.y_m < h + a,
+                    "{c:?}"
+                );
+                for v in grid.layout().vertices(c) {
+                    let r = reach + 1e-9;
+                    assert!(v.x_m >= -r && v.x_m <= w + r && v.y_m >= -r && v.y_m <= h + r);
+                }
+            }
+        }
+        assert_eq!(AuSet::default(), AuSet::Centres);
+        assert_eq!(AuSet::Cover.to_string(), "cover");
     }
 }
