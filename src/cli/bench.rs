@@ -663,7 +663,7 @@ fn bench_terrain(quick: bool) -> Result<()> {
     let sc = raw.validate().map_err(bad)?;
     let plane = trackplan::geo::LocalTangentPlane::new(45.5, 7.25, 0.0).map_err(bad)?;
     let dem = synthetic_dem()?;
-    let grid = HexGrid::new(sc.area().width_m, sc.area().height_m, 10.0);
+    let grid = sc.area().grid();
     let altitudes = [30.0, 60.0, 90.0, 120.0];
     let reps = if quick { 1 } else { 3 };
     let mut load = Vec::new();

@@ -377,8 +377,14 @@ fn compute_over_terrain(
             }));
             // Decreasing power, ties to the lower index.
             order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+            // An edge AU's centre may lie outside the area, beyond the model: then the ground at
+            // the nearest point of the area.
             let drone = terrain
                 .ground_m(c.x_m, c.y_m)
+                .or_else(|| {
+                    let x = c.x_m.clamp(0.0, grid.width_m());
+                    terrain.ground_m(x, c.y_m.clamp(0.0, grid.height_m()))
+                })
                 .map(|g| [c.x_m, c.y_m, g + altitude_m]);
             let mut best = (0usize, f64::NEG_INFINITY, 0.0);
             for &(i, pr_mw) in order.iter() {

@@ -41,8 +41,7 @@ impl Prepared {
     }
 
     fn build(scenario: Scenario, deadline: Option<std::time::Instant>) -> Option<Prepared> {
-        let area = scenario.area();
-        let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+        let grid = scenario.area().grid();
         let layers = scenario
             .flight()
             .altitudes_m

@@ -7,7 +7,7 @@
 //! it with the values of the loss map, which are hexagon means.
 
 use serde::Serialize;
-use trackplan_hex::{HexGrid, PointM};
+use trackplan_hex::PointM;
 use trackplan_radio::{evaluate_link, Db, Dbm};
 
 use crate::cellular::{self, LinkBudget, SectorBudget};
@@ -40,8 +40,7 @@ pub fn probe(scenario: &Scenario, point: PointM, altitude_m: Option<f64>) -> Pro
         Some(c) => cellular::link_budget(scenario, c, point, z),
         None => paper_budget(scenario, point, z),
     };
-    let area = scenario.area();
-    let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+    let grid = scenario.area().grid();
     let au_id = grid
         .au_containing(point)
         .unwrap_or(trackplan_hex::AuId::new(0));

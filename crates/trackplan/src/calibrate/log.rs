@@ -24,7 +24,7 @@
 use std::collections::HashMap;
 
 use trackplan_geo::LocalTangentPlane;
-use trackplan_hex::{HexGrid, PointM};
+use trackplan_hex::PointM;
 
 use super::CalibrationError;
 use crate::scenario::Scenario;
@@ -538,7 +538,7 @@ fn validate(
     map: Option<&HashMap<String, String>>,
 ) -> Result<CalibrationLog, CalibrationError> {
     let area = scenario.area();
-    let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+    let grid = area.grid();
     let cellular = scenario
         .radio()
         .cellular

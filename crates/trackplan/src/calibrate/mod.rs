@@ -911,7 +911,7 @@ pub fn residual_map(scenario: &Scenario, residuals: &[Residual], bin_m: f64) -> 
     } else {
         area.au_radius_m
     };
-    let grid = HexGrid::new(area.width_m, area.height_m, radius_m);
+    let grid = HexGrid::with_set(area.width_m, area.height_m, radius_m, area.au_set);
     let mut sums = vec![(0.0, 0usize); grid.len()];
     for r in residuals {
         if let Some(id) = grid.au_containing(PointM::new(r.x_m, r.y_m)) {

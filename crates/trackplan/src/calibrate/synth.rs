@@ -12,7 +12,7 @@ use std::fmt::Write;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trackplan_geo::LocalTangentPlane;
-use trackplan_hex::{HexGrid, PointM};
+use trackplan_hex::PointM;
 use trackplan_radio::lte::lte_resource_blocks;
 use trackplan_radio::{AerialChannel, Direction, RangePolicy, SectorPattern};
 
@@ -88,7 +88,7 @@ pub fn synthesize(
     let g_uav = scenario.uav().antenna_gain.0;
     let max_d = channel.scenario.aerial_max_distance_m();
     let area = scenario.area();
-    let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+    let grid = area.grid();
     let stations = scenario.stations();
     let patterns: Vec<Vec<SectorPattern>> = stations
         .iter()

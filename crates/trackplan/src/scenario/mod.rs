@@ -98,6 +98,15 @@ pub struct Area {
     pub height_m: f64,
     /// Circumradius (= side) `a` of the hexagonal AUs, m.
     pub au_radius_m: f64,
+    /// Which hexagons are the AUs.
+    pub au_set: trackplan_hex::AuSet,
+}
+
+impl Area {
+    /// The grid of AUs of the area.
+    pub fn grid(&self) -> trackplan_hex::HexGrid {
+        trackplan_hex::HexGrid::with_set(self.width_m, self.height_m, self.au_radius_m, self.au_set)
+    }
 }
 
 /// The drone.
@@ -115,6 +124,9 @@ pub struct Uav {
     pub message_period_s: f64,
     /// Message (MPDU) size `D`, bytes.
     pub message_bytes: u64,
+    /// Steepest glide slope of a fixed-wing landing approach, degrees (PX4's `FW_LND_ANG`): the
+    /// mission files' approach keeps to it.
+    pub landing_slope_deg: f64,
 }
 
 /// Radio parameters shared by every station.
@@ -406,6 +418,7 @@ mod tests {
             width_m: 250.0,
             height_m: 250.0,
             au_radius_m: 5.0,
+            au_set: trackplan_hex::AuSet::Centres,
         };
         let a = random_positions(10, 3, &area);
         assert_eq!(a, random_positions(10, 3, &area));
@@ -432,6 +445,38 @@ mod tests {
 
     fn minimal(extra: &str) -> String {
         format!("[stations]\nrandom = {{ count = 3 }}\n{extra}")
+    }
+
+    #[test]
+    fn the_au_set_is_read_defaulted_written_and_set_by_the_presets() {
+        use trackplan_hex::AuSet;
+        let default = Scenario::from_toml(&minimal("")).unwrap();
+        assert_eq!(default.area.au_set, AuSet::Centres);
+        let text = format!("[area]\nau_set = \"cover\"\n{}", minimal(""));
+        let cover = Scenario::from_toml(&text).unwrap();
+        assert_eq!(cover.area.au_set, AuSet::Cover);
+        assert_eq!(cover.area.grid().len(), 1003);
+        assert_eq!(default.area.grid().len(), 986);
+        let text = format!("[area]\nau_set = \"all\"\n{}", minimal(""));
+        let err = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(err.contains("au_set") && err.contains("cover"), "{err}");
+        for (s, set) in [
+            (
+                Scenario::preset(Preset::Paper, 5, 1).unwrap(),
+                AuSet::Centres,
+            ),
+            (
+                Scenario::preset(Preset::Demo, 5, 1).unwrap(),
+                AuSet::Centres,
+            ),
+            (Scenario::preset(Preset::City, 0, 1).unwrap(), AuSet::Cover),
+            (city_3d_demo(1).validate().unwrap(), AuSet::Cover),
+        ] {
+            assert_eq!(s.area.au_set, set, "{}", s.name);
+            let text = to_toml(&s);
+            assert!(text.contains(&format!("au_set = \"{set}\"")), "{}", s.name);
+            assert_eq!(Scenario::from_toml(&text).unwrap().area, s.area);
+        }
     }
 
     #[test]

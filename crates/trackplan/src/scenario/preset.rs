@@ -136,6 +136,8 @@ fn city(raw: &mut RawScenario) {
         width_m: side_m,
         height_m: side_m,
         au_radius_m: 10.0,
+        // Not the paper's area: every point of it lies in an AU.
+        au_set: trackplan_hex::AuSet::Cover,
     };
     raw.uav.altitude_m = 50.0;
     raw.uav.tx_power_dbm = 23.0;

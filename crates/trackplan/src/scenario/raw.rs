@@ -78,6 +78,9 @@ pub struct RawArea {
     pub height_m: f64,
     /// Circumradius `a` of the hexagonal AUs, m (default 5).
     pub au_radius_m: f64,
+    /// Which hexagons are AUs: `centres` (default: those whose centre is in the area, the paper's
+    /// rule) or `cover` (every hexagon that overlaps the area).
+    pub au_set: trackplan_hex::AuSet,
 }
 impl Default for RawArea {
     fn default() -> Self {
@@ -85,6 +88,7 @@ impl Default for RawArea {
             width_m: 250.0,
             height_m: 250.0,
             au_radius_m: 5.0,
+            au_set: trackplan_hex::AuSet::Centres,
         }
     }
 }
@@ -132,6 +136,9 @@ pub struct RawUav {
     /// Share of the battery kept in reserve (default 0.2).
     #[serde(skip_serializing_if = "is_default_reserve")]
     pub battery_reserve: f64,
+    /// Steepest glide slope of a fixed-wing landing approach in mission files, degrees in (0, 45]
+    /// (default 5, PX4's `FW_LND_ANG` default).
+    pub landing_slope_deg: f64,
 }
 impl Default for RawUav {
     fn default() -> Self {
@@ -151,6 +158,7 @@ impl Default for RawUav {
             max_takeoff_mass_kg: None,
             battery_wh: None,
             battery_reserve: DEFAULT_BATTERY_RESERVE,
+            landing_slope_deg: trackplan_geo::DEFAULT_LANDING_SLOPE_DEG,
         }
     }
 }

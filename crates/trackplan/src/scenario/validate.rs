@@ -239,6 +239,7 @@ fn validate_area(raw: &RawArea) -> Result<Area, ScenarioError> {
         width_m: positive("area.width_m", raw.width_m)?,
         height_m: positive("area.height_m", raw.height_m)?,
         au_radius_m: positive("area.au_radius_m", raw.au_radius_m)?,
+        au_set: raw.au_set,
     };
     within("area.width_m", area.width_m, 0.0, MAX_SIDE_M)?;
     within("area.height_m", area.height_m, 0.0, MAX_SIDE_M)?;
@@ -262,8 +263,8 @@ fn validate_area(raw: &RawArea) -> Result<Area, ScenarioError> {
             "is far larger than the area",
         ));
     }
-    let cells = (area.width_m / (1.5 * area.au_radius_m) + 1.0)
-        * (area.height_m / (1.732 * area.au_radius_m) + 1.0);
+    let cells = (area.width_m / (1.5 * area.au_radius_m) + 2.0)
+        * (area.height_m / (1.732 * area.au_radius_m) + 2.0);
     if cells > MAX_AUS {
         return Err(field_error(
             "area",
@@ -301,7 +302,21 @@ fn validate_uav(raw: &RawUav) -> Result<Uav, ScenarioError> {
                 format!("must be in [1, 1000000], got {}", raw.message_bytes),
             ));
         },
+        landing_slope_deg: landing_slope("uav.landing_slope_deg", raw.landing_slope_deg)?,
     })
+}
+
+/// A fixed-wing glide slope, degrees in (0, [`trackplan_geo::MAX_LANDING_SLOPE_DEG`]].
+fn landing_slope(field: &str, deg: f64) -> Result<f64, ScenarioError> {
+    let max = trackplan_geo::MAX_LANDING_SLOPE_DEG;
+    if deg > 0.0 && deg <= max {
+        Ok(deg)
+    } else {
+        Err(field_error(
+            field,
+            format!("must be in (0, {max}] degrees, got {deg}"),
+        ))
+    }
 }
 
 fn validate_radio(r: &RawRadio, uav: &Uav) -> Result<Radio, ScenarioError> {

@@ -26,6 +26,9 @@ pub fn to_toml(s: &Scenario) -> String {
     line(&format!("height_m = {}", f(s.area.height_m)));
     line("# Circumradius (= side) of the flat-topped hexagonal Area Units.");
     line(&format!("au_radius_m = {}", f(s.area.au_radius_m)));
+    line("# Which hexagons are AUs: centres (those whose centre is in the area, the paper's rule) or");
+    line("# cover (every hexagon that overlaps the area, so that every point lies in an AU).");
+    line(&format!("au_set = {}", toml_str(s.area.au_set.name())));
     line("");
     line("[uav]");
     line("# Flight altitude above ground (= transmit antenna height Ht).");
@@ -38,6 +41,14 @@ pub fn to_toml(s: &Scenario) -> String {
     line(&format!("message_period_s = {}", f(s.uav.message_period_s)));
     line("# Message (MPDU) size D.");
     line(&format!("message_bytes = {}", s.uav.message_bytes));
+    line(
+        "# Steepest glide slope of a fixed-wing landing approach in mission files, degrees (PX4's",
+    );
+    line("# FW_LND_ANG): the approach waypoint is at least altitude / tan(slope) from D.");
+    line(&format!(
+        "landing_slope_deg = {}",
+        f(s.uav.landing_slope_deg)
+    ));
     write_flight(&mut line, s);
     line("");
     line("[radio]");
