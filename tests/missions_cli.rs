@@ -549,6 +549,75 @@ fn bad_landing_slopes_poles_and_no_room_are_refused_with_nothing_written() {
 }
 
 #[test]
+fn the_scenario_landing_slope_sets_the_approach_and_the_flag_overrides_it() {
+    let dir = tempdir();
+    let d = dir.path();
+    let (text, _) = ok_in(
+        d,
+        &["scenario", "--preset", "demo", "--bs", "25", "--seed", "11"],
+    );
+    assert!(text.contains("landing_slope_deg = 5.0\n"), "{text}");
+    let with_slope = |name: &str, slope: &str| {
+        let t = text.replace(
+            "landing_slope_deg = 5.0\n",
+            &format!("landing_slope_deg = {slope}\n"),
+        );
+        std::fs::write(d.join(name), t).unwrap();
+    };
+    let export = |scenario: &'static str, out: &'static str, extra: &[&'static str]| {
+        let mut args = vec![
+            "plan",
+            scenario,
+            "--delta",
+            "0.9",
+            "--export",
+            out,
+            "--origin",
+            "-33.8688,151.2093",
+            "--vehicle",
+            "fixed-wing",
+        ];
+        args.extend_from_slice(extra);
+        args
+    };
+    // 1 degree from 10 m needs 573 m of approach: the field alone refuses the mission.
+    with_slope("steep1.toml", "1.0");
+    bad_in(
+        d,
+        &export("steep1.toml", "a.plan", &[]),
+        &["approach of 573 m", "uav.landing_slope_deg"],
+    );
+    assert!(!d.join("a.plan").exists());
+    // The flag overrides the field: the same file as the default scenario's.
+    ok_in(
+        d,
+        &export("steep1.toml", "b.plan", &["--landing-slope", "5"]),
+    );
+    std::fs::write(d.join("s.toml"), &text).unwrap();
+    ok_in(d, &export("s.toml", "c.plan", &[]));
+    assert_eq!(read_text(&d.join("b.plan")), read_text(&d.join("c.plan")));
+    // A steeper field gives a shorter approach, as the flag does.
+    with_slope("steep10.toml", "10.0");
+    ok_in(d, &export("steep10.toml", "e.plan", &[]));
+    ok_in(d, &export("s.toml", "f.plan", &["--landing-slope", "10"]));
+    assert_eq!(read_text(&d.join("e.plan")), read_text(&d.join("f.plan")));
+    assert_ne!(read_text(&d.join("e.plan")), read_text(&d.join("c.plan")));
+    // Out of (0, 45] or not a number: refused naming the field, nothing written.
+    for bad in ["0.0", "-5.0", "45.5", "nan"] {
+        with_slope("bad.toml", bad);
+        bad_in(
+            d,
+            &export("bad.toml", "g.plan", &[]),
+            &["uav.landing_slope_deg", "(0, 45]"],
+        );
+        assert!(!d.join("g.plan").exists());
+    }
+    // The scenario written back keeps the field.
+    let (back, _) = ok_in(d, &["scenario", "steep10.toml"]);
+    assert!(back.contains("landing_slope_deg = 10.0\n"), "{back}");
+}
+
+#[test]
 fn a_compressed_station_file_is_read_and_option_errors_name_their_flag() {
     let dir = tempdir();
     let d = dir.path();

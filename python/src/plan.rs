@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use std::sync::Arc;
 use trackplan::formats::{plan_file_json, PlanFileOptions};
 
-use trackplan::geo::{LocalTangentPlane, MissionFormat, MissionOptions};
+use trackplan::geo::{LocalTangentPlane, MissionFormat};
 use trackplan::missions::mission_file;
 use trackplan::pipeline::Prepared;
 use trackplan::plan::{PathReport, Plan};
@@ -452,7 +452,7 @@ impl PyPlan {
             planned,
             &plane,
             format,
-            MissionOptions::default(),
+            trackplan::missions::mission_options(self.context.prepared.scenario()),
             name,
         )
         .map(|m| m.text)

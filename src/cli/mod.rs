@@ -320,9 +320,10 @@ pub struct PlanArgs {
     /// How the mission ends: land at D, or return to launch.
     #[arg(long, value_enum, default_value = "land")]
     pub end: EndArg,
-    /// Glide slope of a fixed-wing landing approach, degrees in (0, 45] (PX4's FW_LND_ANG).
-    #[arg(long, value_name = "DEG", default_value_t = trackplan::geo::DEFAULT_LANDING_SLOPE_DEG, allow_hyphen_values = true)]
-    pub landing_slope: f64,
+    /// Glide slope of a fixed-wing landing approach, degrees in (0, 45] (PX4's FW_LND_ANG)
+    /// [default: the scenario's uav.landing_slope_deg, 5 unless it says].
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub landing_slope: Option<f64>,
     /// Fly the planned path N times and compare the simulated delivery ratio with the analytic one.
     #[arg(long, value_name = "N")]
     pub simulate: Option<u64>,
@@ -361,8 +362,10 @@ pub enum EndArg {
 }
 
 impl PlanArgs {
-    fn mission_options(&self) -> trackplan::geo::MissionOptions {
+    /// The scenario's mission options with the flags over them.
+    fn mission_options(&self, scenario: &Scenario) -> trackplan::geo::MissionOptions {
         use trackplan::geo::{Firmware, MissionEnd, MissionOptions, Vehicle};
+        let base = trackplan::missions::mission_options(scenario);
         MissionOptions {
             firmware: match self.firmware {
                 FirmwareArg::Px4 => Firmware::Px4,
@@ -377,8 +380,8 @@ impl PlanArgs {
                 EndArg::Land => MissionEnd::Land,
                 EndArg::Rtl => MissionEnd::ReturnToLaunch,
             },
-            landing_slope_deg: self.landing_slope,
-            ..MissionOptions::default()
+            landing_slope_deg: self.landing_slope.unwrap_or(base.landing_slope_deg),
+            ..base
         }
     }
 }
@@ -703,8 +706,7 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
             "--export needs a scenario (for the altitude and the origin), not --instance",
         ));
     }
-    let slope = a.landing_slope;
-    if !(slope > 0.0 && slope <= 45.0) {
+    if let Some(slope) = a.landing_slope.filter(|s| !(*s > 0.0 && *s <= 45.0)) {
         return Err(bad(format!(
             "--landing-slope: landing_slope_deg {slope} must be in (0, 45] degrees"
         )));
@@ -823,7 +825,7 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
             planned,
             &plane,
             format,
-            a.mission_options(),
+            a.mission_options(p.scenario()),
             name,
         )
         .map_err(|e| bad(format!("--export: {e}")))?;
@@ -1278,7 +1280,7 @@ fn demo_3d(out: &Path, files: &mut Outputs, text: &mut String) -> Result<()> {
                     planned,
                     &plane,
                     trackplan::geo::MissionFormat::QgcPlan,
-                    trackplan::geo::MissionOptions::default(),
+                    trackplan::missions::mission_options(prepared.scenario()),
                     "trackplan city-3d delta 0.9".to_string(),
                 )
                 .map_err(bad)?;

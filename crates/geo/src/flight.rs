@@ -10,9 +10,10 @@
 //!
 //! The sequence:
 //! 1. a take-off at `O` (`MAV_CMD_NAV_TAKEOFF` = 22; `MAV_CMD_NAV_VTOL_TAKEOFF` = 84 for a VTOL,
-//!    which carries its own transition to forward flight on PX4 and ArduPilot) to the top of the
-//!    path's first climb at `O`: the points of that climb are flown by the take-off and are not
-//!    repeated as waypoints (a fixed-wing would turn back to the launch point);
+//!    which climbs in hover and then transitions to forward flight by itself, see **VTOL
+//!    transitions**) to the top of the path's first climb at `O`: the points of that climb are
+//!    flown by the take-off and are not repeated as waypoints (a fixed-wing would turn back to the
+//!    launch point);
 //! 2. `MAV_CMD_DO_CHANGE_SPEED` (178) before the first horizontal leg, and again before every
 //!    waypoint whose horizontal leg has another speed (param1 speed type as QGroundControl's
 //!    `SpeedSection` writes it: 1 = ground speed for a multirotor, 0 = airspeed otherwise;
@@ -28,8 +29,8 @@
 //! 3. one `MAV_CMD_NAV_WAYPOINT` (16) per airborne point, at its own altitude, in frame
 //!    `MAV_FRAME_GLOBAL_RELATIVE_ALT` (3: metres above home, home on the ground at `O`), with
 //!    param2 the acceptance radius;
-//! 4. a landing at `D` (`MAV_CMD_NAV_LAND` = 21; `MAV_CMD_NAV_VTOL_LAND` = 85 for a VTOL, with its
-//!    back-transition) or, by option, `MAV_CMD_NAV_RETURN_TO_LAUNCH` (20), which flies back to the
+//! 4. a landing at `D` (`MAV_CMD_NAV_LAND` = 21; `MAV_CMD_NAV_VTOL_LAND` = 85 for a VTOL, which
+//!    flies to `D` in forward flight and transitions back to hover by itself) or, by option, `MAV_CMD_NAV_RETURN_TO_LAUNCH` (20), which flies back to the
 //!    launch point `O` in a straight line at the last waypoint's altitude, raised to 10 m above
 //!    the ceiling of a zone that line would cross ([`RTL_CLEARANCE_M`]; `RTL_RETURN_ALT` /
 //!    `RTL_ALT` set to it); a zone it cannot clear below the maximum altitude refuses the return
@@ -48,6 +49,33 @@
 //!
 //! Leading points on the ground (`z_m = 0`, the take-off) and trailing ones (the landing) are
 //! flown by items 1 and 4; a ground point between airborne ones is refused.
+//!
+//! **VTOL transitions**: a VTOL mission has no `MAV_CMD_DO_VTOL_TRANSITION` (3000) item, because
+//! neither firmware expects one around its VTOL take-off and landing:
+//! - PX4, `src/modules/navigator/mission.cpp`, `Mission::handleTakeoff`: a `NAV_VTOL_TAKEOFF`
+//!   climbs in multicopter mode (`WORK_ITEM_TYPE_CLIMB`), turns towards the item's position
+//!   (`WORK_ITEM_TYPE_ALIGN_HEADING`), then issues the transition to fixed-wing itself
+//!   (`set_vtol_transition_item(..., VEHICLE_VTOL_STATE_FW)`) and flies on as a fixed-wing.
+//!   `Mission::handleLanding`: a `NAV_VTOL_LAND` first flies to the landing point as a fixed-wing
+//!   (`WORK_ITEM_TYPE_MOVE_TO_LAND`, `vtol_back_transition`), then issues the back-transition
+//!   (`set_vtol_transition_item(..., VEHICLE_VTOL_STATE_MC)`), then descends. A
+//!   `DO_VTOL_TRANSITION` item is only needed to change mode between waypoints
+//!   (`Mission::handleVtolTransition`), which these missions never do. The feasibility check
+//!   (`src/modules/navigator/MissionFeasibility/FeasibilityChecker.cpp`, `doVtolChecks` ->
+//!   `checkFixedWingLanding`) asks of a VTOL only that a `DO_LAND_START` come before the item
+//!   before the landing; its glide-slope check is for fixed-wings only.
+//! - ArduPlane, `ArduPlane/quadplane.cpp`: `QuadPlane::in_vtol_auto` is true while the current
+//!   navigation command is `NAV_VTOL_TAKEOFF` or `NAV_VTOL_LAND` (or after a
+//!   `DO_VTOL_TRANSITION` to `MAV_VTOL_STATE_MC`, which sets `auto_state.vtol_mode` for every
+//!   later waypoint, `QuadPlane::handle_do_vtol_transition`); `QuadPlane::verify_vtol_takeoff`
+//!   ends the take-off at its altitude and starts the forward transition
+//!   (`TRANSITION_AIRSPEED_WAIT`), so the next `NAV_WAYPOINT` is flown as a fixed-wing
+//!   (`ArduPlane/commands_logic.cpp`, `Plane::start_command` / `verify_command` hand both VTOL
+//!   commands to the quad-plane). `NAV_VTOL_LAND` runs the quad-plane's landing controller
+//!   (`QuadPlane::do_vtol_land`, `vtol_position_controller`), which slows down and transitions
+//!   back on its own. A `DO_VTOL_TRANSITION` to hover before the landing would make ArduPlane fly
+//!   the last legs in hover, away from the planned speeds.
+//! So every waypoint of a VTOL mission is flown in forward flight, as planned.
 //!
 //! **Yaw**, the same in every format: no heading is commanded. param4 of the take-off, waypoint
 //! and landing items is NaN, MAVLink's "use the vehicle's yaw mode" (typically: face the next
@@ -99,6 +127,8 @@ pub const MAV_CMD_NAV_VTOL_TAKEOFF: u16 = 84;
 pub const MAV_CMD_NAV_VTOL_LAND: u16 = 85;
 /// `MAV_CMD_DO_CHANGE_SPEED`.
 pub const MAV_CMD_DO_CHANGE_SPEED: u16 = 178;
+/// `MAV_CMD_DO_VTOL_TRANSITION`: never written (see **VTOL transitions** in the module docs).
+pub const MAV_CMD_DO_VTOL_TRANSITION: u16 = 3000;
 /// `MAV_CMD_DO_LAND_START`: the start of a landing sequence.
 pub const MAV_CMD_DO_LAND_START: u16 = 189;
 /// `MAV_FRAME_MISSION`: the frame of items without a position.
@@ -249,8 +279,9 @@ pub struct FlightMission<'a> {
 /// The inclusion fence of a planning area `[0, width_m] x [0, height_m]` grown by `margin_m` on
 /// every side, counter-clockwise from the south-west corner.
 ///
-/// Rule: with `margin_m` = the AU circumradius `a`, every AU hexagon (centre inside the area,
-/// reaching `a` east-west and `a sqrt(3)/2` north-south) lies inside the fence.
+/// Rule: with `margin_m` = how far the AUs reach beyond the area (`a` when the AUs are the
+/// hexagons whose centre is in the area, `2 a` when they cover it, a centre up to `a` outside),
+/// every AU hexagon lies inside the fence.
 pub fn area_fence_m(width_m: f64, height_m: f64, margin_m: f64) -> Vec<(f64, f64)> {
     let m = margin_m;
     vec![
@@ -1244,6 +1275,39 @@ mod tests {
         assert_eq!(items[0].command, MAV_CMD_NAV_VTOL_TAKEOFF);
         assert_eq!(items.last().unwrap().command, MAV_CMD_NAV_RETURN_TO_LAUNCH);
         assert_eq!(items[1].params[0], 0.0, "airspeed for a VTOL");
+    }
+
+    #[test]
+    fn a_vtol_mission_takes_off_and_lands_vtol_with_no_transition_item() {
+        let p = plane();
+        let pts = flight();
+        for firmware in [Firmware::Px4, Firmware::ArduPilot] {
+            let opts = MissionOptions {
+                firmware,
+                vehicle: Vehicle::Vtol,
+                ..MissionOptions::default()
+            };
+            let items = flight_items(&mission(&p, &pts), &opts).unwrap();
+            let cmds: Vec<u16> = items.iter().map(|i| i.command).collect();
+            // Both firmwares transition inside NAV_VTOL_TAKEOFF and NAV_VTOL_LAND: the take-off
+            // is the first item with a position, the landing the last item, and between them
+            // only waypoints and speed changes, all flown in forward flight.
+            let first = cmds.iter().position(|&c| c != MAV_CMD_DO_CHANGE_SPEED);
+            assert_eq!(
+                first.map(|i| cmds[i]),
+                Some(MAV_CMD_NAV_VTOL_TAKEOFF),
+                "{cmds:?}"
+            );
+            assert_eq!(cmds.last(), Some(&MAV_CMD_NAV_VTOL_LAND), "{cmds:?}");
+            let between = &cmds[first.unwrap() + 1..cmds.len() - 1];
+            assert!(
+                between
+                    .iter()
+                    .all(|&c| c == MAV_CMD_NAV_WAYPOINT || c == MAV_CMD_DO_CHANGE_SPEED),
+                "{cmds:?}"
+            );
+            assert!(!cmds.contains(&MAV_CMD_DO_VTOL_TRANSITION), "{cmds:?}");
+        }
     }
 
     #[test]

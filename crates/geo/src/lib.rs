@@ -43,7 +43,7 @@ pub use flight::{
     to_qgc_plan_flight, to_waypoints_flight, waypoints_text, write_flight_mission,
     write_flight_mission_planned, Firmware, FirmwareParameter, FlightMission, FlightPlan,
     MissionEnd, MissionItem, MissionOptions, NoFlyZone, UnfencedZone, Vehicle,
-    DEFAULT_LANDING_SLOPE_DEG,
+    DEFAULT_LANDING_SLOPE_DEG, MAX_LANDING_SLOPE_DEG,
 };
 pub use gis::{
     coverage_geojson, path_geojson, path_kml, round_deg, split_at_antimeridian, stations_geojson,

@@ -91,7 +91,7 @@ pub enum MissionError {
     #[error(
         "fixed-wing landing: an approach of {need_m:.0} m (from {altitude_m} m at a glide slope of \
          {slope_deg} degrees) {reason}; plan a longer path, a lower last altitude, a steeper \
-         --landing-slope, or --end rtl"
+         --landing-slope (uav.landing_slope_deg), or --end rtl"
     )]
     NoRoomForApproach {
         /// Horizontal length the approach needs, m.

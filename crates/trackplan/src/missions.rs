@@ -161,6 +161,15 @@ fn flight_points(
     )
 }
 
+/// The mission options of a scenario: the defaults (PX4, multirotor, landing at D) with the
+/// scenario's `uav.landing_slope_deg`. Front ends set the firmware, vehicle and end over these.
+pub fn mission_options(scenario: &crate::scenario::Scenario) -> MissionOptions {
+    MissionOptions {
+        landing_slope_deg: scenario.uav().landing_slope_deg,
+        ..MissionOptions::default()
+    }
+}
+
 /// The mission file of a planned path in `format`, with the legs merged.
 pub fn mission_file(
     prepared: &Prepared,
@@ -196,8 +205,12 @@ pub fn mission_file(
         plane,
         points: &merged.points,
         name,
-        // Every hexagon of the grid lies within a of the area.
-        fence_m: Some(area_fence_m(area.width_m, area.height_m, area.au_radius_m)),
+        // Every hexagon of the grid lies inside the fence.
+        fence_m: Some(area_fence_m(
+            area.width_m,
+            area.height_m,
+            prepared.grid().reach_m(),
+        )),
         no_fly: &zones,
         aus: &aus,
         max_altitude_m: Some(prepared.scenario().flight().max_altitude_m),

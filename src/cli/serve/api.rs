@@ -810,7 +810,10 @@ struct DownloadQuery {
 }
 
 /// The mission options `trackplan plan --firmware F --vehicle V` builds.
-fn mission_options(q: &DownloadQuery) -> ApiResult<trackplan::geo::MissionOptions> {
+fn mission_options(
+    q: &DownloadQuery,
+    scenario: &trackplan::scenario::Scenario,
+) -> ApiResult<trackplan::geo::MissionOptions> {
     use trackplan::geo::{Firmware, MissionOptions, Vehicle};
     let firmware = match q.firmware.as_deref() {
         None | Some("px4") => Firmware::Px4,
@@ -834,7 +837,7 @@ fn mission_options(q: &DownloadQuery) -> ApiResult<trackplan::geo::MissionOption
     Ok(MissionOptions {
         firmware,
         vehicle,
-        ..MissionOptions::default()
+        ..trackplan::missions::mission_options(scenario)
     })
 }
 
@@ -930,7 +933,7 @@ async fn download(
                 planned,
                 &plane,
                 format,
-                mission_options(&q)?,
+                mission_options(&q, &p.scenario)?,
                 name,
             )
             .map_err(|e| ApiError::bad(e.to_string()))?
