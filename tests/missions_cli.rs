@@ -318,14 +318,17 @@ fn coverage_and_stations_as_gis_layers() {
     assert_eq!(one.matches("OGRFeature").count(), 1, "{one}");
 }
 
-/// A 3-D variant of the demo (two layers, two speeds, a zone with a ceiling) with a `[geo]`.
+/// A 3-D variant of the demo (two layers, two speeds, a zone with a ceiling) with a `[geo]`, on
+/// AUs that cover the area (edge AUs with their centre outside it).
 fn scenario_3d(dir: &std::path::Path) {
     let (text, _) = ok_in(
         dir,
         &["scenario", "--preset", "demo", "--bs", "25", "--seed", "11"],
     );
+    assert!(text.contains("au_set = \"centres\"\n"), "{text}");
     let text = text
         .replace("au_radius_m = 5.0", "au_radius_m = 10.0")
+        .replace("au_set = \"centres\"", "au_set = \"cover\"")
         .replacen(
             "message_bytes = 200\n",
             "message_bytes = 200\naltitudes_m = [30.0, 60.0]\nspeeds_m_per_s = [10.0, 15.0]\n",

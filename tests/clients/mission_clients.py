@@ -125,6 +125,33 @@ def feasibility(plan, entry, what):
         for s in starts:
             check(bool(lands) and s < lands[-1] - 1, f"{what}: DO_LAND_START at {s}, land {lands}")
             check(20 not in cmds[s:], f"{what}: RTL after DO_LAND_START")
+    # VTOL transitions. PX4 (navigator/mission.cpp, Mission::handleTakeoff) transitions to
+    # fixed-wing at the end of NAV_VTOL_TAKEOFF and (Mission::handleLanding) flies to a
+    # NAV_VTOL_LAND as a fixed-wing and transitions back there; ArduPlane (quadplane.cpp,
+    # QuadPlane::verify_vtol_takeoff, in_vtol_auto) starts the forward transition when the take-off
+    # ends and flies NAV_WAYPOINTs as a fixed-wing unless a DO_VTOL_TRANSITION to MC
+    # (MAV_VTOL_STATE_MC = 3, handle_do_vtol_transition) set vtol_mode; NAV_VTOL_LAND runs the
+    # quad-plane's own landing. The rule: a VTOL takes off with NAV_VTOL_TAKEOFF and lands with
+    # NAV_VTOL_LAND (NAV_TAKEOFF and NAV_LAND are fixed-wing ones on ArduPlane), every waypoint is
+    # flown in forward flight, and a DO_VTOL_TRANSITION (3000) item is only where it changes the
+    # state; other vehicles have no VTOL item at all.
+    if vehicle == "vtol":
+        check(22 not in cmds and 21 not in cmds, f"{what}: a VTOL with NAV_TAKEOFF/NAV_LAND")
+        state = "mc"
+        for i, c in enumerate(cmds):
+            if c == 84:
+                state = "fw"
+            elif c == 3000:
+                to = {3: "mc", 4: "fw"}.get(int(p[i][0]))
+                check(to is not None and to != state,
+                      f"{what}: DO_VTOL_TRANSITION item {i} to {p[i][0]} in state {state}")
+                state = to or state
+            elif c == 16:
+                check(state == "fw", f"{what}: waypoint {i} flown in hover")
+            elif c == 85:
+                check(state == "fw", f"{what}: VTOL landing {i} reached in hover")
+    else:
+        check(not {84, 85, 3000} & set(cmds), f"{what}: VTOL items for a {vehicle}")
     # The fixed-wing approach (PX4 checkFixedWindLandApproach): the item before NAV_LAND is a
     # waypoint above the landing, and the glide slope is within FW_LND_ANG (+0.1 degree).
     if vehicle == "fixed-wing" and 21 in cmds:
