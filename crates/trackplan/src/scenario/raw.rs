@@ -79,7 +79,10 @@ pub struct RawArea {
     /// Circumradius `a` of the hexagonal AUs, m (default 5).
     pub au_radius_m: f64,
     /// Which hexagons are AUs: `centres` (default: those whose centre is in the area, the paper's
-    /// rule) or `cover` (every hexagon that overlaps the area).
+    /// rule) or `cover` (every hexagon that overlaps the area). Left out of the serde form when
+    /// it is the default, so that the records holding a raw scenario (a sweep's `base`) keep their
+    /// bytes; the TOML writer always states it.
+    #[serde(skip_serializing_if = "is_default")]
     pub au_set: trackplan_hex::AuSet,
 }
 impl Default for RawArea {
@@ -138,6 +141,7 @@ pub struct RawUav {
     pub battery_reserve: f64,
     /// Steepest glide slope of a fixed-wing landing approach in mission files, degrees in (0, 45]
     /// (default 5, PX4's `FW_LND_ANG` default).
+    #[serde(skip_serializing_if = "is_default_landing_slope")]
     pub landing_slope_deg: f64,
 }
 impl Default for RawUav {
@@ -423,6 +427,9 @@ fn is_default_state_draws(v: &u32) -> bool {
 }
 fn is_false(v: &bool) -> bool {
     !*v
+}
+fn is_default_landing_slope(v: &f64) -> bool {
+    *v == trackplan_geo::DEFAULT_LANDING_SLOPE_DEG
 }
 fn is_default_climb(v: &f64) -> bool {
     *v == DEFAULT_CLIMB_RATE_M_PER_S
