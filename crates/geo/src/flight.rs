@@ -75,6 +75,7 @@
 //!   (`QuadPlane::do_vtol_land`, `vtol_position_controller`), which slows down and transitions
 //!   back on its own. A `DO_VTOL_TRANSITION` to hover before the landing would make ArduPlane fly
 //!   the last legs in hover, away from the planned speeds.
+//!
 //! So every waypoint of a VTOL mission is flown in forward flight, as planned.
 //!
 //! **Yaw**, the same in every format: no heading is commanded. param4 of the take-off, waypoint

@@ -537,7 +537,9 @@ mod tests {
     /// turn (Sutherland-Hodgman), then the shoelace formula.
     fn overlap_m2(v: &[PointM; 6], w: f64, h: f64) -> f64 {
         let mut poly: Vec<PointM> = v.to_vec();
-        let sides: [(fn(PointM) -> f64, f64, f64); 4] = [
+        // (coordinate, limit, +1 to keep above it or -1 to keep below it)
+        type Side = (fn(PointM) -> f64, f64, f64);
+        let sides: [Side; 4] = [
             (|p| p.x_m, 0.0, 1.0),
             (|p| p.x_m, w, -1.0),
             (|p| p.y_m, 0.0, 1.0),
