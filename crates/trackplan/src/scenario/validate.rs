@@ -263,8 +263,13 @@ fn validate_area(raw: &RawArea) -> Result<Area, ScenarioError> {
             "is far larger than the area",
         ));
     }
-    let cells = (area.width_m / (1.5 * area.au_radius_m) + 2.0)
-        * (area.height_m / (1.732 * area.au_radius_m) + 2.0);
+    // The cover holds up to one more column and row than the centres.
+    let extra = match area.au_set {
+        trackplan_hex::AuSet::Centres => 1.0,
+        trackplan_hex::AuSet::Cover => 2.0,
+    };
+    let cells = (area.width_m / (1.5 * area.au_radius_m) + extra)
+        * (area.height_m / (1.732 * area.au_radius_m) + extra);
     if cells > MAX_AUS {
         return Err(field_error(
             "area",
