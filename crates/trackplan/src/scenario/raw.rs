@@ -86,6 +86,12 @@ pub struct RawArea {
     pub height_m: f64,
     /// Circumradius `a` of the hexagonal AUs, m (default 5).
     pub au_radius_m: f64,
+    /// Which hexagons are AUs: `centres` (default: those whose centre is in the area, the paper's
+    /// rule) or `cover` (every hexagon that overlaps the area). Left out of the serde form when
+    /// it is the default, so that the records holding a raw scenario (a sweep's `base`) keep their
+    /// bytes; the TOML writer always states it.
+    #[serde(skip_serializing_if = "is_default")]
+    pub au_set: trackplan_hex::AuSet,
 }
 impl Default for RawArea {
     fn default() -> Self {
@@ -93,6 +99,7 @@ impl Default for RawArea {
             width_m: 250.0,
             height_m: 250.0,
             au_radius_m: 5.0,
+            au_set: trackplan_hex::AuSet::Centres,
         }
     }
 }
@@ -140,6 +147,10 @@ pub struct RawUav {
     /// Share of the battery kept in reserve (default 0.2).
     #[serde(skip_serializing_if = "is_default_reserve")]
     pub battery_reserve: f64,
+    /// Steepest glide slope of a fixed-wing landing approach in mission files, degrees in (0, 45]
+    /// (default 5, PX4's `FW_LND_ANG` default).
+    #[serde(skip_serializing_if = "is_default_landing_slope")]
+    pub landing_slope_deg: f64,
 }
 impl Default for RawUav {
     fn default() -> Self {
@@ -159,6 +170,7 @@ impl Default for RawUav {
             max_takeoff_mass_kg: None,
             battery_wh: None,
             battery_reserve: DEFAULT_BATTERY_RESERVE,
+            landing_slope_deg: trackplan_geo::DEFAULT_LANDING_SLOPE_DEG,
         }
     }
 }
@@ -437,6 +449,9 @@ fn is_default_state_draws(v: &u32) -> bool {
 }
 fn is_false(v: &bool) -> bool {
     !*v
+}
+fn is_default_landing_slope(v: &f64) -> bool {
+    *v == trackplan_geo::DEFAULT_LANDING_SLOPE_DEG
 }
 fn is_default_climb(v: &f64) -> bool {
     *v == DEFAULT_CLIMB_RATE_M_PER_S
