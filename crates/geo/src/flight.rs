@@ -338,6 +338,9 @@ pub struct FlightPlan {
     pub approach_m: Option<(f64, f64, f64)>,
     /// Whether that approach stays inside the planned AUs (otherwise inside the fence only).
     pub approach_inside_aus: bool,
+    /// Home's altitude above the datum when the items are in `MAV_FRAME_GLOBAL` over an
+    /// elevation model ([`crate::altitude::to_amsl`]); `None`: the plane's origin altitude.
+    pub home_alt_m: Option<f64>,
 }
 
 /// A latitude or longitude as a MAVLink reader should read it: rounded to the `1e-7` degree
@@ -846,6 +849,7 @@ pub fn plan_flight(m: &FlightMission, opts: &MissionOptions) -> Result<FlightPla
         parameters,
         approach_m: approach.map(|a| (a.xy.0, a.xy.1, a.z_m)),
         approach_inside_aus,
+        home_alt_m: None,
     })
 }
 
@@ -1057,7 +1061,7 @@ pub fn qgc_plan_text(m: &FlightMission, opts: &MissionOptions, plan: &FlightPlan
             if it.has_position {
                 o["AMSLAltAboveTerrain"] = Value::Null;
                 o["Altitude"] = json!(it.params[6]);
-                o["AltitudeMode"] = json!(1);
+                o["AltitudeMode"] = json!(qgc_altitude_mode(it.frame));
             }
             o
         })
@@ -1080,6 +1084,11 @@ pub fn qgc_plan_text(m: &FlightMission, opts: &MissionOptions, plan: &FlightPlan
         );
     }
     let (olat, olon) = m.plane.to_geodetic(m.points[0].x_m, m.points[0].y_m);
+    let home_alt_m = plan.home_alt_m.unwrap_or(m.plane.origin_alt_m());
+    let global_mode = match plan.home_alt_m {
+        Some(_) => QGC_ALTITUDE_MODE_ABSOLUTE,
+        None => QGC_ALTITUDE_MODE_RELATIVE,
+    };
     let doc = json!({
         "fileType": "Plan",
         "geoFence": { "circles": [], "polygons": polygons, "version": 2 },
@@ -1087,10 +1096,10 @@ pub fn qgc_plan_text(m: &FlightMission, opts: &MissionOptions, plan: &FlightPlan
         "mission": {
             "cruiseSpeed": speed,
             "firmwareType": opts.firmware.mav_autopilot(),
-            "globalPlanAltitudeMode": 1,
+            "globalPlanAltitudeMode": global_mode,
             "hoverSpeed": speed,
             "items": json_items,
-            "plannedHomePosition": [mavlink_deg(olat), mavlink_deg(olon), m.plane.origin_alt_m()],
+            "plannedHomePosition": [mavlink_deg(olat), mavlink_deg(olon), home_alt_m],
             "vehicleType": opts.vehicle.mav_type(),
             "version": 2
         },
@@ -1100,6 +1109,20 @@ pub fn qgc_plan_text(m: &FlightMission, opts: &MissionOptions, plan: &FlightPlan
     let mut s = serde_json::to_string_pretty(&doc).unwrap_or_default();
     s.push('\n');
     s
+}
+
+/// QGroundControl's `AltitudeModeRelative` (`QGroundControlQmlGlobal::AltMode`): frame 3.
+pub const QGC_ALTITUDE_MODE_RELATIVE: u8 = 1;
+/// QGroundControl's `AltitudeModeAbsolute`: frame 0, altitudes above mean sea level.
+pub const QGC_ALTITUDE_MODE_ABSOLUTE: u8 = 2;
+
+/// The `.plan` `AltitudeMode` of an item in `frame`.
+fn qgc_altitude_mode(frame: u8) -> u8 {
+    if frame == MAV_FRAME_GLOBAL {
+        QGC_ALTITUDE_MODE_ABSOLUTE
+    } else {
+        QGC_ALTITUDE_MODE_RELATIVE
+    }
 }
 
 fn wpl_num(v: f64) -> String {
@@ -1134,7 +1157,7 @@ pub fn waypoints_text(m: &FlightMission, plan: &FlightPlan) -> String {
         "0\t1\t{MAV_FRAME_GLOBAL}\t{MAV_CMD_NAV_WAYPOINT}\t0\t0\t0\t0\t{}\t{}\t{}\t1",
         mavlink_deg(olat),
         mavlink_deg(olon),
-        m.plane.origin_alt_m()
+        plan.home_alt_m.unwrap_or(m.plane.origin_alt_m())
     );
     for (i, it) in plan.items.iter().enumerate() {
         let p: Vec<String> = it.params.iter().map(|&v| wpl_num(v)).collect();

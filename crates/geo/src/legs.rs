@@ -474,6 +474,22 @@ pub fn merge_legs(
     au_of_point: &[usize],
     aus: &[PathAu],
 ) -> Result<MergedPath, LegError> {
+    merge_legs_where(points, au_of_point, aus, &|_, _| true)
+}
+
+/// [`merge_legs`] where a leg from `points[a]` to `points[j]` must also satisfy
+/// `may_span(a, j)`: over an elevation model, that the ground at the points it replaces lies
+/// within a tolerance of the straight line between the ends' ground, so that the straight leg
+/// above the datum keeps the planned height above the ground there.
+///
+/// # Errors
+/// As [`merge_legs`].
+pub fn merge_legs_where(
+    points: &[FlightPoint],
+    au_of_point: &[usize],
+    aus: &[PathAu],
+    may_span: &dyn Fn(usize, usize) -> bool,
+) -> Result<MergedPath, LegError> {
     check_input(points, au_of_point, aus)?;
     // Drop consecutive repeats.
     let mut idx: Vec<usize> = Vec::with_capacity(points.len());
@@ -521,7 +537,10 @@ pub fn merge_legs(
             let mut j = a + 2;
             while j < idx.len() {
                 let pj = &points[idx[j]];
-                if pj.z_m != pa.z_m || pj.speed_m_per_s != first.speed_m_per_s {
+                if pj.z_m != pa.z_m
+                    || pj.speed_m_per_s != first.speed_m_per_s
+                    || !may_span(idx[a], idx[j])
+                {
                     break;
                 }
                 let (p, q) = (pa.xy(), pj.xy());

@@ -30,6 +30,7 @@
 )]
 #![deny(missing_docs)]
 
+pub mod altitude;
 pub mod flight;
 pub mod gis;
 pub mod legs;
@@ -38,6 +39,7 @@ pub mod mission;
 pub mod raster;
 pub mod stations;
 
+pub use altitude::{to_amsl, write_flight_mission_amsl, Ground, GROUND_SAMPLE_M};
 pub use flight::{
     area_fence_m, check_flight, flight_items, mavlink_deg, plan_flight, qgc_plan_text,
     to_qgc_plan_flight, to_waypoints_flight, waypoints_text, write_flight_mission,
@@ -50,8 +52,8 @@ pub use gis::{
     GisCell, GisError, GisStation, GisValue,
 };
 pub use legs::{
-    acceptance_radius_m, flat_top_hexagon_m, merge_legs, segment_inside, FlightPoint, LegError,
-    LegReport, MergedPath, PathAu, PathFigures,
+    acceptance_radius_m, flat_top_hexagon_m, merge_legs, merge_legs_where, segment_inside,
+    FlightPoint, LegError, LegReport, MergedPath, PathAu, PathFigures,
 };
 pub use ltp::{parse_lat_lon, parse_size, GeoError, LocalTangentPlane};
 pub use mission::{MissionError, MissionFormat};

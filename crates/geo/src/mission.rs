@@ -3,8 +3,8 @@
 //!
 //! References: QGroundControl Dev Guide, "Plan File Format" (mission version 2, `SimpleItem`);
 //! MAVLink "Mission Plain-Text File Format" (`QGC WPL 110`); OGC KML 2.2 (07-147r2); RFC 7946
-//! (GeoJSON). MAVLink enums: `MAV_CMD_NAV_WAYPOINT` = 16, `MAV_FRAME_GLOBAL` = 0,
-//! `MAV_FRAME_GLOBAL_RELATIVE_ALT` = 3.
+//! (GeoJSON). MAVLink enums: `MAV_CMD_NAV_WAYPOINT` = 16, `MAV_FRAME_GLOBAL` = 0 (over an
+//! elevation model, [`crate::altitude`]), `MAV_FRAME_GLOBAL_RELATIVE_ALT` = 3.
 
 use std::path::Path;
 
@@ -113,6 +113,14 @@ pub enum MissionError {
         zone: String,
         /// The return altitude, m above ground.
         altitude_m: f64,
+    },
+    /// The elevation model has no ground under a point the mission flies (altitudes AMSL).
+    #[error("the elevation model has no data under the mission's point ({x_m:.1}, {y_m:.1}) m")]
+    NoGround {
+        /// East, m.
+        x_m: f64,
+        /// North, m.
+        y_m: f64,
     },
     /// The origin is too close to a pole for east/north metres.
     #[error(

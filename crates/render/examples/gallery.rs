@@ -233,6 +233,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             },
         ],
         distance_m: d,
+        ground: None,
     };
     for (ext, fmt) in [("png", Format::Png), ("svg", Format::Svg)] {
         std::fs::write(

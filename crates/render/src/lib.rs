@@ -53,7 +53,9 @@ pub use map::{
     PathLayer, PixelRect, ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, DESTINATION_RGB, NO_FLY_RGB,
     NO_LINK_RGB, ORIGIN_RGB, PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB,
 };
-pub use profile::{render_profile, Profile, ProfilePanel, PROFILE_PALETTE};
+pub use profile::{
+    render_profile, Profile, ProfileGround, ProfilePanel, GROUND_FILL, GROUND_LINE, PROFILE_PALETTE,
+};
 
 /// The largest picture side accepted, in pixels (guards against huge allocations).
 pub const MAX_SIDE_PX: u32 = 16_384;

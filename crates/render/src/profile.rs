@@ -8,6 +8,11 @@
 //!
 //! SVG contract (used by the tests): each panel's line is one `<polyline>` whose `stroke` is the
 //! panel's colour from [`PROFILE_PALETTE`] (cycled), with one vertex per point.
+//!
+//! A panel may have the ground under it ([`ProfileGround`], e.g. the terrain under an altitude
+//! line above mean sea level): a filled area from the panel's bottom up to the ground line, in
+//! [`GROUND_FILL`], drawn before the panel's line, its top one `<polyline>` stroked
+//! [`GROUND_LINE`].
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -19,6 +24,23 @@ use crate::{Format, RenderError};
 
 /// Panel line colours, in order (Okabe-Ito: blue, vermillion, bluish green, reddish purple).
 pub const PROFILE_PALETTE: [Rgb; 4] = [(0, 114, 178), (213, 94, 0), (0, 158, 115), (204, 121, 167)];
+
+/// Fill of the ground under a panel (a soil brown).
+pub const GROUND_FILL: Rgb = (205, 186, 150);
+/// Line on top of the ground.
+pub const GROUND_LINE: Rgb = (120, 90, 50);
+
+/// The ground under one panel: heights at distances along the path (sampled as finely as the
+/// caller likes, independently of the panel's points).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ProfileGround {
+    /// The panel it is drawn in (index into [`Profile::panels`]).
+    pub panel: usize,
+    /// Distance flown from `O`, metres, non-decreasing.
+    pub distance_m: Vec<f64>,
+    /// The ground's height at each distance, in the panel's unit.
+    pub height_m: Vec<f64>,
+}
 
 /// One panel: a quantity against the distance flown.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -41,6 +63,8 @@ pub struct Profile {
     pub distance_m: Vec<f64>,
     /// The panels, top to bottom (at least one).
     pub panels: Vec<ProfilePanel>,
+    /// The ground under a panel, if any.
+    pub ground: Option<ProfileGround>,
 }
 
 fn invalid(field: String, reason: String) -> RenderError {
@@ -88,6 +112,38 @@ fn validate(p: &Profile) -> Result<(), RenderError> {
                     format!("must be finite with low < high, got ({lo}, {hi})"),
                 ));
             }
+        }
+    }
+    if let Some(g) = &p.ground {
+        if g.panel >= p.panels.len() {
+            return Err(invalid(
+                "ground.panel".into(),
+                format!("{} is not a panel (there are {})", g.panel, p.panels.len()),
+            ));
+        }
+        if g.height_m.len() != g.distance_m.len() {
+            return Err(invalid(
+                "ground.height_m".into(),
+                format!(
+                    "{} heights for {} distances",
+                    g.height_m.len(),
+                    g.distance_m.len()
+                ),
+            ));
+        }
+        for (i, d) in g.distance_m.iter().enumerate() {
+            if !d.is_finite() || (i > 0 && *d < g.distance_m[i - 1]) {
+                return Err(invalid(
+                    format!("ground.distance_m[{i}]"),
+                    format!("must be finite and non-decreasing, got {d}"),
+                ));
+            }
+        }
+        if let Some(h) = g.height_m.iter().find(|h| !h.is_finite()) {
+            return Err(invalid(
+                "ground.height_m".into(),
+                format!("must be finite, got {h}"),
+            ));
         }
     }
     Ok(())
@@ -140,9 +196,17 @@ impl Painter for ProfilePainter<'_> {
         let xr = (xr.0.max(0.0), xr.1);
         let last = p.panels.len() - 1;
         for (k, (panel, area)) in p.panels.iter().zip(&panels).enumerate() {
-            let yr = panel
-                .y_range
-                .unwrap_or_else(|| padded(panel.values.iter().flatten().copied()));
+            let ground = p.ground.as_ref().filter(|g| g.panel == k);
+            let yr = panel.y_range.unwrap_or_else(|| {
+                padded(
+                    panel
+                        .values
+                        .iter()
+                        .flatten()
+                        .chain(ground.iter().flat_map(|g| &g.height_m))
+                        .copied(),
+                )
+            });
             let mut ctx = ChartBuilder::on(area)
                 .margin(10)
                 .x_label_area_size(if k == last { 44 } else { 24 })
@@ -164,6 +228,28 @@ impl Painter for ProfilePainter<'_> {
                 mesh.x_desc("distance flown (m)");
             }
             mesh.draw().map_err(drawing_err)?;
+            if let Some(g) = ground {
+                let (r, gr, b) = GROUND_FILL;
+                let (lr, lg, lb) = GROUND_LINE;
+                let top: Vec<(f64, f64)> = g
+                    .distance_m
+                    .iter()
+                    .zip(&g.height_m)
+                    .map(|(&d, &h)| (d, h.clamp(yr.0, yr.1)))
+                    .collect();
+                if let (Some(first), Some(last)) = (top.first(), top.last()) {
+                    let mut area = top.clone();
+                    area.push((last.0, yr.0));
+                    area.push((first.0, yr.0));
+                    ctx.draw_series(std::iter::once(Polygon::new(
+                        area,
+                        RGBColor(r, gr, b).filled(),
+                    )))
+                    .map_err(drawing_err)?;
+                }
+                ctx.draw_series(LineSeries::new(top, RGBColor(lr, lg, lb).stroke_width(1)))
+                    .map_err(drawing_err)?;
+            }
             let (r, g, b) = PROFILE_PALETTE[k % PROFILE_PALETTE.len()];
             let colour = RGBColor(r, g, b);
             // One polyline per run of points with values.
@@ -216,6 +302,7 @@ mod tests {
                 },
             ],
             distance_m: d,
+            ground: None,
         }
     }
 
@@ -255,6 +342,44 @@ mod tests {
         }
         let png = render_profile(&profile(), Format::Png, 800, 600).unwrap();
         assert_eq!(&png[1..4], b"PNG");
+    }
+
+    #[test]
+    fn the_ground_is_filled_under_its_panel_and_checked() {
+        let mut p = profile();
+        let d: Vec<f64> = (0..=40).map(|i| 25.0 * f64::from(i)).collect();
+        p.ground = Some(ProfileGround {
+            panel: 0,
+            height_m: d.iter().map(|x| 20.0 + 5.0 * (x / 100.0).sin()).collect(),
+            distance_m: d,
+        });
+        let svg = String::from_utf8(render_profile(&p, Format::Svg, 800, 600).unwrap()).unwrap();
+        let hex = |(r, g, b): Rgb| format!("#{r:02X}{g:02X}{b:02X}");
+        assert!(
+            svg.contains(&format!("fill=\"{}\"", hex(GROUND_FILL))),
+            "filled"
+        );
+        assert_eq!(
+            polylines(&svg, &format!("stroke=\"{}\"", hex(GROUND_LINE))),
+            vec![41]
+        );
+        // The altitude line is still one polyline over it.
+        assert_eq!(
+            polylines(&svg, &format!("stroke=\"{}\"", hex(PROFILE_PALETTE[0]))),
+            vec![11]
+        );
+        let mut bad = p.clone();
+        bad.ground.as_mut().unwrap().panel = 3;
+        let e = render_profile(&bad, Format::Svg, 800, 600).unwrap_err();
+        assert!(e.to_string().contains("ground.panel"), "{e}");
+        let mut bad = p.clone();
+        bad.ground.as_mut().unwrap().height_m.pop();
+        let e = render_profile(&bad, Format::Svg, 800, 600).unwrap_err();
+        assert!(e.to_string().contains("ground.height_m"), "{e}");
+        let mut bad = p;
+        bad.ground.as_mut().unwrap().distance_m[5] = f64::NAN;
+        let e = render_profile(&bad, Format::Svg, 800, 600).unwrap_err();
+        assert!(e.to_string().contains("ground.distance_m[5]"), "{e}");
     }
 
     #[test]

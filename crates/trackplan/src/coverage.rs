@@ -332,7 +332,8 @@ pub fn compute_until_at(
 }
 
 /// The paper's loss map over an elevation model: each station's mean power over the hexagon
-/// (eq. 5-8, heights above ground as without terrain) less the diffraction loss of the straight
+/// (eq. 5-8, heights above ground as without terrain; for `amsl` layers the layer less the
+/// AU's ground, [`crate::terrain::height_above_ground_m`]) less the diffraction loss of the straight
 /// line from the station's antenna to the drone above the AU's centre (both at their ground
 /// elevation plus their height; [`crate::terrain::Terrain::link`]); the best server is the
 /// highest of those. Stations are taken in decreasing unobstructed power and the search stops at
@@ -347,6 +348,8 @@ fn compute_over_terrain(
 ) -> Option<CoverageMap> {
     let model = scenario.radio.propagation_model();
     let wavelength_m = model.wavelength_m;
+    // `amsl` layers: `altitude_m` is above the datum, the height above ground varies by AU.
+    let amsl = scenario.flight().amsl_over_terrain;
     let a = grid.au_radius_m();
     let stations: Vec<([f64; 3], Option<f64>, f64)> = scenario
         .stations
@@ -368,18 +371,15 @@ fn compute_over_terrain(
             }
             let id = AuId::new(k);
             let c = grid.centre(id);
+            let ground = terrain.ground_m(c.x_m, c.y_m);
+            let h = crate::terrain::height_above_ground_m(amsl, altitude_m, ground);
             order.clear();
             order.extend(stations.iter().enumerate().map(|(i, (pos, _, budget))| {
-                (
-                    i,
-                    budget * model.hex_mean_gain(c.x_m, c.y_m, a, altitude_m, *pos),
-                )
+                (i, budget * model.hex_mean_gain(c.x_m, c.y_m, a, h, *pos))
             }));
             // Decreasing power, ties to the lower index.
             order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
-            let drone = terrain
-                .ground_m(c.x_m, c.y_m)
-                .map(|g| [c.x_m, c.y_m, g + altitude_m]);
+            let drone = ground.map(|g| [c.x_m, c.y_m, g + h]);
             let mut best = (0usize, f64::NEG_INFINITY, 0.0);
             for &(i, pr_mw) in order.iter() {
                 if pr_mw < best.1 {

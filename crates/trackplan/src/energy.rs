@@ -142,6 +142,67 @@ impl RotorParams {
     }
 }
 
+/// The time of a terrain-following move, s: a horizontal `length_m` at speed `v_m_per_s` while
+/// the altitude changes by `dz_m` (> 0 up), the vertical speed capped by `climb_m_per_s` and
+/// `descent_m_per_s` (magnitudes, > 0):
+///
+/// ```text
+/// t = max(L / V, dz / v_climb, -dz / v_descent)
+/// ```
+///
+/// The autopilot flies the straight line between two waypoints at the horizontal speed unless the
+/// slope asks for a vertical speed above its climb or descent rate; it then slows along the track
+/// so that neither limit is passed (ArduPilot `AC_WPNav` with `WPNAV_SPEED`, `WPNAV_SPEED_UP` and
+/// `WPNAV_SPEED_DN`; PX4 `MPC_XY_CRUISE`, `MPC_Z_V_AUTO_UP` and `MPC_Z_V_AUTO_DN`). Acceleration
+/// is left out, as for every move of the graph.
+pub fn terrain_move_time_s(
+    length_m: f64,
+    v_m_per_s: f64,
+    dz_m: f64,
+    climb_m_per_s: f64,
+    descent_m_per_s: f64,
+) -> f64 {
+    let vertical_s = if dz_m > 0.0 {
+        dz_m / climb_m_per_s
+    } else {
+        -dz_m / descent_m_per_s
+    };
+    (length_m / v_m_per_s).max(vertical_s)
+}
+
+impl RotorParams {
+    /// The time, s, and energy, J, of a terrain-following move (see [`terrain_move_time_s`]):
+    ///
+    /// ```text
+    /// E = P(L / t) t + W max(dz, 0)
+    /// ```
+    ///
+    /// the level power (eq. 12) at the horizontal speed flown, `L / t`, plus the rate of potential
+    /// energy: the work-energy form Zeng, Xu and Zhang 2019 give for a UAV that climbs or descends
+    /// (Section II: the propulsion energy plus `m g` times the change of altitude; the kinetic
+    /// term is 0 between two points flown at one speed). As for [`Self::vertical_energy_j`], the
+    /// power is taken at the horizontal speed and a descent recovers nothing. With `dz = 0` (or a
+    /// slope the horizontal speed rules) the horizontal speed is `V` itself, so the move costs
+    /// [`Self::level_energy_j`] plus `W max(dz, 0)`.
+    pub fn terrain_move(
+        &self,
+        length_m: f64,
+        v_m_per_s: f64,
+        dz_m: f64,
+        climb_m_per_s: f64,
+        descent_m_per_s: f64,
+    ) -> (f64, f64) {
+        let level_s = length_m / v_m_per_s;
+        let time_s = terrain_move_time_s(length_m, v_m_per_s, dz_m, climb_m_per_s, descent_m_per_s);
+        let horizontal_j = if time_s > level_s {
+            self.level_power_w(length_m / time_s) * time_s
+        } else {
+            self.level_energy_j(length_m, v_m_per_s)
+        };
+        (time_s, horizontal_j + self.weight_n * dz_m.max(0.0))
+    }
+}
+
 /// Radio energy of one position message: transmit power times airtime, `10^(P_dBm / 10) / 1000 *
 /// bits / rate`, J. `rate_bps` is the PHY rate the message is sent at.
 pub fn message_energy_j(tx_power_dbm: f64, message_bits: f64, rate_bps: f64) -> f64 {
@@ -219,6 +280,35 @@ mod tests {
         assert!(heavy.hover_power_w() > p.hover_power_w());
         // A payload does not change the blade profile power.
         assert_eq!(heavy.blade_profile_power_w(), p.blade_profile_power_w());
+    }
+
+    #[test]
+    fn a_terrain_following_move_is_ruled_by_the_slower_axis_and_pays_the_climb() {
+        let p = RotorParams::default();
+        // A move between AU centres at a = 10 m: L = sqrt(3) 10 = 17.3205 m.
+        let l = 3f64.sqrt() * 10.0;
+        // Flat: the level move, exactly.
+        let (t, e) = p.terrain_move(l, 10.0, 0.0, 3.0, 2.0);
+        assert_eq!((t, e), (l / 10.0, p.level_energy_j(l, 10.0)));
+        // 2 m up: 0.667 s of climb < 1.732 s of flight, so the time is the level one and the
+        // climb adds m g h = 20 N x 2 m = 40 J.
+        let (t, e) = p.terrain_move(l, 10.0, 2.0, 3.0, 2.0);
+        assert!((t - 1.732_050_8).abs() < 1e-6, "{t}");
+        assert!((e - (p.level_energy_j(l, 10.0) + 40.0)).abs() < 1e-9);
+        // 9 m up: 3 s at the 3 m/s climb rate; the drone flies 17.32 m in 3 s, 5.7735 m/s.
+        // By hand (Table I): P0 = 79.856 W, Pi = 88.628 W, v0 = 4.0285 m/s,
+        // blade 79.856 (1 + 3 x 33.333 / 14400) = 80.411 W, induced
+        // 88.628 (sqrt(1 + 5.7735^4 / (4 x 4.0285^4)) - 5.7735^2 / (2 x 4.0285^2))^(1/2) = 56.503 W,
+        // parasite 0.5 x 0.6 x 1.225 x 0.05 x 0.503 x 5.7735^3 = 1.7787 W: 138.693 W x 3 s =
+        // 416.08 J, plus 20 N x 9 m = 180 J.
+        let (t, e) = p.terrain_move(l, 10.0, 9.0, 3.0, 2.0);
+        assert!((t - 3.0).abs() < 1e-12, "{t}");
+        assert!((e - (416.08 + 180.0)).abs() < 0.01, "{e}");
+        // 9 m down at 2 m/s: 4.5 s at 3.849 m/s, nothing recovered.
+        let (t, e) = p.terrain_move(l, 10.0, -9.0, 3.0, 2.0);
+        assert!((t - 4.5).abs() < 1e-12);
+        assert!((e - p.level_power_w(l / 4.5) * 4.5).abs() < 1e-9);
+        assert_eq!(terrain_move_time_s(l, 10.0, -2.0, 3.0, 2.0), l / 10.0);
     }
 
     #[test]

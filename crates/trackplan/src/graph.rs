@@ -61,6 +61,8 @@ pub struct GraphNode {
     pub y_m: f64,
     /// Altitude above ground, m (0 on the ground).
     pub z_m: f64,
+    /// Altitude above the elevation model's datum, m (`None` without an elevation model).
+    pub alt_amsl_m: Option<f64>,
     /// The loss `P_i` of a position message sent here: the AU's in its layer's map (the lowest
     /// layer's on the ground, which is not mapped).
     pub p_loss: f64,
@@ -211,6 +213,7 @@ impl PlanningGraph {
                 x_m: n.x_m,
                 y_m: n.y_m,
                 z_m: 0.0,
+                alt_amsl_m: None,
                 p_loss: n.p_loss,
             })
             .collect();
@@ -447,6 +450,7 @@ impl PlanningGraph {
                     t_s += reached_by.map_or(0.0, |m| m.time_s);
                     PointFlight {
                         z_m: n.z_m,
+                        alt_amsl_m: n.alt_amsl_m,
                         speed_m_per_s: reached_by
                             .and_then(|m| m.kind.speed_m_per_s())
                             .unwrap_or(0.0),

@@ -227,12 +227,33 @@ pub fn profile(p: &Prepared, plan: &Plan) -> Option<trackplan_render::Profile> {
         .map(|pt| Some(pt.flight.map_or(sc.uav().altitude_m, |f| f.z_m)))
         .collect();
     let loss: Vec<Option<f64>> = planned.node_losses.iter().map(|&p| Some(p)).collect();
-    let mut panels = vec![
-        trackplan_render::ProfilePanel {
+    // Over an elevation model: the altitude above the datum, with the ground under the path.
+    let terrain = sc.terrain().map(|t| {
+        let amsl: Vec<Option<f64>> = planned
+            .path
+            .iter()
+            .map(|pt| pt.flight.and_then(|f| f.alt_amsl_m))
+            .collect();
+        (amsl, terrain_under_path(t, planned, p.grid().au_radius_m()))
+    });
+    let (terrain, ground) = match terrain {
+        Some((amsl, g)) => (Some(amsl), Some(g)),
+        None => (None, None),
+    };
+    let altitude = match terrain {
+        Some(amsl) => trackplan_render::ProfilePanel {
+            y_label: "altitude AMSL (m)".into(),
+            values: amsl,
+            y_range: None,
+        },
+        None => trackplan_render::ProfilePanel {
             y_label: "altitude (m)".into(),
             values: z,
             y_range: Some((0.0, fl.altitudes_m.last().copied().unwrap_or(1.0) * 1.1)),
         },
+    };
+    let mut panels = vec![
+        altitude,
         trackplan_render::ProfilePanel {
             y_label: "loss P_i".into(),
             values: loss,
@@ -263,5 +284,37 @@ pub fn profile(p: &Prepared, plan: &Plan) -> Option<trackplan_render::Profile> {
         ),
         distance_m,
         panels,
+        ground,
     })
+}
+
+/// The ground under a planned path for the profile's altitude panel: the elevation model along
+/// the straight lines between the path's points, every quarter AU radius (at least 1 m); samples
+/// without data are left out.
+fn terrain_under_path(
+    t: &crate::terrain::Terrain,
+    planned: &crate::plan::PathReport,
+    au_radius_m: f64,
+) -> trackplan_render::ProfileGround {
+    let step_m = (au_radius_m / 4.0).max(1.0);
+    let mut g = trackplan_render::ProfileGround::default();
+    let mut d0 = 0.0;
+    for (k, pt) in planned.path.iter().enumerate() {
+        let prev = &planned.path[k.saturating_sub(1)];
+        let len = (pt.x_m - prev.x_m).hypot(pt.y_m - prev.y_m);
+        let n = (len / step_m).ceil() as usize;
+        for i in usize::from(k > 0)..=n {
+            let f = if n == 0 { 1.0 } else { i as f64 / n as f64 };
+            let (x, y) = (
+                prev.x_m + f * (pt.x_m - prev.x_m),
+                prev.y_m + f * (pt.y_m - prev.y_m),
+            );
+            if let Some(h) = t.ground_m(x, y) {
+                g.distance_m.push(d0 + f * len);
+                g.height_m.push(h);
+            }
+        }
+        d0 += len;
+    }
+    g
 }

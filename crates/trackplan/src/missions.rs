@@ -9,18 +9,61 @@
 //! ([`trackplan_geo::write_flight_mission_planned`]). The acceptance radius is half the AU radius,
 //! so a waypoint is reached inside its own AU. What goes beside the file (zones left out of the
 //! fence, the firmware parameters the mission relies on) comes back as [`MissionFile::notes`].
+//!
+//! Over an elevation model (`[terrain]`) the `.plan` and `.waypoints` altitudes are above mean
+//! sea level (`MAV_FRAME_GLOBAL`, home at the model's ground under `O`;
+//! [`trackplan_geo::altitude`]), each waypoint at the planned `alt_amsl_m` of its point, and a
+//! note says so. A merged leg then also needs the ground at the points it replaces within
+//! [`TERRAIN_LEG_TOLERANCE_M`] of the straight line between its ends' ground, so that the
+//! straight leg keeps the planned height above the ground at every AU centre it passes.
 
 use serde::Serialize;
 use trackplan_geo::{
-    acceptance_radius_m, area_fence_m, coverage_geojson, merge_legs, stations_geojson,
-    write_flight_mission_planned, FlightMission, FlightPoint, GisCell, GisStation, GisValue,
-    LegReport, LocalTangentPlane, MissionFormat, MissionOptions, NoFlyZone as GeoZone, PathAu,
-    PathFigures,
+    acceptance_radius_m, area_fence_m, coverage_geojson, merge_legs, merge_legs_where,
+    stations_geojson, write_flight_mission_amsl, write_flight_mission_planned, FlightMission,
+    FlightPoint, GisCell, GisStation, GisValue, LegReport, LocalTangentPlane, MissionFormat,
+    MissionOptions, NoFlyZone as GeoZone, PathAu, PathFigures,
 };
 use trackplan_hex::{Axial, PointM};
 
 use crate::pipeline::Prepared;
 use crate::plan::PathReport;
+use crate::terrain::Terrain;
+
+/// Largest gap, m, between the ground at a path point a merged leg replaces and the straight line
+/// between the ground at the leg's ends (over an elevation model).
+pub const TERRAIN_LEG_TOLERANCE_M: f64 = 1.0;
+
+impl trackplan_geo::Ground for Terrain {
+    fn ground_m(&self, x_m: f64, y_m: f64) -> Option<f64> {
+        Terrain::ground_m(self, x_m, y_m)
+    }
+}
+
+/// Whether a straight leg from point `a` to point `j` keeps the planned height above the ground
+/// at every point between them: each point's ground (its AMSL altitude less its height) within
+/// [`TERRAIN_LEG_TOLERANCE_M`] of the ends' ground interpolated along the leg.
+fn leg_follows_ground(planned: &PathReport, a: usize, j: usize) -> bool {
+    let ground = |k: usize| {
+        let p = &planned.path[k];
+        p.flight.and_then(|f| f.alt_amsl_m.map(|alt| alt - f.z_m))
+    };
+    let (Some(ga), Some(gj)) = (ground(a), ground(j)) else {
+        return true;
+    };
+    let (pa, pj) = (&planned.path[a], &planned.path[j]);
+    let (dx, dy) = (pj.x_m - pa.x_m, pj.y_m - pa.y_m);
+    let len2 = dx * dx + dy * dy;
+    (a + 1..j).all(|k| {
+        let p = &planned.path[k];
+        let t = if len2 > 0.0 {
+            (((p.x_m - pa.x_m) * dx + (p.y_m - pa.y_m) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        ground(k).is_some_and(|g| (g - (ga + t * (gj - ga))).abs() <= TERRAIN_LEG_TOLERANCE_M)
+    })
+}
 
 /// Why a mission or a layer could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -174,7 +217,13 @@ pub fn mission_file(
         return Err(MissionFileError::NoPath);
     }
     let (points, au_of_point, aus) = flight_points(prepared, planned);
-    let merged = merge_legs(&points, &au_of_point, &aus)?;
+    let terrain = prepared.scenario().terrain();
+    let merged = match terrain {
+        Some(_) => merge_legs_where(&points, &au_of_point, &aus, &|a, j| {
+            leg_follows_ground(planned, a, j)
+        })?,
+        None => merge_legs(&points, &au_of_point, &aus)?,
+    };
     let area = prepared.scenario().area();
     let options = MissionOptions {
         acceptance_radius_m: acceptance_radius_m(area.au_radius_m),
@@ -202,8 +251,28 @@ pub fn mission_file(
         aus: &aus,
         max_altitude_m: Some(prepared.scenario().flight().max_altitude_m),
     };
-    let (text, plan) = write_flight_mission_planned(format, &mission, &options)?;
-    let mut notes: Vec<String> = plan.unfenced.iter().map(ToString::to_string).collect();
+    let (text, plan) = match terrain {
+        Some(t) => write_flight_mission_amsl(format, &mission, &options, t)?,
+        None => write_flight_mission_planned(format, &mission, &options)?,
+    };
+    let mut notes: Vec<String> = Vec::new();
+    if let (Some(t), Some(home)) = (terrain, plan.home_alt_m) {
+        notes.push(match format {
+            MissionFormat::QgcPlan | MissionFormat::Waypoints => format!(
+                "altitudes above mean sea level (MAV_FRAME_GLOBAL) over the elevation model {}; home on the ground at {home} m",
+                t.file()
+            ),
+            MissionFormat::Kml => format!(
+                "heights above ground (relativeToGround) over the elevation model {}; home on the ground at {home} m",
+                t.file()
+            ),
+            MissionFormat::GeoJson => format!(
+                "third coordinates are [geo] ground_alt_m plus the height above ground, not the elevation model {}'s ground (home on it at {home} m); altitudes_agl_m holds the heights",
+                t.file()
+            ),
+        });
+    }
+    notes.extend(plan.unfenced.iter().map(ToString::to_string));
     if plan.approach_m.is_some() && !plan.approach_inside_aus {
         notes.push(
             "the fixed-wing approach leaves the planned AUs (it stays inside the fence)".into(),

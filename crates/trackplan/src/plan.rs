@@ -34,6 +34,10 @@ pub struct PathPoint {
 pub struct PointFlight {
     /// Altitude above ground, m (0 on the ground at O and D).
     pub z_m: f64,
+    /// Altitude above the elevation model's datum (mean sea level for most models), m: the
+    /// ground under the AU plus `z_m` (only over an elevation model, `[terrain]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alt_amsl_m: Option<f64>,
     /// Speed of the move that reaches this point, m/s (a vertical move: its climb or descent
     /// rate; 0 at O).
     pub speed_m_per_s: f64,

@@ -33,6 +33,41 @@ pub fn default_mass_kg() -> f64 {
     20.0 / STANDARD_GRAVITY_M_PER_S2
 }
 
+/// What the altitude layers are measured from (`[uav] altitude_reference`).
+///
+/// - `agl` (the default): a layer is a height above the ground under the drone. Over an
+///   elevation model (`[terrain]`) the drone follows the terrain: at AU `i` on layer `k` it is at
+///   `ground(i) + z_k` above the datum, and a level move climbs or descends with the ground.
+/// - `amsl`: a layer is an altitude above the datum (mean sea level for most elevation models):
+///   a level move stays at one altitude, the height above ground `z_k - ground(i)` varies, and a
+///   layer is not flyable over an AU where that height is below [`MIN_HEIGHT_AGL_M`] or above
+///   `airspace.max_altitude_m`. Without `[terrain]` the ground is flat at `[geo] ground_alt_m`
+///   (0 without `[geo]`), so each layer is one height above it, checked at validation.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum AltitudeReference {
+    /// Heights above ground level.
+    #[default]
+    Agl,
+    /// Altitudes above mean sea level (the elevation model's datum).
+    Amsl,
+}
+
+impl AltitudeReference {
+    /// The value as written: `agl` or `amsl`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AltitudeReference::Agl => "agl",
+            AltitudeReference::Amsl => "amsl",
+        }
+    }
+}
+
+/// Least height above ground of a flyable layer, m: the lowest layer allowed in `agl`
+/// (`uav.altitudes_m` >= 0.5), and the clearance below which an `amsl` layer is not flyable over
+/// an AU (its centre's ground; the hexagon's other ground is not checked).
+pub const MIN_HEIGHT_AGL_M: f64 = 0.5;
+
 /// `[airspace]`: the maximum altitude and the no-fly zones.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -88,13 +123,25 @@ pub(crate) struct RawFlight<'a> {
     pub battery_reserve: f64,
     pub max_gap_s: Option<f64>,
     pub gap_loss_threshold: f64,
+    /// `[uav] altitude_reference`.
+    pub altitude_reference: AltitudeReference,
+    /// The ground of a flat world, AMSL (`[geo] ground_alt_m`, 0 without `[geo]`).
+    pub ground_alt_m: f64,
+    /// Whether the scenario has an elevation model (`[terrain]`).
+    pub terrain: bool,
 }
 
 /// The flight of a validated scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Flight {
-    /// Altitude layers above ground, ascending, m.
+    /// Altitude layers, ascending, m: heights above ground, except for `amsl` layers over an
+    /// elevation model ([`Flight::amsl_over_terrain`]), which are altitudes above the datum.
     pub altitudes_m: Vec<f64>,
+    /// What the layers were written from.
+    pub altitude_reference: AltitudeReference,
+    /// The `amsl` layers as written (`None` for `agl`); without `[terrain]` they are converted
+    /// to heights above the flat ground in `altitudes_m`.
+    pub amsl_altitudes_m: Option<Vec<f64>>,
     /// Speeds of horizontal moves, ascending, m/s.
     pub speeds_m_per_s: Vec<f64>,
     /// Climb rate of vertical moves, m/s.
@@ -119,13 +166,20 @@ pub struct Flight {
     pub zones: Vec<NoFlyZone>,
     /// The gap limit: the outage threshold and the longest outage allowed, s.
     pub gap: Option<(f64, f64)>,
+    /// `amsl` layers over an elevation model: `altitudes_m` are above the datum and the height
+    /// above ground varies from AU to AU.
+    pub amsl_over_terrain: bool,
+    /// The scenario has an elevation model (`[terrain]`).
+    pub over_terrain: bool,
 }
 
 impl Flight {
-    /// Whether the flight is 3-D (several layers or speeds, a battery, or zones): the drone then
+    /// Whether the flight is 3-D (several layers or speeds, a battery, zones, or an elevation
+    /// model, over which the altitude changes along every path): the drone then
     /// takes off at O and lands at D, and every move has its time, energy and message weight.
     pub fn is_3d(&self) -> bool {
         self.altitudes_m.len() > 1
+            || self.over_terrain
             || self.speeds_m_per_s.len() > 1
             || self.battery_wh.is_some()
             || !self.zones.is_empty()
@@ -189,20 +243,46 @@ pub(crate) fn validate_flight(
         1.0,
         1.0e5,
     )?;
-    let altitudes_m = match raw.altitudes_m {
-        Some(list) => positive_list("uav.altitudes_m", list, 0.5, 1.0e5, MAX_LAYERS)?,
+    let written = match raw.altitudes_m {
+        Some(list) => positive_list("uav.altitudes_m", list, MIN_HEIGHT_AGL_M, 1.0e5, MAX_LAYERS)?,
         None => vec![raw.altitude_m],
     };
+    let field_of = |k: usize| match raw.altitudes_m {
+        Some(_) => format!("uav.altitudes_m[{k}]"),
+        None => "uav.altitude_m".to_string(),
+    };
+    let amsl = raw.altitude_reference == AltitudeReference::Amsl;
+    let amsl_over_terrain = amsl && raw.terrain;
+    // `amsl` over flat ground: each layer is one height above it.
+    let altitudes_m: Vec<f64> = if amsl && !raw.terrain {
+        written.iter().map(|z| z - raw.ground_alt_m).collect()
+    } else {
+        written.clone()
+    };
     for (k, &z) in altitudes_m.iter().enumerate() {
-        if z > max_altitude_m {
-            let field = match raw.altitudes_m {
-                Some(_) => format!("uav.altitudes_m[{k}]"),
-                None => "uav.altitude_m".to_string(),
-            };
+        if amsl_over_terrain {
+            // Checked AU by AU against the elevation model (crate::layered).
+            continue;
+        }
+        if amsl && z < MIN_HEIGHT_AGL_M {
             return Err(field_error(
-                field,
-                format!("{z} m is above airspace.max_altitude_m = {max_altitude_m} m"),
+                field_of(k),
+                format!(
+                    "{} m AMSL is {z} m above the flat ground at geo.ground_alt_m = {} m (at least {MIN_HEIGHT_AGL_M} m; give [terrain] for ground that varies)",
+                    written[k], raw.ground_alt_m
+                ),
             ));
+        }
+        if z > max_altitude_m {
+            let what = if amsl {
+                format!(
+                    "{} m AMSL is {z} m above the ground at geo.ground_alt_m = {} m, above airspace.max_altitude_m = {max_altitude_m} m",
+                    written[k], raw.ground_alt_m
+                )
+            } else {
+                format!("{z} m is above airspace.max_altitude_m = {max_altitude_m} m")
+            };
+            return Err(field_error(field_of(k), what));
         }
     }
     let speeds_m_per_s = match raw.speeds_m_per_s {
@@ -266,6 +346,8 @@ pub(crate) fn validate_flight(
         .transpose()?;
     Ok(Flight {
         altitudes_m,
+        altitude_reference: raw.altitude_reference,
+        amsl_altitudes_m: amsl.then_some(written),
         speeds_m_per_s,
         climb_rate_m_per_s: climb,
         descent_rate_m_per_s: descent,
@@ -278,6 +360,8 @@ pub(crate) fn validate_flight(
         max_altitude_m,
         zones,
         gap,
+        amsl_over_terrain,
+        over_terrain: raw.terrain,
     })
 }
 

@@ -25,7 +25,9 @@ use trackplan_hex::PointM;
 use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, PropagationRule};
 
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
-pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
+pub use flight::{
+    default_mass_kg, AltitudeReference, Flight, RawAirspace, RawZone, MIN_HEIGHT_AGL_M,
+};
 pub use preset::{city_3d_demo, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,

@@ -105,6 +105,10 @@ pub struct RawUav {
     pub message_period_s: f64,
     /// Message (MPDU) size, bytes (default 200).
     pub message_bytes: u64,
+    /// What the layers are measured from: `agl` (default, above ground) or `amsl` (above the
+    /// datum).
+    #[serde(skip_serializing_if = "is_agl")]
+    pub altitude_reference: super::AltitudeReference,
     /// Altitude layers above ground, ascending, m (replaces `altitude_m`; several: 3-D flight).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub altitudes_m: Option<Vec<f64>>,
@@ -142,6 +146,7 @@ impl Default for RawUav {
             speed_m_per_s: 10.0,
             message_period_s: 1.0,
             message_bytes: 200,
+            altitude_reference: super::AltitudeReference::Agl,
             altitudes_m: None,
             speeds_m_per_s: None,
             climb_rate_m_per_s: DEFAULT_CLIMB_RATE_M_PER_S,
@@ -415,6 +420,9 @@ fn is_default_state_draws(v: &u32) -> bool {
 }
 fn is_false(v: &bool) -> bool {
     !*v
+}
+fn is_agl(v: &super::AltitudeReference) -> bool {
+    *v == super::AltitudeReference::Agl
 }
 fn is_default_climb(v: &f64) -> bool {
     *v == DEFAULT_CLIMB_RATE_M_PER_S

@@ -93,7 +93,15 @@ impl RawScenario {
                 c.set_wrap(super::cellular::hex_wrap_translations(&sites)?);
             }
         }
-        if let Some(c) = &radio.cellular {
+        let amsl = self.uav.altitude_reference == super::AltitudeReference::Amsl;
+        if amsl && self.terrain.is_some() && radio.cellular.is_some() {
+            return Err(field_error(
+                "uav.altitude_reference",
+                "\"amsl\" layers over [terrain] need the WiFi model: a cellular map takes one height above ground per layer (use \"agl\")",
+            ));
+        }
+        // `amsl` layers are checked once converted (below).
+        if let Some(c) = radio.cellular.as_ref().filter(|_| !amsl) {
             check_height(
                 c,
                 "uav.altitude_m",
@@ -125,6 +133,9 @@ impl RawScenario {
                 battery_reserve: self.uav.battery_reserve,
                 max_gap_s: self.mission.max_gap_s,
                 gap_loss_threshold: self.mission.gap_loss_threshold,
+                altitude_reference: self.uav.altitude_reference,
+                ground_alt_m: geo.map_or(0.0, |g| g.ground_alt_m),
+                terrain: self.terrain.is_some(),
             },
             &self.airspace,
             zones,

@@ -28,8 +28,17 @@ pub fn to_toml(s: &Scenario) -> String {
     line(&format!("au_radius_m = {}", f(s.area.au_radius_m)));
     line("");
     line("[uav]");
-    line("# Flight altitude above ground (= transmit antenna height Ht).");
-    line(&format!("altitude_m = {}", f(s.uav.altitude_m)));
+    match &s.flight.amsl_altitudes_m {
+        Some(amsl) => {
+            line("# Layers are altitudes above mean sea level (the elevation model's datum).");
+            line("altitude_reference = \"amsl\"");
+            line(&format!("altitude_m = {}", f(amsl[0])));
+        }
+        None => {
+            line("# Flight altitude above ground (= transmit antenna height Ht).");
+            line(&format!("altitude_m = {}", f(s.uav.altitude_m)));
+        }
+    }
     line(&format!("tx_power_dbm = {}", f(s.uav.tx_power.0)));
     line(&format!("antenna_gain_dbi = {}", f(s.uav.antenna_gain.0)));
     line("# Constant ground speed S (Table 1 gives none; default 10 m/s).");
@@ -251,8 +260,16 @@ pub fn to_toml(s: &Scenario) -> String {
 fn write_flight(line: &mut impl FnMut(&str), s: &Scenario) {
     let fl = &s.flight;
     if fl.altitudes_m.len() > 1 {
-        line("# Altitude layers above ground (replace altitude_m): the planner picks the layer.");
-        line(&format!("altitudes_m = {}", f_list(&fl.altitudes_m)));
+        match &fl.amsl_altitudes_m {
+            Some(amsl) => {
+                line("# Altitude layers AMSL (replace altitude_m): the planner picks the layer.");
+                line(&format!("altitudes_m = {}", f_list(amsl)));
+            }
+            None => {
+                line("# Altitude layers above ground (replace altitude_m): the planner picks the layer.");
+                line(&format!("altitudes_m = {}", f_list(&fl.altitudes_m)));
+            }
+        }
     }
     if fl.speeds_m_per_s.len() > 1 {
         line("# Speeds of horizontal moves (replace speed_m_per_s): the planner picks the speed.");
