@@ -5,6 +5,7 @@
 
 mod common;
 
+mod altitude;
 mod calibrate;
 mod cellular;
 mod commands;

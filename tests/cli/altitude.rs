@@ -6,7 +6,7 @@
 //! `gdal_translate` comes from `gdal-bin` (installed by `.ci/run`); without it a test says it is
 //! skipped, except under `CI=true`, where it fails.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;
