@@ -45,7 +45,7 @@ fn ground_at(plane: &LocalTangentPlane, x_m: f64, y_m: f64) -> f64 {
         + fu * fv * pixel_ground(c + 1, r + 1)
 }
 
-fn has_gdal() -> bool {
+pub(crate) fn has_gdal() -> bool {
     let found = Command::new("gdal_translate")
         .arg("--version")
         .output()
@@ -61,7 +61,7 @@ fn has_gdal() -> bool {
 }
 
 /// `ridge.tif` (EPSG:4326, Float32) by `gdal_translate` from an ESRI ASCII grid.
-fn ridge_dem(dir: &Path) {
+pub(crate) fn ridge_dem(dir: &Path) {
     let mut grid = format!(
         "ncols {COLS}\nnrows {ROWS}\nxllcorner {LON0}\nyllcorner {LAT0}\ncellsize {CELL_DEG}\nNODATA_value -32768\n"
     );
@@ -97,7 +97,7 @@ fn ridge_dem(dir: &Path) {
 
 /// The demo with 4 stations at a = 10 m, `uav` lines added to `[uav]`, at the origin, over
 /// `terrain` (a `[terrain]` table or nothing), written to `name`.
-fn scenario(dir: &Path, name: &str, uav: &str, geo: &str, terrain: &str) {
+pub(crate) fn scenario(dir: &Path, name: &str, uav: &str, geo: &str, terrain: &str) {
     let (text, _) = ok_in(dir, &["scenario", "--preset", "demo", "--bs", "4"]);
     let text = text
         .replace("au_radius_m = 5.0", "au_radius_m = 10.0")
@@ -109,8 +109,8 @@ fn scenario(dir: &Path, name: &str, uav: &str, geo: &str, terrain: &str) {
     std::fs::write(dir.join(name), format!("{text}\n{geo}\n{terrain}\n")).unwrap();
 }
 
-const GEO: &str = "[geo]\norigin_lat_deg = 45.5\norigin_lon_deg = 7.25";
-const TERRAIN: &str = "[terrain]\ndem = \"ridge.tif\"";
+pub(crate) const GEO: &str = "[geo]\norigin_lat_deg = 45.5\norigin_lon_deg = 7.25";
+pub(crate) const TERRAIN: &str = "[terrain]\ndem = \"ridge.tif\"";
 
 fn points(plan: &Value) -> &Vec<Value> {
     plan["path"].as_array().unwrap()

@@ -425,7 +425,17 @@ fn every_mission_passes_mavsdk_mavproxy_and_the_feasibility_rules() {
             ],
         ),
         ("3d", vec!["plan", "s3.toml", "--delta", "0.5"]),
+        // Over a ridge made by gdal_translate: altitudes above mean sea level (frame 0).
+        ("terrain", vec!["plan", "t.toml", "--delta", "0.5"]),
     ] {
+        if tag == "terrain" {
+            if !crate::altitude::has_gdal() {
+                continue;
+            }
+            crate::altitude::ridge_dem(d);
+            let (geo, terrain) = (crate::altitude::GEO, crate::altitude::TERRAIN);
+            crate::altitude::scenario(d, "t.toml", "", geo, terrain);
+        }
         for firmware in ["px4", "ardupilot"] {
             for vehicle in ["multirotor", "fixed-wing", "vtol"] {
                 for end in ["land", "rtl"] {
@@ -481,9 +491,17 @@ fn every_mission_passes_mavsdk_mavproxy_and_the_feasibility_rules() {
                             if tag == "3d" {
                                 assert_eq!(home[2].as_f64(), Some(35.0), "home on the ground");
                             }
-                            // Coordinates on the 1e-7 grid, written with at most 8 decimals.
-                            let text = read_text(&d.join(&file));
-                            assert!(!text.contains("99999999"), "{name}");
+                            // Coordinates on the 1e-7 grid, written with at most 8 decimals
+                            // (altitudes over an elevation model have the model's decimals).
+                            let mut coordinates: Vec<String> =
+                                (0..2).map(|k| home[k].to_string()).collect();
+                            for it in plan["mission"]["items"].as_array().unwrap() {
+                                coordinates.extend((4..6).map(|k| it["params"][k].to_string()));
+                            }
+                            assert!(
+                                coordinates.iter().all(|c| !c.contains("99999999")),
+                                "{name}: {coordinates:?}"
+                            );
                         }
                     }
                     if entry.get("plan").is_some() {

@@ -101,13 +101,23 @@ def feasibility(plan, entry, what):
     check(cmds[first_nav] in (22, 84), f"{what}: first navigation item is {cmds[first_nav]}")
     # PX4: the take-off altitude minus 1 m is at least the acceptance radius (NAV_ACC_RAD unless
     # the item has its own).
+    # Altitudes above home: frame 3 as written, frame 0 (AMSL, over an elevation model) less
+    # home's altitude.
+    home = plan["mission"]["plannedHomePosition"][2]
+    def above_home(i):
+        return p[i][6] - (home if items[i]["frame"] == 0 else 0.0)
+    for i, it in enumerate(items):
+        if it["command"] in POSITION:
+            check(it["frame"] in (0, 3), f"{what}: item {i} in frame {it['frame']}")
+            check(it.get("AltitudeMode") == (2 if it["frame"] == 0 else 1),
+                  f"{what}: item {i} AltitudeMode {it.get('AltitudeMode')} in frame {it['frame']}")
     if firmware == "px4":
         for i, c in enumerate(cmds):
             check(c in PX4_SUPPORTED, f"{what}: PX4 does not support command {c}")
             if c in (22, 84):
                 acc = p[i][1] if p[i][1] > 1e-3 else params.get("NAV_ACC_RAD", 10.0)
-                check(p[i][6] - 1.0 >= acc,
-                      f"{what}: take-off at {p[i][6]} m with acceptance radius {acc} m")
+                check(above_home(i) - 1.0 >= acc,
+                      f"{what}: take-off at {above_home(i)} m with acceptance radius {acc} m")
     # DO_CHANGE_SPEED: a known speed type, a positive speed; types 2 and 3 only on ArduCopter
     # (ArduPlane and PX4 ignore them).
     for i, c in enumerate(cmds):
