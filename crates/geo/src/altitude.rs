@@ -157,3 +157,107 @@ pub fn write_flight_mission_amsl(
     };
     Ok((text, plan))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flight::{
+        plan_flight, Firmware, MissionEnd, MissionOptions, Vehicle, MAV_CMD_NAV_TAKEOFF,
+        MAV_CMD_NAV_WAYPOINT,
+    };
+    use crate::legs::FlightPoint;
+    use crate::LocalTangentPlane;
+
+    /// Ground rising 0.1 m per metre east from 200 m, with a 50 m bump at x = 150 m.
+    struct Slope;
+
+    impl Ground for Slope {
+        fn ground_m(&self, x_m: f64, _: f64) -> Option<f64> {
+            Some(
+                200.0
+                    + 0.1 * x_m
+                    + if (140.0..=160.0).contains(&x_m) {
+                        50.0
+                    } else {
+                        0.0
+                    },
+            )
+        }
+    }
+
+    #[test]
+    fn items_go_above_the_datum_and_the_home_relative_parameters_clear_the_ground() {
+        let plane = LocalTangentPlane::new(45.0, 10.0, 0.0).unwrap();
+        let pts = vec![
+            FlightPoint::new(0.0, 0.0, 0.0, 0.0),
+            FlightPoint::new(0.0, 0.0, 30.0, 2.0),
+            FlightPoint::new(100.0, 0.0, 30.0, 10.0),
+            FlightPoint::new(300.0, 0.0, 30.0, 10.0),
+            FlightPoint::new(300.0, 0.0, 0.0, 1.5),
+        ];
+        let m = FlightMission {
+            plane: &plane,
+            points: &pts,
+            name: "t".into(),
+            fence_m: None,
+            no_fly: &[],
+            aus: &[],
+            max_altitude_m: Some(120.0),
+        };
+        for end in [MissionEnd::Land, MissionEnd::ReturnToLaunch] {
+            let opts = MissionOptions {
+                firmware: Firmware::Px4,
+                vehicle: Vehicle::Multirotor,
+                end,
+                ..MissionOptions::default()
+            };
+            let mut plan = plan_flight(&m, &opts).unwrap();
+            to_amsl(&mut plan, &m, &Slope).unwrap();
+            assert_eq!(plan.home_alt_m, Some(200.0));
+            let alts: Vec<(u16, u8, f64)> = plan
+                .items
+                .iter()
+                .filter(|it| it.has_position)
+                .map(|it| (it.command, it.frame, it.params[6]))
+                .collect();
+            let mut want = vec![
+                (MAV_CMD_NAV_TAKEOFF, MAV_FRAME_GLOBAL, 230.0),
+                (MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, 240.0),
+                (MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, 260.0),
+            ];
+            if end == MissionEnd::Land {
+                want.push((MAV_CMD_NAV_LAND, MAV_FRAME_GLOBAL, 230.0));
+            }
+            assert_eq!(alts.len(), want.len());
+            for (got, want) in alts.iter().zip(&want) {
+                assert_eq!((got.0, got.1), (want.0, want.1));
+                assert!((got.2 - want.2).abs() < 1e-6, "{got:?} vs {want:?}");
+            }
+            let param = |name: &str| {
+                plan.parameters
+                    .iter()
+                    .find(|p| p.name == name)
+                    .map(|p| p.value)
+            };
+            // The fence above home: 120 m plus the highest ground (the bump's east edge, 266 m at
+            // x = 160 m) less home's 200 m.
+            let fence = param("GF_MAX_VER_DIST").unwrap();
+            assert!((fence - 186.0).abs() < 1e-6, "{fence}");
+            if end == MissionEnd::ReturnToLaunch {
+                // Back from x = 300 m over the bump: 30 m above 266 m, 96 m above home.
+                let rtl = param("RTL_RETURN_ALT").unwrap();
+                assert!((rtl - 96.0).abs() < 1e-6, "{rtl}");
+            }
+        }
+        // No ground under D: refused, naming the point.
+        struct Holes;
+        impl Ground for Holes {
+            fn ground_m(&self, x_m: f64, _: f64) -> Option<f64> {
+                (x_m < 250.0).then_some(100.0)
+            }
+        }
+        let mut plan = plan_flight(&m, &MissionOptions::default()).unwrap();
+        let e = to_amsl(&mut plan, &m, &Holes).unwrap_err();
+        assert!(e.to_string().contains("(300.0, 0.0)"), "{e}");
+    }
+}
