@@ -26,7 +26,9 @@ use trackplan_hex::PointM;
 use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, PropagationRule};
 
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
-pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
+pub use flight::{
+    default_mass_kg, AltitudeReference, Flight, RawAirspace, RawZone, MIN_HEIGHT_AGL_M,
+};
 pub use network::{network_seed, Network, RawNetwork, MAX_NETWORKS};
 pub use preset::{
     city_3d_demo, city_two_operators, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT,

@@ -89,22 +89,36 @@ impl RawScenario {
             area: &area,
             plane: plane.as_ref(),
         };
+        // `amsl` layers are checked once converted to heights above ground (below).
+        let amsl = self.uav.altitude_reference == super::AltitudeReference::Amsl;
         let (first, stations, networks) = match (single_radio, &self.networks) {
             (Some(radio), _) => {
-                check_uav_height(&radio, &uav)?;
+                check_uav_height(&radio, &uav, amsl)?;
                 let (parts, stations) =
-                    validate_network(radio, &self.stations, self.seed, &frame, &uav)?;
+                    validate_network(radio, &self.stations, self.seed, &frame, &uav, amsl)?;
                 (parts, stations, Vec::new())
             }
-            (None, list) => {
-                validate_networks(list.as_deref().unwrap_or_default(), self.seed, &frame, &uav)?
-            }
+            (None, list) => validate_networks(
+                list.as_deref().unwrap_or_default(),
+                self.seed,
+                &frame,
+                &uav,
+                amsl,
+            )?,
         };
         let NetworkParts {
             radio,
             station_defaults,
             station_source,
         } = first;
+        let any_cellular =
+            radio.cellular.is_some() || networks.iter().any(|n| n.radio.cellular.is_some());
+        if amsl && self.terrain.is_some() && any_cellular {
+            return Err(field_error(
+                "uav.altitude_reference",
+                "\"amsl\" layers over [terrain] need the WiFi model: a cellular map takes one height above ground per layer (use \"agl\")",
+            ));
+        }
         let mission = validate_mission(&self.mission, &frame)?;
         let zones = validate_zones(&self.airspace, &frame, &mission)?;
         let flight = validate_flight(
@@ -122,6 +136,9 @@ impl RawScenario {
                 battery_reserve: self.uav.battery_reserve,
                 max_gap_s: self.mission.max_gap_s,
                 gap_loss_threshold: self.mission.gap_loss_threshold,
+                altitude_reference: self.uav.altitude_reference,
+                ground_alt_m: geo.map_or(0.0, |g| g.ground_alt_m),
+                terrain: self.terrain.is_some(),
             },
             &self.airspace,
             zones,
@@ -235,6 +252,7 @@ fn validate_networks(
     seed: u64,
     frame: &Frame,
     uav: &Uav,
+    amsl: bool,
 ) -> Result<(NetworkParts, Vec<Station>, Vec<Network>), ScenarioError> {
     let mut stations: Vec<Station> = Vec::new();
     let mut networks: Vec<Network> = Vec::new();
@@ -260,14 +278,15 @@ fn validate_networks(
             )
         })?;
         let radio = validate_radio(&n.radio, uav).map_err(&at)?;
-        check_uav_height(&radio, uav).map_err(|e| match e {
+        check_uav_height(&radio, uav, amsl).map_err(|e| match e {
             ScenarioError::Field { field, message } => ScenarioError::Field {
                 field,
                 message: format!("networks[{k}] ({name}): {message}"),
             },
             e => e,
         })?;
-        let (parts, own) = validate_network(radio, raw_stations, seed, frame, uav).map_err(&at)?;
+        let (parts, own) =
+            validate_network(radio, raw_stations, seed, frame, uav, amsl).map_err(&at)?;
         // A label names one station: no two networks may share one.
         for (j, st) in own.iter().enumerate() {
             let Some(label) = &st.label else { continue };
@@ -306,27 +325,29 @@ fn validate_networks(
     Ok((first, stations, networks))
 }
 
-/// The drone's altitude against a cellular model's validity range.
-fn check_uav_height(radio: &Radio, uav: &Uav) -> Result<(), ScenarioError> {
+/// The drone's altitude against a cellular model's validity range (`amsl` layers are checked
+/// once converted to heights above ground).
+fn check_uav_height(radio: &Radio, uav: &Uav, amsl: bool) -> Result<(), ScenarioError> {
     match &radio.cellular {
-        Some(c) => check_height(
+        Some(c) if !amsl => check_height(
             c,
             "uav.altitude_m",
             c.channel.scenario.nominal_station_height_m(),
             uav.altitude_m,
         ),
-        None => Ok(()),
+        _ => Ok(()),
     }
 }
 
 /// One network's stations over its radio: the stations, their density, wrap-around and the
-/// heights the radio's model allows.
+/// heights the radio's model allows (against the drone's altitude, unless the layers are `amsl`).
 fn validate_network(
     mut radio: Radio,
     raw: &RawStations,
     seed: u64,
     frame: &Frame,
     uav: &Uav,
+    amsl: bool,
 ) -> Result<(NetworkParts, Vec<Station>), ScenarioError> {
     if let Some(c) = &mut radio.cellular {
         c.sector_defaults = raw.sectors.clone();
@@ -340,7 +361,7 @@ fn validate_network(
             c.set_wrap(super::cellular::hex_wrap_translations(&sites)?);
         }
     }
-    if let Some(c) = &radio.cellular {
+    if let Some(c) = radio.cellular.as_ref().filter(|_| !amsl) {
         for (k, st) in stations.iter().enumerate() {
             let field = match station_source {
                 StationSource::List => format!("stations.list[{k}].height_m"),
