@@ -20,6 +20,10 @@ use crate::graph::Graph;
 /// Maximum number of entries of the time table (20 bytes each: 120 MB): on the city flight
 /// (62 000 nodes) 48 layers of two classes, the 25 s of slack of a climb at `c_min / 2`.
 const TIME_TABLE_MAX_ENTRIES: usize = 6_000_000;
+/// Maximum number of entries of the time table in its exact configuration ([`Config::Units`],
+/// 20 bytes each: 320 MB): on the paper's area with 3 layers and 3 speeds (2960 nodes) 1800
+/// layers of the level unit (130 s of slack) with up to four climbs.
+const UNIT_TABLE_MAX_ENTRIES: usize = 16_000_000;
 /// Step divisors of [`TimeTable`], finest first: the time step is `c_min / m` (`m >= 2`, so that
 /// a move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]). The table
 /// starts with the finest step and is rebuilt with a coarser one when the slack asked of it is
@@ -34,6 +38,160 @@ const TIME_RESIDUE_MIN_SHARE: f64 = 0.01;
 /// classes first; each class multiplies the table's size per layer, so the last ones give up
 /// classes for reach.
 const TIME_CONFIGS: [(usize, usize); 6] = [(0, 2), (1, 2), (2, 2), (3, 2), (3, 1), (3, 0)];
+
+/// A configuration of [`TimeTable`]: its step and how it counts the time of moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Config {
+    /// Exact: the reduced times are whole counts of at most three units ([`UnitLattice`]).
+    Units,
+    /// The step `c_min / TIME_STEP_DIVISORS[divisor]`, with at most `classes` classes of moves
+    /// off its lattice.
+    Lattice { divisor: usize, classes: usize },
+}
+
+/// The reduced move times as whole counts of a few units (module [`crate::units`]): a move's
+/// reduced time is `q_e step + sum_j digits_e[j] extra_s[j]` exactly (up to rounding), with
+/// `step` the least of the units. Tables of this configuration count time without rounding:
+/// the classes of walks are their counts `(c_1, c_2)` of the other units, each up to
+/// `caps[j]`, the least count whose time exceeds the table's reach.
+struct UnitLattice {
+    step_s: f64,
+    /// the other units (0 for a unit not used)
+    extra_s: [f64; 2],
+    /// per table move, its count of `step`
+    q: Vec<u32>,
+    /// per table move, its counts of the other units
+    digits: Vec<[u32; 2]>,
+    /// most layers worth building: the largest reduced time of an elementary path, in steps
+    k_cap: usize,
+    /// most counts of the other units kept
+    caps: [u32; 2],
+    /// the most layers
+    max_k: usize,
+}
+
+impl UnitLattice {
+    /// The lattice of the table's moves (`start`, `head`, `ids` as in [`TableMoves`], the
+    /// graph's move ids in `ids`), when every move time of `g` is a whole count of at most
+    /// three units, every reduced move time is a non-negative whole count of them, and a table
+    /// of `max_entries` covers at least one layer beyond the first; `None` otherwise.
+    fn new(
+        g: &Graph,
+        tau: &[f64],
+        (start, head, ids): (&[usize], &[u32], &[usize]),
+        reduced_s: &[f64],
+        max_entries: usize,
+        slack_cap_s: f64,
+    ) -> Option<UnitLattice> {
+        use crate::units::{gcd, tau_counts, time_units, MAX_UNITS};
+        let times: Vec<f64> = (0..g.n_moves()).map(|e| g.move_cost(e)).collect();
+        let (units, of) = time_units(&times)?;
+        let counts = tau_counts(g, tau, &of)?;
+        let n = g.n_nodes();
+        let mut red: Vec<[u64; MAX_UNITS]> = Vec::with_capacity(head.len());
+        let mut div = [0u64; MAX_UNITS];
+        for v in 0..n {
+            for i in start[v]..start[v + 1] {
+                let u = head[i] as usize;
+                let (j, k) = of[ids[i]];
+                let mut r = [0u64; MAX_UNITS];
+                let mut t = 0.0;
+                for x in 0..units.len() {
+                    let c = counts[u][x] - counts[v][x] + if x == j { k as i64 } else { 0 };
+                    // a move that trades one unit for another: no exact lattice
+                    r[x] = u64::try_from(c).ok()?;
+                    div[x] = gcd(div[x], r[x]);
+                    t += c as f64 * units[x];
+                }
+                if (t - reduced_s[i]).abs() > 1e-6 * (1.0 + tau[v].abs()) {
+                    return None;
+                }
+                red.push(r);
+            }
+        }
+        // the units the reduced times use, each times the gcd of its counts; the least first
+        let mut used: Vec<(f64, usize)> = (0..units.len())
+            .filter(|&x| div[x] > 0)
+            .map(|x| (units[x] * div[x] as f64, x))
+            .collect();
+        used.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (&(step_s, x0), rest) = used.split_first()?;
+        let mut extra_s = [0.0; 2];
+        for (slot, &(u, _)) in extra_s.iter_mut().zip(rest) {
+            *slot = u;
+        }
+        let q = red
+            .iter()
+            .map(|r| u32::try_from(r[x0] / div[x0]).ok())
+            .collect::<Option<Vec<u32>>>()?;
+        let digits = red
+            .iter()
+            .map(|r| {
+                let mut d = [0u32; 2];
+                for (slot, &(_, x)) in d.iter_mut().zip(rest) {
+                    *slot = u32::try_from(r[x] / div[x]).unwrap_or(u32::MAX);
+                }
+                d
+            })
+            .collect();
+        let mut ul = UnitLattice {
+            step_s,
+            extra_s,
+            q,
+            digits,
+            k_cap: (slack_cap_s / step_s).ceil() as usize + 1,
+            caps: [0; 2],
+            max_k: 1,
+        };
+        ul.fit(max_entries, n, usize::MAX).then_some(ul)
+    }
+
+    /// Sets the layout to [`UnitLattice::layout`]'s; false when even two layers do not fit.
+    fn fit(&mut self, max_entries: usize, n: usize, want_k: usize) -> bool {
+        let (caps, k, fits) = self.layout(max_entries, n, want_k);
+        self.caps = caps;
+        self.max_k = k;
+        fits
+    }
+
+    /// The most layers `k <= want_k` (and no more than an elementary path's slack needs), and
+    /// the counts of the other units that `k + 1` layers need, such that every class of
+    /// those layers for `n` nodes fits in `max_entries` (at least one layer past the first);
+    /// and whether that one fits.
+    fn layout(&self, max_entries: usize, n: usize, want_k: usize) -> ([u32; 2], usize, bool) {
+        let (step_s, extra_s) = (self.step_s, self.extra_s);
+        let caps_of = |k: usize| {
+            let mut caps = [0u32; 2];
+            for (c, &u) in caps.iter_mut().zip(&extra_s) {
+                if u > 0.0 {
+                    let x = ((k + 1) as f64 * step_s / u * (1.0 + 1e-9)).floor();
+                    *c = x.min(u32::MAX as f64 / 2.0) as u32;
+                }
+            }
+            caps
+        };
+        let size = |k: usize| {
+            let c = caps_of(k);
+            (k as f64 + 1.0) * (c[0] as f64 + 1.0) * (c[1] as f64 + 1.0)
+        };
+        let per_node = (max_entries / n.max(1)) as f64;
+        let (mut lo, mut hi) = (1usize, self.k_cap.min(want_k).max(1));
+        while lo < hi {
+            let mid = lo + (hi - lo).div_ceil(2);
+            if size(mid) <= per_node {
+                lo = mid;
+            } else {
+                hi = mid - 1;
+            }
+        }
+        (caps_of(lo), lo, size(1) <= per_node)
+    }
+
+    /// Classes of walks per layer and node.
+    fn ways(&self) -> usize {
+        (self.caps[0] as usize + 1) * (self.caps[1] as usize + 1)
+    }
+}
 
 /// Slack added to a unit count before rounding down: `1e-9` units plus `1e-11` relative to
 /// the times involved. It covers the floating-point error of the sums of move times (relative
@@ -102,17 +260,32 @@ pub(crate) struct TimeTable {
     slack_cap_s: f64,
     /// most entries (per layer: nodes times classes)
     max_entries: usize,
-    /// the configurations tried in turn (index in [`TIME_STEP_DIVISORS`], most classes of
-    /// moves off the lattice), and the current one
-    configs: Vec<(usize, usize)>,
+    /// most entries with [`Config::Units`]
+    unit_max_entries: usize,
+    /// the configurations tried in turn, and the current one
+    configs: Vec<Config>,
     /// per configuration, its number of classes of walks once computed
     ways_of: Vec<std::cell::OnceCell<usize>>,
     config: usize,
-    /// index in [`TIME_STEP_DIVISORS`] of the current step
-    divisor: usize,
+    /// the exact unit lattice of the reduced times, when they have one ([`UnitLattice`])
+    unit: Option<UnitLattice>,
+    /// whether the current configuration is [`Config::Units`]
+    exact: bool,
+    /// with [`Config::Units`]: per class of walks its counts of the two other units
+    way_digits: Vec<[u32; 2]>,
+    /// with [`Config::Units`]: per move its counts of the two other units, and its offset in
+    /// classes (`u32::MAX` when beyond the table's counts)
+    move_digits: Vec<[u32; 2]>,
+    move_off: Vec<u32>,
     /// entries per layer and node: the number of classes of walks
     ways: usize,
-    /// per class, the least residue `t'_e - q_e step` of its moves (0 for class 0)
+    /// per class, the layers computed (class `j` lags `lag[j]` layers behind class 0)
+    class_top: Vec<usize>,
+    /// per class, `floor(rho_j / step)`: layers of class `j` above `height - lag[j]` are read
+    /// by no query within the table's height
+    lag: Vec<usize>,
+    /// per class, the least residue `t'_e - q_e step` of its moves (0 for class 0); with
+    /// [`Config::Units`], the time of its counts of the other units
     rho_s: Vec<f64>,
     step_s: f64,
     max_k: usize,
@@ -219,7 +392,7 @@ impl TimeTable {
             |v| tau[v],
             |v, s| {
                 cmin = cmin.min(s.cost_s);
-                (s.cost_s - tau[v] + tau[s.to]).max(0.0)
+                ((s.cost_s - tau[v] + tau[s.to]).max(0.0), s.id)
             },
         );
         if !cmin.is_finite() || cmin <= 0.0 {
@@ -235,10 +408,11 @@ impl TimeTable {
         let TableMoves {
             start,
             head,
-            value: reduced_s,
+            value,
             weight,
             order,
         } = tm;
+        let (reduced_s, ids): (Vec<f64>, Vec<usize>) = value.into_iter().unzip();
         // an elementary path leaves each node once: its reduced time is at most the sum over
         // nodes of their largest reduced move time
         let slack_cap_s = (0..n)
@@ -248,17 +422,42 @@ impl TimeTable {
                     .fold(0.0f64, |a, &b| a.max(b))
             })
             .sum();
+        let unit = UnitLattice::new(
+            g,
+            tau,
+            (&start, &head, &ids),
+            &reduced_s,
+            UNIT_TABLE_MAX_ENTRIES,
+            slack_cap_s,
+        );
+        let configs: Vec<Config> = unit
+            .as_ref()
+            .map(|_| Config::Units)
+            .into_iter()
+            .chain(
+                TIME_CONFIGS
+                    .iter()
+                    .map(|&(divisor, classes)| Config::Lattice { divisor, classes }),
+            )
+            .collect();
         let mut tt = TimeTable {
             slack_cap_s,
             max_entries: TIME_TABLE_MAX_ENTRIES,
+            unit_max_entries: UNIT_TABLE_MAX_ENTRIES,
             n,
             d,
             cmin_s: cmin,
-            configs: TIME_CONFIGS.to_vec(),
-            ways_of: vec![std::cell::OnceCell::new(); TIME_CONFIGS.len()],
+            ways_of: vec![std::cell::OnceCell::new(); configs.len()],
+            configs,
             config: 0,
-            divisor: 0,
+            unit,
+            exact: false,
+            way_digits: Vec::new(),
+            move_digits: Vec::new(),
+            move_off: Vec::new(),
             ways: 1,
+            class_top: Vec::new(),
+            lag: Vec::new(),
             rho_s: vec![0.0],
             step_s: 0.0,
             max_k: TIME_TABLE_MAX_ENTRIES / n.max(1),
@@ -345,9 +544,19 @@ impl TimeTable {
     /// [`TimeTable::configs`]: its step, and how many classes of moves off the step's lattice
     /// are told apart.
     fn rebuild(&mut self, c: usize) {
-        let (i, classes) = self.configs[c];
         self.config = c;
-        self.divisor = i;
+        self.table.clear();
+        self.hop.clear();
+        self.second.clear();
+        let (i, classes) = match self.configs[c] {
+            Config::Lattice { divisor, classes } => (divisor, classes),
+            Config::Units => {
+                self.rebuild_units();
+                self.start_classes();
+                return;
+            }
+        };
+        self.exact = false;
         self.step_s = self.step_of(i);
         let (step, err) = (self.step_s, self.err_s);
         self.units = self
@@ -360,11 +569,86 @@ impl TimeTable {
         self.rho_s = rho_s;
         self.ways = self.rho_s.len();
         self.max_k = self.max_entries / (self.n * self.ways).max(1);
-        self.table.clear();
-        self.hop.clear();
-        self.second.clear();
-        // (the seed layer is always complete)
+        self.start_classes();
+    }
+
+    /// Starts the classes' layers and computes the seed layer (always complete).
+    fn start_classes(&mut self) {
+        self.class_top = vec![0; self.ways];
+        let step = self.step_s;
+        self.lag = self
+            .rho_s
+            .iter()
+            .map(|&r| (r / step).floor().max(0.0) as usize)
+            .collect();
         self.push_layer(0, &Until::NEVER);
+    }
+
+    /// The fields of [`Config::Units`]: the step is the least unit (shrunk by
+    /// [`TIME_STEP_SHRINK`]), class `(c_1, c_2)` (index `c_1 + (caps_1 + 1) c_2`) holds the walks
+    /// with exactly those counts of the other units and is charged their time (less `1e-9`
+    /// relative), and a move's offset in classes is its own counts.
+    fn rebuild_units(&mut self) {
+        let (max_entries, n) = (self.unit_max_entries, self.n);
+        let ul = self.unit.as_mut().expect("a unit lattice");
+        ul.fit(max_entries, n, usize::MAX);
+        let ul = self.unit.as_ref().expect("a unit lattice");
+        self.exact = true;
+        self.step_s = ul.step_s * (1.0 - TIME_STEP_SHRINK);
+        self.units = ul.q.clone();
+        self.class = vec![0; ul.q.len()];
+        let [c0, c1] = ul.caps;
+        let ways = ul.ways();
+        self.way_digits = (0..ways)
+            .map(|j| {
+                [
+                    (j % (c0 as usize + 1)) as u32,
+                    (j / (c0 as usize + 1)) as u32,
+                ]
+            })
+            .collect();
+        self.rho_s = self
+            .way_digits
+            .iter()
+            .map(|d| (d[0] as f64 * ul.extra_s[0] + d[1] as f64 * ul.extra_s[1]) * (1.0 - 1e-9))
+            .collect();
+        self.move_digits = ul.digits.clone();
+        self.move_off = ul
+            .digits
+            .iter()
+            .map(|d| {
+                if d[0] > c0 || d[1] > c1 {
+                    u32::MAX
+                } else {
+                    d[0] + (c0 + 1) * d[1]
+                }
+            })
+            .collect();
+        self.ways = ways;
+        self.max_k = ul.max_k;
+    }
+
+    /// The step of configuration `c` (seconds).
+    fn config_step(&self, c: usize) -> f64 {
+        match self.configs[c] {
+            Config::Units => self.unit.as_ref().map_or(f64::NAN, |u| u.step_s),
+            Config::Lattice { divisor, .. } => self.step_of(divisor),
+        }
+    }
+
+    /// The most layers configuration `c` may have.
+    fn config_layers(&self, c: usize) -> usize {
+        match self.configs[c] {
+            Config::Units => self
+                .unit
+                .as_ref()
+                .map_or(0, |u| u.layout(self.unit_max_entries, self.n, usize::MAX).1),
+            Config::Lattice { divisor, classes } => {
+                let ways = *self.ways_of[c]
+                    .get_or_init(|| self.classify(self.step_of(divisor), classes).1.len());
+                self.max_entries / (self.n * ways)
+            }
+        }
     }
 
     /// Index of entry `(k, j, v)`: walks of class `j` (the largest class of their moves).
@@ -388,7 +672,9 @@ impl TimeTable {
     /// first node differs from the best's (2-cycle elimination: a move `v -> u` continues only
     /// with walks from `u` whose first node is not `v`). The class of a walk is the largest
     /// class of its moves (0 on the lattice): a move of class `j` followed by a walk of class
-    /// at most `j`, or a move of a lower class followed by a walk of class `j`.
+    /// at most `j`, or a move of a lower class followed by a walk of class `j`. With
+    /// [`Config::Units`] the class of a walk is its counts of the other units: a move followed
+    /// by a walk of the class's counts less the move's.
     ///
     /// Gives up (false) once `until` has expired, read every
     /// [`LAYER_CLOCK_NODES`](crate::hops::LAYER_CLOCK_NODES) nodes, dropping the incomplete
@@ -396,62 +682,85 @@ impl TimeTable {
     fn push_layer(&mut self, k: usize, until: &Until) -> bool {
         let n = self.n;
         let len = self.ways * n;
-        if k == 0 {
-            self.table.resize(len, f64::NEG_INFINITY);
-            self.hop.resize(len, NO_HOP);
-            self.second.resize(len, f64::NEG_INFINITY);
-            self.table[self.d] = 0.0;
-        } else {
-            let prev = (k - 1) * len..k * len;
-            self.table.extend_from_within(prev.clone());
-            self.hop.extend_from_within(prev.clone());
-            self.second.extend_from_within(prev);
+        while self.table.len() < (k + 1) * len {
+            let seed = self.table.is_empty();
+            self.table.resize(self.table.len() + len, f64::NEG_INFINITY);
+            self.hop.resize(self.hop.len() + len, NO_HOP);
+            self.second
+                .resize(self.second.len() + len, f64::NEG_INFINITY);
+            if seed {
+                self.table[self.d] = 0.0;
+            }
         }
         let mut read = 0usize;
         for j in 0..self.ways {
-            for oi in 0..self.order.len() {
-                read += 1;
-                if read % crate::hops::LAYER_CLOCK_NODES == 0 && until.expired() {
-                    self.table.truncate(k * len);
-                    self.hop.truncate(k * len);
-                    self.second.truncate(k * len);
-                    return false;
+            // class j is read only `lag[j]` layers below the top (its walks spend `rho_j` more)
+            let Some(target) = k.checked_sub(self.lag[j]) else {
+                continue;
+            };
+            while self.class_top[j] <= target {
+                let kj = self.class_top[j];
+                if kj > 0 {
+                    // walks with fewer units
+                    let (from, to) = (self.at(kj - 1, j, 0), self.at(kj, j, 0));
+                    self.table.copy_within(from..from + n, to);
+                    self.hop.copy_within(from..from + n, to);
+                    self.second.copy_within(from..from + n, to);
                 }
-                let v = self.order[oi] as usize;
-                if v == self.d {
-                    continue;
-                }
-                let here = self.at(k, j, v);
-                let (mut b1, mut h1, mut b2) =
-                    (self.table[here], self.hop[here], self.second[here]);
-                for i in self.start[v]..self.start[v + 1] {
-                    let q = self.units[i] as usize;
-                    let c = self.class[i] as usize;
-                    if q > k || c > j {
-                        continue;
+                for oi in 0..self.order.len() {
+                    read += 1;
+                    if read % crate::hops::LAYER_CLOCK_NODES == 0 && until.expired() {
+                        // (the layer of this class stays unread until computed again)
+                        return false;
                     }
-                    let u = self.head[i];
-                    let next =
-                        |c: usize| self.value_avoiding(self.at(k - q, c, u as usize), v as u32);
-                    // the class of a walk is the largest class of its moves
-                    let rest = if c == j {
-                        (0..=j).map(next).fold(f64::NEG_INFINITY, f64::max)
-                    } else {
-                        next(j)
-                    };
-                    keep_best_two((&mut b1, &mut h1, &mut b2), u, self.weight[i] + rest);
+                    let v = self.order[oi] as usize;
+                    if v != self.d {
+                        self.relax(kj, j, v);
+                    }
                 }
-                self.table[here] = b1;
-                self.hop[here] = h1;
-                self.second[here] = b2;
+                self.class_top[j] += 1;
             }
         }
         true
     }
 
-    /// Number of computed layers minus one.
+    /// Computes entry `(k, j, v)` from the entries it was started with (layer `k - 1`) and the
+    /// moves out of `v` (see [`TimeTable::push_layer`]).
+    #[inline]
+    fn relax(&mut self, k: usize, j: usize, v: usize) {
+        let here = self.at(k, j, v);
+        let (mut b1, mut h1, mut b2) = (self.table[here], self.hop[here], self.second[here]);
+        for i in self.start[v]..self.start[v + 1] {
+            let q = self.units[i] as usize;
+            let c = self.class[i] as usize;
+            if q > k || c > j {
+                continue;
+            }
+            let u = self.head[i];
+            let next = |c: usize| self.value_avoiding(self.at(k - q, c, u as usize), v as u32);
+            let rest = if self.exact {
+                // the rest of the walk has the class's counts less the move's
+                let (dw, dm) = (self.way_digits[j], self.move_digits[i]);
+                if self.move_off[i] == u32::MAX || dm[0] > dw[0] || dm[1] > dw[1] {
+                    continue;
+                }
+                next(j - self.move_off[i] as usize)
+            } else if c == j {
+                // the class of a walk is the largest class of its moves
+                (0..=j).map(next).fold(f64::NEG_INFINITY, f64::max)
+            } else {
+                next(j)
+            };
+            keep_best_two((&mut b1, &mut h1, &mut b2), u, self.weight[i] + rest);
+        }
+        self.table[here] = b1;
+        self.hop[here] = h1;
+        self.second[here] = b2;
+    }
+
+    /// Number of computed layers minus one (of class 0; class `j` has `lag[j]` fewer).
     pub(crate) fn height(&self) -> usize {
-        self.table.len() / (self.n * self.ways).max(1) - 1
+        self.class_top[0].saturating_sub(1)
     }
 
     /// Layer index covering every walk of slack `<= slack_s` (`None` for negative slack), for
@@ -474,12 +783,7 @@ impl TimeTable {
     fn first_fit(&self, from: usize, slack_s: f64) -> usize {
         let last = self.configs.len() - 1;
         (from..=last)
-            .find(|&c| {
-                let (i, classes) = self.configs[c];
-                let ways = *self.ways_of[c]
-                    .get_or_init(|| self.classify(self.step_of(i), classes).1.len());
-                ((slack_s / self.step_of(i)) as usize) < self.max_entries / (self.n * ways)
-            })
+            .find(|&c| ((slack_s / self.config_step(c)) as usize) < self.config_layers(c))
             .unwrap_or(last)
     }
 
@@ -510,9 +814,8 @@ impl TimeTable {
         }
         // no elementary path has more slack than `slack_cap_s`
         let slack_s = slack_s.min(self.slack_cap_s);
-        if self.config + 1 < self.configs.len()
-            && self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k
-        {
+        let beyond = self.layer_of(slack_s, 0.0).unwrap_or(0) > self.max_k;
+        if self.config + 1 < self.configs.len() && beyond {
             let fits = self.first_fit(self.config + 1, slack_s);
             self.rebuild(fits);
         }
@@ -541,6 +844,9 @@ impl TimeTable {
                 // a walk of class j spends at least `rho_j` more than its units
                 for j in 1..self.ways {
                     if let Some(kj) = self.layer_of(slack - self.rho_s[j], scale) {
+                        if kj >= self.class_top[j] {
+                            return f64::INFINITY;
+                        }
                         b = b.max(self.value_avoiding(self.at(kj, j, v), x));
                     }
                 }
@@ -554,11 +860,15 @@ impl TimeTable {
     /// over classes `j` of `tau(v) + k_j * step + rho_j`, for the least layer `k_j` with
     /// `F[k_j][j][v] >= need` (`k_j = height + 1` when no computed layer reaches it).
     pub(crate) fn least_time_s(&self, v: usize, prev: usize, need: f64) -> f64 {
-        let hi = self.height();
         let x = hop_of(prev);
         let mut least = f64::INFINITY;
         for j in 0..self.ways {
             let get = |k: usize| self.value_avoiding(self.at(k, j, v), x);
+            let Some(hi) = self.class_top[j].checked_sub(1) else {
+                // a walk of this class spends at least `rho_j`
+                least = least.min(self.tau[v] * (1.0 - TIME_REL_SLACK) + self.rho_s[j]);
+                continue;
+            };
             let k = if get(hi) < need {
                 // every walk of this class collecting `need` has more than `hi` units
                 hi + 1
@@ -572,6 +882,21 @@ impl TimeTable {
             least = least.min(r);
         }
         least.max(self.tau[v] * (1.0 - 2.0 * TIME_REL_SLACK))
+    }
+
+    /// Whether the table counts time exactly ([`Config::Units`]).
+    pub(crate) fn is_exact(&self) -> bool {
+        self.exact
+    }
+
+    /// Whether the table has an exact configuration ([`Config::Units`]).
+    pub(crate) fn has_units(&self) -> bool {
+        self.unit.is_some()
+    }
+
+    /// The table's step (seconds).
+    pub(crate) fn step_s(&self) -> f64 {
+        self.step_s
     }
 
     /// The largest slack the current configuration can cover (in seconds).
@@ -1374,6 +1699,7 @@ pub(crate) mod tests {
                 // a small table (12 layers of one class): asked for 7 s of slack, it restarts
                 // with coarser steps or fewer classes
                 tt.max_entries = 12 * 5;
+                tt.unit_max_entries = 12 * 5;
                 tt.rebuild(0);
             }
             tt.ensure(7.0, &Until::NEVER);
@@ -1411,6 +1737,59 @@ pub(crate) mod tests {
         assert!(classed > 0, "some table tells classes of moves apart");
     }
 
+    #[test]
+    fn unit_table_is_exact_when_times_share_two_units() {
+        // level moves of sqrt(3) s or 1.5 times it (two speeds), climbs of 4 s and 6 s: two
+        // incommensurable units; the table counts them exactly
+        let mut rng = ChaCha8Rng::seed_from_u64(16);
+        let h = 3f64.sqrt();
+        let kinds = [h, 1.5 * h, 4.0, 6.0];
+        let mut exact = 0;
+        for round in 0..60 {
+            let g0 = random_graph(&mut rng, 5);
+            let c: Vec<f64> = (0..g0.n_moves())
+                .map(|_| kinds[rng.random_range(0..if round % 2 == 0 { 4 } else { 2 })])
+                .collect();
+            let g = with_costs(&g0, |e| c[e]);
+            let (o, d) = (0, 4);
+            let w = weights(&g, [0.3, 0.6, 0.9][rng.random_range(0..3)]);
+            let tau = crate::dijkstra::distances_to(&g, &[d], |e| g.move_cost(e));
+            let Some(mut tt) = TimeTable::new(&g, o, d, &w, &[true; 5], &tau) else {
+                continue;
+            };
+            tt.ensure(12.0, &Until::NEVER);
+            if !tt.exact {
+                // (a reduced time that trades one unit for another)
+                continue;
+            }
+            exact += 1;
+            for v in 1..5 {
+                for prev in [usize::MAX, 0, 1, 2, 3] {
+                    if prev == v {
+                        continue;
+                    }
+                    for quarter in 0..=48 {
+                        let rem = quarter as f64 / 4.0 + 1e-9;
+                        if rem - tt.tau[v] >= tt.height() as f64 * tt.step_s {
+                            break;
+                        }
+                        let brute = best_walk_to_d(&g, &w, v, prev, (o, d), rem);
+                        let b = tt.bound(v, prev, rem);
+                        assert!(
+                            (b - brute).abs() <= 1e-9 || b == brute,
+                            "round {round} v {v} prev {prev} rem {rem}: {b} against {brute}"
+                        );
+                        if brute > f64::NEG_INFINITY {
+                            let least = tt.least_time_s(v, prev, brute);
+                            assert!(least <= rem + 1e-9, "v {v} rem {rem} least {least}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(exact > 10, "{exact} exact tables");
+    }
+
     /// Two layers: o -> a -> b -> c -> d at an uncovered 30 m, or a climb (10 s up, 15 s down)
     /// to a covered layer between a and c; hexagon moves of 1.1547 s, messages equal to the
     /// time. The climb's 25 s of slack is no multiple of the step, so a table without classes
@@ -1438,6 +1817,10 @@ pub(crate) mod tests {
         let tau = crate::dijkstra::distances_to(&g, &[d], |e| g.move_cost(e));
         let climb_s = 4.0 * h + 25.0; // the only feasible path
         let table = |configs: Vec<(usize, usize)>| {
+            let configs: Vec<Config> = configs
+                .into_iter()
+                .map(|(divisor, classes)| Config::Lattice { divisor, classes })
+                .collect();
             let mut tt = TimeTable::new(&g, o, d, &w, &[true; 8], &tau).unwrap();
             tt.configs = configs;
             tt.ways_of = vec![std::cell::OnceCell::new(); tt.configs.len()];

@@ -254,6 +254,7 @@ mod search;
 mod solve;
 pub mod synth;
 mod ties;
+mod units;
 
 pub use clock::CancelFlag;
 pub use dijkstra::shortest_path;

@@ -60,6 +60,16 @@ pub(crate) struct Ctx<'a> {
     pub(crate) use_dominance: bool,
     /// A lower bound on the time of any cycle among relevant nodes (see [`least_cycle_s`])
     pub(crate) cycle_s: f64,
+    /// The proven lower bound on the time of a feasible path when the level starts: an exact
+    /// level stops at the first path within [`meets_lb`] of it, which is optimal
+    pub(crate) proven_lb_s: f64,
+}
+
+/// Does a path of `cost_s` meet the proven lower bound `lb_s` (within `1e-9` relative)? Such a
+/// path is optimal.
+#[inline]
+pub(crate) fn meets_lb(cost_s: f64, lb_s: f64) -> bool {
+    cost_s <= lb_s + 1e-9 * lb_s.max(1.0)
 }
 
 /// A lower bound on the time of any cycle of `g` among `relevant` nodes: a cycle through `v`
@@ -168,6 +178,24 @@ impl Ctx<'_> {
         let Some(tt) = self.time_table.as_mut() else {
             return 0.0;
         };
+        if tt.has_units() {
+            // the exact table, grown a few layers at a time until it answers (its classes of
+            // climbs cost nothing until the slack reaches them)
+            tt.use_finest_for(0.0);
+            let mut slack = 0.0f64;
+            loop {
+                tt.ensure(slack, &meter.until);
+                let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
+                if lb <= tau_o + slack || !tt.is_exact() || tt.is_full() || meter.check_clock() {
+                    if tt.is_exact() || meter.check_clock() {
+                        return lb;
+                    }
+                    // beyond the exact table's reach: the coarser ones, from this estimate
+                    break;
+                }
+                slack = (lb - tau_o).max(slack) + 4.0 * tt.step_s();
+            }
+        }
         tt.use_widest();
         let mut slack = self.cmin;
         let estimate = loop {
@@ -187,13 +215,16 @@ impl Ctx<'_> {
         loop {
             tt.ensure(slack, &meter.until);
             let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
-            if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
+            if lb <= tau_o + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
-            // double up to the current configuration's reach, then grow by a quarter: past
-            // it the table restarts with a coarser step or fewer classes, which round more
+            // the exact table grows by a few layers at a time (the bound it gives is final);
+            // others double up to the current configuration's reach, then grow by a quarter:
+            // past it the table restarts with a coarser step or fewer classes, which round more
             let reach = tt.reach_s();
-            slack = if slack < reach {
+            slack = if tt.is_exact() {
+                (lb - tau_o).max(slack) + 4.0 * tt.step_s()
+            } else if slack < reach {
                 (2.0 * slack).min(reach)
             } else {
                 1.25 * slack
@@ -735,8 +766,10 @@ pub(crate) fn run_level(
                 moves.push(c.e);
                 let p = Path::from_internal(&ctx.problem, &moves);
                 if p.feasible(&ctx.problem) && best.as_ref().is_none_or(|b| p.cost_s < b.cost_s) {
+                    // an exact level stops once its incumbent meets the proven bound
+                    let stop = mode != Mode::Exact || meets_lb(p.cost_s, ctx.proven_lb_s);
                     *best = Some(p);
-                    if mode != Mode::Exact {
+                    if stop {
                         break;
                     }
                 }
@@ -826,7 +859,11 @@ pub(crate) fn run_level(
             let until = meter.deadline();
             if let Some(q) = best.as_ref().and_then(|p| tighten(&ctx.problem, p, until)) {
                 // the move `c` stays admitted: its subtree is pruned against the new limit
+                let stop = meets_lb(q.cost_s, ctx.proven_lb_s);
                 *best = Some(q);
+                if stop {
+                    break;
+                }
             }
         }
         visited[c.u] = true;

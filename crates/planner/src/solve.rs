@@ -14,7 +14,9 @@ use crate::heur::{self, dive};
 use crate::hops::HopTable;
 use crate::path::Path;
 use crate::problem::{is_outage, within, Problem, Ties, FEAS_TOL};
-use crate::search::{least_cycle_s, run_level, Ctx, EnergyCtx, GapCtx, Meter, Mode, PRUNE_TOL};
+use crate::search::{
+    least_cycle_s, meets_lb, run_level, Ctx, EnergyCtx, GapCtx, Meter, Mode, PRUNE_TOL,
+};
 use crate::ties::{best_ratio_among_shortest, TightAnswer};
 use std::fmt;
 use std::time::Instant;
@@ -213,7 +215,7 @@ fn keep_cheaper(best: &mut Option<Path>, candidate: Option<Path>) {
 /// (within a relative 1e-9): the incumbent is then optimal.
 fn meets_bound(best: &Option<Path>, lb_cost_s: f64) -> Option<(usize, f64)> {
     best.as_ref()
-        .filter(|p| p.cost_s <= lb_cost_s + 1e-9 * lb_cost_s.max(1.0))
+        .filter(|p| meets_lb(p.cost_s, lb_cost_s))
         .map(|p| (p.hops(), p.cost_s))
 }
 
@@ -445,6 +447,7 @@ fn context<'a>(
         time_table,
         use_dominance: !flat,
         cycle_s,
+        proven_lb_s: f64::NEG_INFINITY,
     })
 }
 
@@ -763,6 +766,7 @@ fn least_time<'a>(
             let probe = meter.labels + PROBE_LABELS;
             meter.max_labels = Some(user_max.map_or(probe, |m| m.min(probe)));
         }
+        ctx.proven_lb_s = lb;
         let need = run_level(&ctx, level_cap, &mut best, meter, &mut visited, Mode::Exact);
         meter.max_labels = user_max;
         if meter.exhausted {

@@ -620,3 +620,213 @@ fn exhausted_budget_without_a_path_still_bounds_the_optimum() {
         "some drawn case exhausts the budget before finding a feasible path"
     );
 }
+
+// ---- layered 3-D flights: several speeds, climbs and descents, take-off, landing, a battery ----
+
+/// A small layered flight: `w x h` hex cells at `layers` altitudes, level moves at each of
+/// `speeds` (time `L / v` for the hexagon step `L = sqrt(3) a`), climbs and descents between
+/// adjacent layers at 3 and 2 m/s, a take-off from the ground under `o` and a landing under `d`;
+/// messages every `period_s`; rotary-wing-like energies. Move times then share two units (the
+/// level step and the vertical one), which the exact time bound counts.
+#[derive(Debug, Clone)]
+struct Flight {
+    w: i32,
+    h: i32,
+    a_m: f64,
+    /// altitudes, increasing
+    z_m: Vec<f64>,
+    speeds: Vec<f64>,
+    /// loss per (layer, cell)
+    loss: Vec<f64>,
+    /// which level moves exist (no-fly zones)
+    keep: Vec<bool>,
+    o: usize,
+    d: usize,
+    delta: f64,
+    energy_factor: Option<f64>,
+    most_delivered: bool,
+}
+
+fn flight_strategy() -> impl Strategy<Value = Flight> {
+    (1i32..=3, 1i32..=3, 2usize..=3, 1usize..=3)
+        .prop_filter("at most 9 air nodes, 2 cells", |(w, h, l, _)| {
+            (w * h) as usize * l <= 9 && w * h >= 2
+        })
+        .prop_flat_map(|(w, h, layers, n_speeds)| {
+            let cells = (w * h) as usize;
+            (
+                Just(w),
+                Just(h),
+                prop_oneof![Just(5.0), Just(10.0)],
+                prop::collection::vec(prop_oneof![Just(10.0), Just(20.0), Just(30.0)], layers),
+                prop::sample::subsequence(vec![5.0, 8.0, 10.0, 15.0], n_speeds),
+                prop::collection::vec(
+                    prop_oneof![2 => Just(0.0), 2 => Just(1.0), 1 => Just(0.5), 2 => 0.0f64..=1.0],
+                    cells * layers,
+                ),
+                prop::collection::vec(prop_oneof![6 => Just(true), 1 => Just(false)], 1..=40),
+                0..cells,
+                0..cells,
+                delta_strategy(),
+                prop_oneof![Just(None), (0.95f64..=1.5).prop_map(Some)],
+                any::<bool>(),
+            )
+        })
+        .prop_map(
+            |(w, h, a_m, dz, speeds, loss, keep, o, d, delta, energy_factor, most_delivered)| {
+                let z_m = dz
+                    .iter()
+                    .scan(0.0, |z, dz| {
+                        *z += dz;
+                        Some(*z)
+                    })
+                    .collect();
+                Flight {
+                    w,
+                    h,
+                    a_m,
+                    z_m,
+                    speeds,
+                    loss,
+                    keep,
+                    o,
+                    d,
+                    delta,
+                    energy_factor,
+                    most_delivered,
+                }
+            },
+        )
+}
+
+/// The graph of a flight: air node `layer * cells + cell`, then the ground under o and under d.
+fn build_flight(f: &Flight) -> (Graph, usize, usize) {
+    let cells = (f.w * f.h) as usize;
+    let layers = f.z_m.len();
+    let air = |layer: usize, q: i32, r: i32| layer * cells + (q * f.h + r) as usize;
+    let (ground_o, ground_d) = (layers * cells, layers * cells + 1);
+    let period_s = 0.5;
+    let (climb, descent) = (3.0, 2.0);
+    let step_m = 3f64.sqrt() * f.a_m;
+    let mut moves = Vec::new();
+    let mut push = |from: usize, to: usize, t: f64, loss: f64, e: f64| {
+        moves.push(Move {
+            messages: t / period_s,
+            energy_j: e,
+            ..Move::flat(from, to, t, 1.0 - loss)
+        });
+    };
+    let loss = |v: usize| f.loss[v];
+    let mut k = 0;
+    for (l, &z) in f.z_m.iter().enumerate() {
+        for q in 0..f.w {
+            for r in 0..f.h {
+                let a = air(l, q, r);
+                for (dq, dr) in HEX_DIRECTIONS {
+                    let (q2, r2) = (q + dq, r + dr);
+                    if q2 < 0 || q2 >= f.w || r2 < 0 || r2 >= f.h {
+                        continue;
+                    }
+                    k += 1;
+                    if !f.keep[k % f.keep.len()] {
+                        continue;
+                    }
+                    let b = air(l, q2, r2);
+                    for &v in &f.speeds {
+                        // power 80 + 0.5 v^2 + 400 / v W, for the time of the move
+                        let t = step_m / v;
+                        push(
+                            a,
+                            b,
+                            t,
+                            (loss(a) + loss(b)) / 2.0,
+                            t * (80.0 + 0.5 * v * v + 400.0 / v),
+                        );
+                    }
+                }
+                if let Some(&z_up) = f.z_m.get(l + 1) {
+                    let (up, dz) = (air(l + 1, q, r), z_up - z);
+                    let p = (loss(a) + loss(up)) / 2.0;
+                    push(a, up, dz / climb, p, dz * 60.0);
+                    push(up, a, dz / descent, p, dz * 30.0);
+                }
+            }
+        }
+    }
+    let (oq, or) = ((f.o / f.h as usize) as i32, (f.o % f.h as usize) as i32);
+    let (dq, dr) = ((f.d / f.h as usize) as i32, (f.d % f.h as usize) as i32);
+    let z0 = f.z_m[0];
+    push(
+        ground_o,
+        air(0, oq, or),
+        z0 / climb,
+        loss(air(0, oq, or)),
+        z0 * 60.0,
+    );
+    push(
+        air(0, dq, dr),
+        ground_d,
+        z0 / descent,
+        loss(air(0, dq, dr)),
+        z0 * 30.0,
+    );
+    (
+        Graph::from_moves(layers * cells + 2, &moves).unwrap(),
+        ground_o,
+        ground_d,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+    /// On layered flights with several speeds, climbs and a battery, the planner proves the
+    /// optimum of brute-force enumeration (same time; with the tie rule, the same ratio), or
+    /// the same infeasibility; under a small label budget its bound stays below the optimum.
+    #[test]
+    fn layered_flights_match_brute_force(f in flight_strategy(), labels in 0u64..200) {
+        let (g, o, d) = build_flight(&f);
+        let mut problem = Problem::new(&g, NodeId(o), NodeId(d), f.delta).unwrap();
+        if f.most_delivered {
+            problem = problem.with_ties(Ties::MostDelivered);
+        }
+        if let Some(factor) = f.energy_factor {
+            let free = Problem::new(&g, NodeId(o), NodeId(d), 1e-9).unwrap();
+            let least = least_energy(&free);
+            if least.is_finite() {
+                problem = problem.with_energy_budget(factor * least).unwrap();
+            }
+        }
+        let sol = solve(&problem, &Budget::default());
+        if let Some(p) = &sol.path {
+            prop_assert_eq!(check_path(&problem, p), Ok(()));
+        }
+        let paths = brute(&problem);
+        let opt = optimum(&paths);
+        match opt {
+            Some((cost, ratio)) => {
+                prop_assert_eq!(&sol.status, &Status::Optimal, "brute force: cost {} ratio {}", cost, ratio);
+                let p = sol.path.as_ref().unwrap();
+                prop_assert!((p.cost_s - cost).abs() <= 1e-9 * cost.max(1.0), "solve {} brute {}", p.cost_s, cost);
+                prop_assert!(sol.lower_bound_cost_s.unwrap() <= p.cost_s + 1e-9);
+                if f.most_delivered {
+                    prop_assert!(p.delivery_ratio() >= ratio - 2e-8, "solve ratio {} brute {}", p.delivery_ratio(), ratio);
+                }
+            }
+            None => {
+                prop_assert!(matches!(sol.status, Status::Infeasible(_)), "status {:?}", sol.status);
+            }
+        }
+        let cut = solve(&problem, &Budget { time_ms: None, max_labels: Some(labels), ..Budget::default() });
+        if let Some(p) = &cut.path {
+            prop_assert_eq!(check_path(&problem, p), Ok(()));
+        }
+        match (&cut.status, opt) {
+            (Status::BudgetExhausted, Some((cost, _))) => {
+                prop_assert!(cut.lower_bound_cost_s.unwrap() <= cost + 1e-9 * cost.max(1.0));
+            }
+            (Status::BudgetExhausted, None) => {}
+            (s, _) => prop_assert_eq!(s, &sol.status),
+        }
+    }
+}
