@@ -1,7 +1,8 @@
 //! Completion bounds used by the exact search (see the crate docs for the argument).
 //!
 //! With `w_e = s_e - delta` for each move:
-//! - [`TimeTable`]: the walk DP by time slack without 2-cycles (outside the flat model); the flat
+//! - [`TimeTable`]: the walk DP by time slack without 2-cycles (outside the flat model), exact
+//!   where the move times are whole counts of a few units ([`Config::Units`]); the flat
 //!   model's walk DP by hop slack is [`crate::hops::HopTable`].
 //! - [`Lagrange`]: for `lambda >= max_e w_e`, `pen_lambda(v)` = least sum of `(lambda - w_e)` over
 //!   walks `v -> d` (Dijkstra); every walk with at most `h` moves has w-sum
@@ -626,6 +627,12 @@ impl TimeTable {
             .collect();
         self.ways = ways;
         self.max_k = ul.max_k;
+        // the whole table at once: its pages are touched only as layers are computed, and
+        // growing by doubling would hold up to twice the cap
+        let reserve = ((self.max_k + 1) * ways * self.n).saturating_sub(self.table.len());
+        self.table.reserve_exact(reserve);
+        self.hop.reserve_exact(reserve);
+        self.second.reserve_exact(reserve);
     }
 
     /// The step of configuration `c` (seconds).
@@ -677,7 +684,7 @@ impl TimeTable {
     /// by a walk of the class's counts less the move's.
     ///
     /// Gives up (false) once `until` has expired, read every
-    /// [`LAYER_CLOCK_NODES`](crate::hops::LAYER_CLOCK_NODES) nodes, dropping the incomplete
+    /// [`LAYER_CLOCK_NODES`](crate::clock::LAYER_CLOCK_NODES) nodes, dropping the incomplete
     /// layer.
     fn push_layer(&mut self, k: usize, until: &Until) -> bool {
         let n = self.n;
@@ -709,7 +716,7 @@ impl TimeTable {
                 }
                 for oi in 0..self.order.len() {
                     read += 1;
-                    if read % crate::hops::LAYER_CLOCK_NODES == 0 && until.expired() {
+                    if read % crate::clock::LAYER_CLOCK_NODES == 0 && until.expired() {
                         // (the layer of this class stays unread until computed again)
                         return false;
                     }

@@ -50,6 +50,10 @@ impl fmt::Debug for CancelFlag {
     }
 }
 
+/// Nodes of a table layer between two reads of the clock (a layer of 1.5 M nodes takes about
+/// 0.1 s).
+pub(crate) const LAYER_CLOCK_NODES: usize = 4096;
+
 /// A deadline and a cancel flag, either optional: the one test of "give up now" in the crate.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Until {

@@ -3,6 +3,7 @@
 
 use crate::bounds::{first_layer_reaching, hop_of, keep_best_two, table_moves, TableMoves, NO_HOP};
 use crate::clock::Until;
+use crate::clock::LAYER_CLOCK_NODES;
 use crate::graph::Graph;
 
 /// Most bytes of the hop table (256 MiB). It grows by layers of slack as the levels need
@@ -13,9 +14,6 @@ const HOP_TABLE_MAX_BYTES: usize = 1 << 28;
 /// Least number of slack layers the exact (f64) hop table must fit in
 /// [`HOP_TABLE_MAX_BYTES`]: the least hop count from o to d, but at least this.
 const HOP_EXACT_MIN_LAYERS: usize = 128;
-/// Nodes of a table layer between two reads of the clock (a layer of 1.5 M nodes takes about
-/// 0.1 s).
-pub(crate) const LAYER_CLOCK_NODES: usize = 4096;
 
 /// The table of a [`HopTable`], exact or compact.
 enum HopCore {

@@ -104,6 +104,24 @@
 //!        one class covers 27 s. The height never exceeds the largest reduced time of an
 //!        elementary path (the sum over nodes of their largest reduced move time), so small
 //!        graphs build small tables.
+//!      - *Exact time where move times share a few units* (module `units`). On a layered hex
+//!        grid every move time is a whole number of one of at most three units: the level
+//!        step `L / v_k` for speeds in small ratios (8, 10, 15 m/s: `L / 120`), and the climbs
+//!        and descents `dz / v` (10 s and 15 s: 5 s). When every move time is such a count
+//!        (within 1e-7 units), each node's least time to d is a count vector along its tight
+//!        moves, and every reduced time is a non-negative count vector, the table's first
+//!        configuration counts time without rounding: its layers count the least unit, and
+//!        its classes of walks are their exact counts of the others (the climbs), each class
+//!        charged its exact time. It is then the exact walk bound (no 2-cycles) over exact
+//!        time: a partial path with elapsed time `t` at `v` is pruned when no walk within
+//!        `cap - t` collects `-S`. A class whose time exceeds the slack is computed only once
+//!        the table reaches it (`lag`), so the climbs cost nothing below 25 s of slack. Its
+//!        cap is 16 M entries of 20 bytes (320 MB); where the units do not exist, a reduced
+//!        time trades one unit for another, or a level needs more slack than the cap covers,
+//!        the lattice configurations above take over. The root bound grows this table a few
+//!        layers at a time until it answers, so its bound is the exact walk bound; on the
+//!        paper's area with 3 layers x 3 speeds at delta 0.9 it is 0.01 % below the optimum,
+//!        and the first level closes the instance.
 //!
 //!      This is the bound that
 //!      makes several speeds tractable: the hop bound must charge each move the least duration
@@ -163,7 +181,9 @@
 //!    A **primal heuristic** (module `heur`: Lagrangian base paths, detour repair, local
 //!    search, and on graphs with parallel moves the least-time choice of speeds along each
 //!    route within delta and the battery; a dive when those fail) provides incumbents; if one meets the proven bound it is
-//!    optimal at once. When a level reaches 10,000 labels, the incumbent it has is *tightened*: runs
+//!    optimal at once, and an exact level stops as soon as it finds or tightens an incumbent
+//!    within 1e-9 relative of the proven bound (the check runs only when the incumbent
+//!    improves). When a level reaches 10,000 labels, the incumbent it has is *tightened*: runs
 //!    of one or two inner nodes that a single move can skip while the path stays feasible are
 //!    cut (on hex grids a sharp turn `a -> b -> c` with `a` and `c` adjacent trades two covered
 //!    moves for one), which can bring the incumbent down to the level's cap and close it.

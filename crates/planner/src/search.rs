@@ -5,7 +5,6 @@
 use crate::bounds::{ClusterBound, Lagrange, ResourceLagrange, TimeTable};
 use crate::clock::Until;
 use crate::graph::Graph;
-use crate::heur::dive;
 use crate::hops::HopTable;
 use crate::path::Path;
 use crate::problem::{within, Problem, FEAS_TOL};
@@ -545,6 +544,124 @@ pub(crate) enum Mode {
     First,
 }
 
+/// Slack the dive wants before heading for d.
+const DIVE_MARGIN: f64 = 0.3;
+
+/// The dive's branch key `(key, deg)` of the move `e` into `u` from the frame `top` (w-sum `s2` after
+/// the move, `deg` free neighbours of `u`); larger keys first, then smaller `deg`.
+pub(crate) fn dive_order(
+    ctx: &Ctx,
+    top: &Frame,
+    e: usize,
+    u: usize,
+    s2: f64,
+    deg: u32,
+) -> (f64, u32) {
+    let cb = &ctx.clusters;
+    // value of the best least-hop route home (least-hop walks are elementary)
+    let home = s2 + ctx.bound(u, ctx.hopdist[u]);
+    if home < DIVE_MARGIN {
+        let bit = cb.bit(u);
+        let touched = top.touched | bit;
+        let cap_t = if touched != top.touched {
+            top.cap_t + cb.cap_of(bit)
+        } else {
+            top.cap_t
+        };
+        let full = (cap_t - top.r_pre - cb.r[e] + cb.rest(u, touched)).clamp(-1e5, 1e5);
+        if ctx.w[e] > 0.0 {
+            (1e9 - deg as f64 * 1e6 + full, 0)
+        } else {
+            (full, deg)
+        }
+    } else {
+        (home, deg)
+    }
+}
+
+/// Whether the dive may enter a node.
+pub(crate) enum Admit {
+    /// Yes.
+    Yes,
+    /// No: d would be walled off.
+    No,
+    /// The time budget ran out during the check.
+    OutOfTime,
+}
+
+/// Scratch of the breadth-first "can d still be reached" check.
+pub(crate) struct Walls {
+    stamp: Vec<u32>,
+    gen: u32,
+    queue: Vec<usize>,
+}
+
+impl Walls {
+    pub(crate) fn new(n: usize) -> Walls {
+        Walls {
+            stamp: vec![0; n],
+            gen: 0,
+            queue: Vec::new(),
+        }
+    }
+
+    /// May the dive enter `u` (already marked visited) from `from`? The breadth-first check is
+    /// needed only where `u` touches the path's own trail.
+    pub(crate) fn admit(
+        &mut self,
+        ctx: &Ctx,
+        u: usize,
+        from: usize,
+        visited: &[bool],
+        meter: &mut Meter,
+    ) -> Admit {
+        let g = ctx.g;
+        let touches_trail = g.successors(u).any(|x| x.to != from && visited[x.to])
+            || g.predecessors(u).any(|(x, _)| x != from && visited[x]);
+        if !touches_trail {
+            return Admit::Yes;
+        }
+        let ok = self.reaches_d(ctx, u, visited);
+        // a breadth-first pass can cost O(n): read the clock after each on big graphs
+        if self.queue.len() > 4096 && meter.check_clock() {
+            return Admit::OutOfTime;
+        }
+        if ok {
+            Admit::Yes
+        } else {
+            Admit::No
+        }
+    }
+
+    /// Can `d` be reached from `u` through unvisited nodes? (Breadth-first, stamped marks.)
+    fn reaches_d(&mut self, ctx: &Ctx, u: usize, visited: &[bool]) -> bool {
+        self.gen = self.gen.wrapping_add(1);
+        if self.gen == 0 {
+            self.stamp.iter_mut().for_each(|x| *x = 0);
+            self.gen = 1;
+        }
+        let gen = self.gen;
+        self.queue.clear();
+        self.queue.push(u);
+        self.stamp[u] = gen;
+        let mut i = 0;
+        while i < self.queue.len() {
+            let v = self.queue[i];
+            i += 1;
+            for s in ctx.g.successors(v) {
+                if s.to == ctx.d {
+                    return true;
+                }
+                if !visited[s.to] && ctx.relevant[s.to] && self.stamp[s.to] != gen {
+                    self.stamp[s.to] = gen;
+                    self.queue.push(s.to);
+                }
+            }
+        }
+        false
+    }
+}
+
 /// Labels a level runs before it tries to [`tighten`] its incumbent.
 const TIGHTEN_AFTER_LABELS: u64 = 10_000;
 /// Largest number of inner nodes [`tighten`] removes at once.
@@ -649,7 +766,7 @@ pub(crate) fn run_level(
     let is_dive = mode == Mode::Dive;
     let mut need = f64::INFINITY;
     let mut walls = if is_dive {
-        Some(dive::Walls::new(g.n_nodes()))
+        Some(Walls::new(g.n_nodes()))
     } else {
         None
     };
@@ -727,7 +844,7 @@ pub(crate) fn run_level(
                         .min(ctx.time_bound(u, top.v, limit - c2));
                 let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
                 let (key, deg) = if is_dive {
-                    dive::order(ctx, top, sc.id, u, s2, deg)
+                    dive_order(ctx, top, sc.id, u, s2, deg)
                 } else {
                     (key, deg)
                 };
@@ -869,12 +986,12 @@ pub(crate) fn run_level(
         visited[c.u] = true;
         if let Some(walls) = walls.as_mut() {
             match walls.admit(ctx, c.u, top.v, visited, meter) {
-                dive::Admit::Yes => {}
-                dive::Admit::No => {
+                Admit::Yes => {}
+                Admit::No => {
                     visited[c.u] = false;
                     continue;
                 }
-                dive::Admit::OutOfTime => {
+                Admit::OutOfTime => {
                     visited[c.u] = false;
                     break;
                 }

@@ -21,6 +21,8 @@ use crate::graph::Graph;
 pub(crate) const MAX_UNITS: usize = 3;
 /// Largest whole divisor of a group's unit tried when a time joins the group.
 const MAX_SPLIT: u64 = 24;
+/// Most distinct move times.
+const MAX_DISTINCT: usize = 64;
 /// Most units in one move time.
 const MAX_COUNT: f64 = 100_000.0;
 /// A time `t` is a whole multiple `n` of a unit `u` when `|t / u - n| <=` this.
@@ -31,14 +33,23 @@ pub(crate) type Units = (Vec<f64>, Vec<(usize, u64)>);
 
 /// The units of a set of move times and each time as `(unit index, count)` with
 /// `time = count * unit` (within [`WHOLE_TOL`] units), or `None` when more than [`MAX_UNITS`]
-/// groups are needed, a time is not positive and finite, or a count exceeds [`MAX_COUNT`].
+/// groups are needed, a time is not positive and finite, a count exceeds [`MAX_COUNT`], or
+/// there are more than [`MAX_DISTINCT`] distinct times.
 pub(crate) fn time_units(times: &[f64]) -> Option<Units> {
-    if times.iter().any(|&t| !(t.is_finite() && t > 0.0)) {
-        return None;
+    // the distinct times (few on a layered grid: a linear scan, no sort of all the moves)
+    let mut distinct: Vec<f64> = Vec::new();
+    for &t in times {
+        if !(t.is_finite() && t > 0.0) {
+            return None;
+        }
+        if !distinct.contains(&t) {
+            if distinct.len() == MAX_DISTINCT {
+                return None;
+            }
+            distinct.push(t);
+        }
     }
-    let mut distinct = times.to_vec();
     distinct.sort_by(f64::total_cmp);
-    distinct.dedup();
     let whole = |t: f64, u: f64| {
         let x = t / u;
         (x <= MAX_COUNT && (x - x.round()).abs() <= WHOLE_TOL).then(|| x.round() as u64)
@@ -65,7 +76,7 @@ pub(crate) fn time_units(times: &[f64]) -> Option<Units> {
         groups.push((t, 1));
     }
     let units: Vec<f64> = groups.iter().map(|g| g.0).collect();
-    let of = times
+    let of_distinct = distinct
         .iter()
         .map(|&t| {
             units
@@ -74,6 +85,16 @@ pub(crate) fn time_units(times: &[f64]) -> Option<Units> {
                 .find_map(|(i, &u)| whole(t, u).map(|n| (i, n)))
         })
         .collect::<Option<Vec<_>>>()?;
+    let of = times
+        .iter()
+        .map(|t| {
+            let i = distinct
+                .iter()
+                .position(|x| x == t)
+                .expect("a distinct time");
+            of_distinct[i]
+        })
+        .collect();
     Some((units, of))
 }
 
