@@ -85,6 +85,7 @@ pub fn bench(a: &BenchArgs) -> Result<()> {
                 bench_flight(a.quick)?;
                 bench_flight_layers(a.quick)?;
                 bench_flight_city(a.quick)?;
+                bench_flight_demo()?;
             }
             Part::Budget => bench_budget(a.quick)?,
             Part::Terrain => bench_terrain(a.quick)?,
@@ -607,6 +608,46 @@ fn bench_flight_city(quick: bool) -> Result<()> {
         "{}; worst gap to the bound {worst_gap:.2}% (target: proven or within 1% in 30 s)",
         tally.summary()
     );
+    Ok(())
+}
+
+/// The 3-D demo's scenario (`city` at a = 25 m with its no-fly zone, seed of `trackplan demo`)
+/// with 3 layers (30, 60, 90 m) x 3 speeds (8, 10, 15 m/s) at delta 0.9, with the demo's 60 Wh
+/// battery and without one; 60 s per plan.
+fn bench_flight_demo() -> Result<()> {
+    println!(
+        "\n## 3-D demo (city, a = 25 m, no-fly zone), 3 layers (30, 60, 90 m) x 3 speeds (8, 10, 15 m/s), delta 0.9, 60 s per plan"
+    );
+    let mut raw = trackplan::scenario::city_3d_demo(super::demo::DEMO_SEED);
+    raw.uav.altitudes_m = Some(vec![30.0, 60.0, 90.0]);
+    raw.uav.speeds_m_per_s = Some(vec![8.0, 10.0, 15.0]);
+    for battery in [true, false] {
+        let mut raw = raw.clone();
+        if !battery {
+            raw.uav.battery_wh = None;
+        }
+        let prepared = Prepared::new(raw.validate().map_err(bad)?);
+        let mut instance = prepared.instance(&PlanRequest::new()).map_err(bad)?;
+        instance.delta = 0.9;
+        let budget = Budget {
+            time_ms: Some(60_000),
+            ..Budget::default()
+        };
+        let report = plan(&instance, &budget).map_err(bad)?;
+        println!(
+            "  {}: {}, {:.2} s against a bound of {:.2} s, solve {:.0} ms ({} nodes)",
+            if battery {
+                "battery 60 Wh"
+            } else {
+                "no battery"
+            },
+            report.status(),
+            report.planned().map_or(f64::NAN, |p| p.delay_s),
+            report.lower_bound_s().unwrap_or(f64::NAN),
+            report.stats().solve_ms,
+            instance.nodes.len()
+        );
+    }
     Ok(())
 }
 

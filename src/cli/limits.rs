@@ -28,10 +28,10 @@ const GRAPH_BYTES_PER_MOVE: u64 = 80;
 /// Bytes per node of the planner's per-node tables (distances, bounds, labels' heads, id index).
 const PLANNER_BYTES_PER_NODE: u64 = 324;
 /// The planner's tables for moves of several durations, at their largest: the time table
-/// (6 M entries of 20 bytes), the dominance cache (12 MB) and the labels kept per node in the
+/// (32 M entries of 20 bytes in its exact configuration, 6 M in the others), the dominance cache (12 MB) and the labels kept per node in the
 /// levels near the shortest time (2^18 of 32 bytes, in per-node vectors of at least four, with
 /// their headers: under 64 MiB).
-const SEVERAL_MOVES_TABLE_BYTES: u64 = 200 << 20;
+const SEVERAL_MOVES_TABLE_BYTES: u64 = 720 << 20;
 /// The planner's hop table at its largest (it grows by layers of hop slack as the search needs
 /// them, up to 256 MiB and one layer, or 20 bytes per node and layer when every layer fits).
 const HOP_TABLE_MAX_BYTES: u64 = (256 << 20) + (32 << 20);
@@ -42,8 +42,9 @@ const HOP_TABLE_BYTES_PER_MOVE: u64 = 16;
 /// Bytes per move of the per-move arrays of the bounds and the heuristic with moves of several
 /// durations (measured: 5 km x 5 km at a = 10 m, 4 layers x 3 speeds, 7.3 M moves, peaks at
 /// 1.43 GB at delta 0.5 and 1.94 GB at delta 0.9 within 20 s), plus the time table's reduced
-/// time and class per move (9 bytes) and their residues while it picks its classes (8 bytes).
-const SEVERAL_MOVES_BYTES_PER_MOVE: u64 = 81;
+/// time and class per move (9 bytes) and their residues while it picks its classes (8 bytes),
+/// and its exact configuration's counts per move (32 bytes, and 24 more while it finds them).
+const SEVERAL_MOVES_BYTES_PER_MOVE: u64 = 137;
 /// Measured output sizes per AU (the largest seen, rounded up), bytes.
 const COVERAGE_CSV_BYTES_PER_AU: u64 = 180;
 /// JSON loss map, bytes per AU.

@@ -22,9 +22,10 @@ use crate::graph::Graph;
 /// (62 000 nodes) 48 layers of two classes, the 25 s of slack of a climb at `c_min / 2`.
 const TIME_TABLE_MAX_ENTRIES: usize = 6_000_000;
 /// Maximum number of entries of the time table in its exact configuration ([`Config::Units`],
-/// 20 bytes each: 320 MB): on the paper's area with 3 layers and 3 speeds (2960 nodes) 1800
-/// layers of the level unit (130 s of slack) with up to four climbs.
-const UNIT_TABLE_MAX_ENTRIES: usize = 16_000_000;
+/// 20 bytes each: 640 MB, touched only as far as the table grows): on the paper's area with 3
+/// layers and 3 speeds (2960 nodes) 1800 layers of the level unit (130 s of slack) with up to
+/// five climbs; its delta-0.9 flights need up to 102 s.
+const UNIT_TABLE_MAX_ENTRIES: usize = 32_000_000;
 /// Step divisors of [`TimeTable`], finest first: the time step is `c_min / m` (`m >= 2`, so that
 /// a move of zero units always leads to a node strictly nearer to d, see [`TimeTable`]). The table
 /// starts with the finest step and is rebuilt with a coarser one when the slack asked of it is

@@ -116,9 +116,9 @@
 //!        time: a partial path with elapsed time `t` at `v` is pruned when no walk within
 //!        `cap - t` collects `-S`. A class whose time exceeds the slack is computed only once
 //!        the table reaches it (`lag`), so the climbs cost nothing below 25 s of slack. Its
-//!        cap is 16 M entries of 20 bytes (320 MB); where the units do not exist, a reduced
-//!        time trades one unit for another, or a level needs more slack than the cap covers,
-//!        the lattice configurations above take over. The root bound grows this table a few
+//!        cap is 32 M entries of 20 bytes (640 MB, touched as it grows); where the units do
+//!        not exist, a reduced time trades one unit for another, or a level needs more slack
+//!        than the cap covers, the lattice configurations above take over. The root bound grows this table a few
 //!        layers at a time until it answers, so its bound is the exact walk bound; on the
 //!        paper's area with 3 layers x 3 speeds at delta 0.9 it is 0.01 % below the optimum,
 //!        and the first level closes the instance.
