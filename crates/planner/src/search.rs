@@ -5,7 +5,6 @@
 use crate::bounds::{ClusterBound, Lagrange, ResourceLagrange, TimeTable};
 use crate::clock::Until;
 use crate::graph::Graph;
-use crate::heur::dive;
 use crate::hops::HopTable;
 use crate::path::Path;
 use crate::problem::{within, Problem, FEAS_TOL};
@@ -60,6 +59,16 @@ pub(crate) struct Ctx<'a> {
     pub(crate) use_dominance: bool,
     /// A lower bound on the time of any cycle among relevant nodes (see [`least_cycle_s`])
     pub(crate) cycle_s: f64,
+    /// The proven lower bound on the time of a feasible path when the level starts: an exact
+    /// level stops at the first path within [`meets_lb`] of it, which is optimal
+    pub(crate) proven_lb_s: f64,
+}
+
+/// Does a path of `cost_s` meet the proven lower bound `lb_s` (within `1e-9` relative)? Such a
+/// path is optimal.
+#[inline]
+pub(crate) fn meets_lb(cost_s: f64, lb_s: f64) -> bool {
+    cost_s <= lb_s + 1e-9 * lb_s.max(1.0)
 }
 
 /// A lower bound on the time of any cycle of `g` among `relevant` nodes: a cycle through `v`
@@ -168,6 +177,24 @@ impl Ctx<'_> {
         let Some(tt) = self.time_table.as_mut() else {
             return 0.0;
         };
+        if tt.has_units() {
+            // the exact table, grown a few layers at a time until it answers (its classes of
+            // climbs cost nothing until the slack reaches them)
+            tt.use_finest_for(0.0);
+            let mut slack = 0.0f64;
+            loop {
+                tt.ensure(slack, &meter.until);
+                let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
+                if lb <= tau_o + slack || !tt.is_exact() || tt.is_full() || meter.check_clock() {
+                    if tt.is_exact() || meter.check_clock() {
+                        return lb;
+                    }
+                    // beyond the exact table's reach: the coarser ones, from this estimate
+                    break;
+                }
+                slack = (lb - tau_o).max(slack) + 4.0 * tt.step_s();
+            }
+        }
         tt.use_widest();
         let mut slack = self.cmin;
         let estimate = loop {
@@ -187,13 +214,16 @@ impl Ctx<'_> {
         loop {
             tt.ensure(slack, &meter.until);
             let lb = tt.least_time_s(o, usize::MAX, -FEAS_TOL);
-            if lb <= self.costdist[o] + slack || tt.is_full() || meter.check_clock() {
+            if lb <= tau_o + slack || tt.is_full() || meter.check_clock() {
                 return lb;
             }
-            // double up to the current configuration's reach, then grow by a quarter: past
-            // it the table restarts with a coarser step or fewer classes, which round more
+            // the exact table grows by a few layers at a time (the bound it gives is final);
+            // others double up to the current configuration's reach, then grow by a quarter:
+            // past it the table restarts with a coarser step or fewer classes, which round more
             let reach = tt.reach_s();
-            slack = if slack < reach {
+            slack = if tt.is_exact() {
+                (lb - tau_o).max(slack) + 4.0 * tt.step_s()
+            } else if slack < reach {
                 (2.0 * slack).min(reach)
             } else {
                 1.25 * slack
@@ -514,6 +544,124 @@ pub(crate) enum Mode {
     First,
 }
 
+/// Slack the dive wants before heading for d.
+const DIVE_MARGIN: f64 = 0.3;
+
+/// The dive's branch key `(key, deg)` of the move `e` into `u` from the frame `top` (w-sum `s2` after
+/// the move, `deg` free neighbours of `u`); larger keys first, then smaller `deg`.
+pub(crate) fn dive_order(
+    ctx: &Ctx,
+    top: &Frame,
+    e: usize,
+    u: usize,
+    s2: f64,
+    deg: u32,
+) -> (f64, u32) {
+    let cb = &ctx.clusters;
+    // value of the best least-hop route home (least-hop walks are elementary)
+    let home = s2 + ctx.bound(u, ctx.hopdist[u]);
+    if home < DIVE_MARGIN {
+        let bit = cb.bit(u);
+        let touched = top.touched | bit;
+        let cap_t = if touched != top.touched {
+            top.cap_t + cb.cap_of(bit)
+        } else {
+            top.cap_t
+        };
+        let full = (cap_t - top.r_pre - cb.r[e] + cb.rest(u, touched)).clamp(-1e5, 1e5);
+        if ctx.w[e] > 0.0 {
+            (1e9 - deg as f64 * 1e6 + full, 0)
+        } else {
+            (full, deg)
+        }
+    } else {
+        (home, deg)
+    }
+}
+
+/// Whether the dive may enter a node.
+pub(crate) enum Admit {
+    /// Yes.
+    Yes,
+    /// No: d would be walled off.
+    No,
+    /// The time budget ran out during the check.
+    OutOfTime,
+}
+
+/// Scratch of the breadth-first "can d still be reached" check.
+pub(crate) struct Walls {
+    stamp: Vec<u32>,
+    gen: u32,
+    queue: Vec<usize>,
+}
+
+impl Walls {
+    pub(crate) fn new(n: usize) -> Walls {
+        Walls {
+            stamp: vec![0; n],
+            gen: 0,
+            queue: Vec::new(),
+        }
+    }
+
+    /// May the dive enter `u` (already marked visited) from `from`? The breadth-first check is
+    /// needed only where `u` touches the path's own trail.
+    pub(crate) fn admit(
+        &mut self,
+        ctx: &Ctx,
+        u: usize,
+        from: usize,
+        visited: &[bool],
+        meter: &mut Meter,
+    ) -> Admit {
+        let g = ctx.g;
+        let touches_trail = g.successors(u).any(|x| x.to != from && visited[x.to])
+            || g.predecessors(u).any(|(x, _)| x != from && visited[x]);
+        if !touches_trail {
+            return Admit::Yes;
+        }
+        let ok = self.reaches_d(ctx, u, visited);
+        // a breadth-first pass can cost O(n): read the clock after each on big graphs
+        if self.queue.len() > 4096 && meter.check_clock() {
+            return Admit::OutOfTime;
+        }
+        if ok {
+            Admit::Yes
+        } else {
+            Admit::No
+        }
+    }
+
+    /// Can `d` be reached from `u` through unvisited nodes? (Breadth-first, stamped marks.)
+    fn reaches_d(&mut self, ctx: &Ctx, u: usize, visited: &[bool]) -> bool {
+        self.gen = self.gen.wrapping_add(1);
+        if self.gen == 0 {
+            self.stamp.iter_mut().for_each(|x| *x = 0);
+            self.gen = 1;
+        }
+        let gen = self.gen;
+        self.queue.clear();
+        self.queue.push(u);
+        self.stamp[u] = gen;
+        let mut i = 0;
+        while i < self.queue.len() {
+            let v = self.queue[i];
+            i += 1;
+            for s in ctx.g.successors(v) {
+                if s.to == ctx.d {
+                    return true;
+                }
+                if !visited[s.to] && ctx.relevant[s.to] && self.stamp[s.to] != gen {
+                    self.stamp[s.to] = gen;
+                    self.queue.push(s.to);
+                }
+            }
+        }
+        false
+    }
+}
+
 /// Labels a level runs before it tries to [`tighten`] its incumbent.
 const TIGHTEN_AFTER_LABELS: u64 = 10_000;
 /// Largest number of inner nodes [`tighten`] removes at once.
@@ -618,7 +766,7 @@ pub(crate) fn run_level(
     let is_dive = mode == Mode::Dive;
     let mut need = f64::INFINITY;
     let mut walls = if is_dive {
-        Some(dive::Walls::new(g.n_nodes()))
+        Some(Walls::new(g.n_nodes()))
     } else {
         None
     };
@@ -696,7 +844,7 @@ pub(crate) fn run_level(
                         .min(ctx.time_bound(u, top.v, limit - c2));
                 let deg = g.successors(u).filter(|x| !visited[x.to]).count() as u32;
                 let (key, deg) = if is_dive {
-                    dive::order(ctx, top, sc.id, u, s2, deg)
+                    dive_order(ctx, top, sc.id, u, s2, deg)
                 } else {
                     (key, deg)
                 };
@@ -735,8 +883,10 @@ pub(crate) fn run_level(
                 moves.push(c.e);
                 let p = Path::from_internal(&ctx.problem, &moves);
                 if p.feasible(&ctx.problem) && best.as_ref().is_none_or(|b| p.cost_s < b.cost_s) {
+                    // an exact level stops once its incumbent meets the proven bound
+                    let stop = mode != Mode::Exact || meets_lb(p.cost_s, ctx.proven_lb_s);
                     *best = Some(p);
-                    if mode != Mode::Exact {
+                    if stop {
                         break;
                     }
                 }
@@ -826,18 +976,22 @@ pub(crate) fn run_level(
             let until = meter.deadline();
             if let Some(q) = best.as_ref().and_then(|p| tighten(&ctx.problem, p, until)) {
                 // the move `c` stays admitted: its subtree is pruned against the new limit
+                let stop = meets_lb(q.cost_s, ctx.proven_lb_s);
                 *best = Some(q);
+                if stop {
+                    break;
+                }
             }
         }
         visited[c.u] = true;
         if let Some(walls) = walls.as_mut() {
             match walls.admit(ctx, c.u, top.v, visited, meter) {
-                dive::Admit::Yes => {}
-                dive::Admit::No => {
+                Admit::Yes => {}
+                Admit::No => {
                     visited[c.u] = false;
                     continue;
                 }
-                dive::Admit::OutOfTime => {
+                Admit::OutOfTime => {
                     visited[c.u] = false;
                     break;
                 }
