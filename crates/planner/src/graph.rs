@@ -192,6 +192,9 @@ pub(crate) fn validate_move(index: usize, m: &Move, n_nodes: usize) -> Result<()
     Ok(())
 }
 
+/// How many moves [`Graph::from_moves_until`] takes between two questions to its `stop`.
+const STOP_EVERY_MOVES: usize = 1 << 16;
+
 /// A directed multigraph in CSR form with forward and reverse adjacency.
 ///
 /// Successors of each node are sorted by head index, then by input order, so every traversal is
@@ -228,11 +231,31 @@ impl Graph {
     /// `score` in [0, 1], `messages` finite and > 0, `energy_j` finite and >= 0, no self-loops).
     /// Parallel moves (same tail and head) are allowed.
     pub fn from_moves(n_nodes: usize, moves: &[Move]) -> Result<Graph, PlanError> {
+        Ok(Self::from_moves_until(n_nodes, moves, &|| false)?
+            .expect("a build that is never stopped ends"))
+    }
+
+    /// [`Graph::from_moves`], given up (`Ok(None)`) as soon as `stop` returns true: it is asked
+    /// between the build's passes and every 65,536 moves within them, so a caller
+    /// can cancel a large build (a superseded plan, a spent deadline) within one slice of work.
+    /// Input already in the order of tails, heads and index is sorted in one pass.
+    pub fn from_moves_until(
+        n_nodes: usize,
+        moves: &[Move],
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<Graph>, PlanError> {
+        let stopped = |k: usize| k % STOP_EVERY_MOVES == 0 && stop();
         for (index, m) in moves.iter().enumerate() {
+            if stopped(index) {
+                return Ok(None);
+            }
             validate_move(index, m, n_nodes)?;
         }
         let mut order: Vec<usize> = (0..moves.len()).collect();
         order.sort_by_key(|&i| (moves[i].from, moves[i].to, i));
+        if stop() {
+            return Ok(None);
+        }
         let mut fwd_start = vec![0usize; n_nodes + 1];
         for m in moves {
             fwd_start[m.from.0 + 1] += 1;
@@ -243,6 +266,9 @@ impl Graph {
         let fwd_to: Vec<usize> = order.iter().map(|&i| moves[i].to.0).collect();
         let fwd_cost: Vec<f64> = order.iter().map(|&i| moves[i].cost_s).collect();
         let fwd_score: Vec<f64> = order.iter().map(|&i| moves[i].score).collect();
+        if stop() {
+            return Ok(None);
+        }
         let mut rev_start = vec![0usize; n_nodes + 1];
         for &t in &fwd_to {
             rev_start[t + 1] += 1;
@@ -254,12 +280,18 @@ impl Graph {
         let mut rev_move = vec![0usize; moves.len()];
         let mut rev_from = vec![0usize; moves.len()];
         for (e, &i) in order.iter().enumerate() {
+            if stopped(e) {
+                return Ok(None);
+            }
             let t = fwd_to[e];
             rev_move[fill[t]] = e;
             rev_from[fill[t]] = moves[i].from.0;
             fill[t] += 1;
         }
-        Ok(Graph {
+        if stop() {
+            return Ok(None);
+        }
+        Ok(Some(Graph {
             n: n_nodes,
             moves: moves.to_vec(),
             fwd_start,
@@ -270,7 +302,7 @@ impl Graph {
             rev_start,
             rev_move,
             rev_from,
-        })
+        }))
     }
 
     /// Number of nodes.
@@ -376,6 +408,27 @@ mod tests {
 
     fn mv(from: usize, to: usize) -> Move {
         Move::flat(from, to, 1.0, 1.0)
+    }
+
+    #[test]
+    fn a_stopped_build_gives_up_and_an_unstopped_one_is_the_build() {
+        let moves = [mv(0, 2), mv(0, 1), mv(1, 2), mv(2, 0), mv(0, 1)];
+        assert!(Graph::from_moves_until(3, &moves, &|| true)
+            .unwrap()
+            .is_none());
+        let asked = std::cell::Cell::new(0);
+        let late = || {
+            asked.set(asked.get() + 1);
+            asked.get() > 2
+        };
+        assert!(Graph::from_moves_until(3, &moves, &late).unwrap().is_none());
+        let g = Graph::from_moves_until(3, &moves, &|| false)
+            .unwrap()
+            .unwrap();
+        let h = Graph::from_moves(3, &moves).unwrap();
+        assert_eq!(format!("{g:?}"), format!("{h:?}"));
+        // A bad move is refused whether or not the build may stop.
+        assert!(Graph::from_moves_until(3, &[mv(0, 0)], &|| false).is_err());
     }
 
     #[test]
