@@ -30,7 +30,6 @@
 //! share of the states; `rx_power_dbm` and `sinr_db` remain the values at mean powers for that
 //! server, and `mcs`/`ber` the CQI and first-transmission BLER at the median SINR.
 
-use rayon::prelude::*;
 use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid, PointM};
 use trackplan_radio::draws::{mix64, SplitMix64};
@@ -738,8 +737,8 @@ pub fn link_budget(
 }
 
 /// The loss map of a cellular scenario over `grid`, the drone at `altitude_m`; `None` once
-/// `deadline` has passed (read once per AU). Parallel over AUs; the result does not depend on the
-/// thread count.
+/// `deadline` has passed (read between slices of about 10 ms, [`crate::stop::par_map_until`]).
+/// Parallel over AUs; the result does not depend on the thread count.
 pub fn compute_until(
     scenario: &Scenario,
     cellular: &Cellular,
@@ -748,15 +747,10 @@ pub fn compute_until(
     deadline: Option<std::time::Instant>,
 ) -> Option<Vec<AuCoverage>> {
     let ctx = Context::new(scenario, cellular, altitude_m);
-    (0..grid.len())
-        .into_par_iter()
-        .map_init(Scratch::default, |scratch, k| {
-            if deadline.is_some_and(|t| std::time::Instant::now() > t) {
-                return None;
-            }
-            Some(ctx.cell(grid, AuId::new(k), scratch))
-        })
-        .collect()
+    let stop = crate::stop::Stop::at(deadline);
+    crate::stop::par_map_until(grid.len(), &stop, Scratch::default, |scratch, k| {
+        ctx.cell(grid, AuId::new(k), scratch)
+    })
 }
 
 /// The map's value of one AU of a cellular scenario.

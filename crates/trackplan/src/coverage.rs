@@ -15,7 +15,6 @@
 //! best lower bound. Each AU's search visits only buckets that exist, and stops at the first ring
 //! beyond which no station can serve it: the work is near-linear in the number of AUs.
 
-use rayon::prelude::*;
 use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid, PointM};
 use trackplan_radio::{evaluate_link, Db, Dbm, Propagation};
@@ -270,8 +269,9 @@ pub fn compute_at(scenario: &Scenario, grid: &HexGrid, altitude_m: f64) -> Cover
     }
 }
 
-/// [`compute`], given up (`None`) once `deadline` has passed: the clock is read once per AU, so the
-/// call returns within about one AU's work per thread after the deadline.
+/// [`compute`], given up (`None`) once `deadline` has passed: the clock is read between slices of
+/// AUs of about 10 ms ([`crate::stop::par_map_until`]), so the call returns within about that much
+/// work after the deadline.
 pub fn compute_until(
     scenario: &Scenario,
     grid: &HexGrid,
@@ -312,18 +312,13 @@ pub fn compute_until_at(
         .collect();
     let index = StationIndex::new(&emitters, grid.width_m(), grid.height_m());
     let a = grid.au_radius_m();
-    let cells = (0..grid.len())
-        .into_par_iter()
-        .map_init(Vec::new, |scratch, k| {
-            if deadline.is_some_and(|t| std::time::Instant::now() > t) {
-                return None;
-            }
-            let id = AuId::new(k);
-            let centre = grid.centre(id);
-            let (serving_bs, pr_mw) = best_server(&model, &emitters, &index, scratch, centre, a, z);
-            Some(paper_cell(scenario, grid, id, serving_bs, pr_mw))
-        })
-        .collect::<Option<Vec<_>>>()?;
+    let stop = crate::stop::Stop::at(deadline);
+    let cells = crate::stop::par_map_until(grid.len(), &stop, Vec::new, |scratch, k| {
+        let id = AuId::new(k);
+        let centre = grid.centre(id);
+        let (serving_bs, pr_mw) = best_server(&model, &emitters, &index, scratch, centre, a, z);
+        paper_cell(scenario, grid, id, serving_bs, pr_mw)
+    })?;
     Some(CoverageMap {
         cells,
         cellular: false,
@@ -360,12 +355,12 @@ fn compute_over_terrain(
             )
         })
         .collect();
-    let cells = (0..grid.len())
-        .into_par_iter()
-        .map_init(Vec::new, |order: &mut Vec<(usize, f64)>, k| {
-            if deadline.is_some_and(|t| std::time::Instant::now() > t) {
-                return None;
-            }
+    let stop = crate::stop::Stop::at(deadline);
+    let cells = crate::stop::par_map_until(
+        grid.len(),
+        &stop,
+        Vec::new,
+        |order: &mut Vec<(usize, f64)>, k| {
             let id = AuId::new(k);
             let c = grid.centre(id);
             order.clear();
@@ -399,9 +394,9 @@ fn compute_over_terrain(
                     best = (i, pr, loss_db);
                 }
             }
-            Some((paper_cell(scenario, grid, id, best.0, best.1), best.2))
-        })
-        .collect::<Option<Vec<_>>>()?;
+            (paper_cell(scenario, grid, id, best.0, best.1), best.2)
+        },
+    )?;
     let (cells, obstruction): (Vec<AuCoverage>, Vec<f64>) = cells.into_iter().unzip();
     Some(CoverageMap {
         cells,

@@ -67,6 +67,7 @@ pub mod probe;
 pub mod scenario;
 pub mod simulate;
 pub mod stations;
+pub mod stop;
 pub mod sweep;
 pub mod terrain;
 
