@@ -24,6 +24,13 @@ use crate::plan::{
     FlightFigures, PathPoint, PathReport, Plan, PlanReason, PlanStatus, PlanningError, PointFlight,
     SolveStats,
 };
+use crate::stop::Stop;
+
+/// How many nodes [`PlanningGraph::kept_moves`] takes between two readings of the stop.
+const STOP_EVERY_NODES: usize = 1024;
+
+/// How many moves are handed to the solver between two readings of the stop.
+const STOP_EVERY_MOVES: usize = 1 << 16;
 
 /// Where a node of the planning graph is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -306,7 +313,8 @@ impl PlanningGraph {
     }
 
     /// The indices of the moves an optimal path may take at `delta`: every move but the parallel
-    /// moves that another dominates.
+    /// moves that another dominates, in the order of their tail, head and index (the order of the
+    /// solver's graph, which it then builds in one pass); `None` once `stop` has expired.
     ///
     /// A move `e` between two nodes is dominated by a parallel move `f` (another speed) when `f`
     /// takes no longer, spends no more energy, has no higher loss, and adds at least as much to
@@ -316,23 +324,23 @@ impl PlanningGraph {
     /// no less, so dropping `e` changes no answer. (At equal times the two must carry as many
     /// messages: a path's ratio could otherwise prefer either.) For a move that loses more than
     /// `1 - delta`, the fastest speed usually dominates the slower ones.
-    fn kept_moves(&self, delta: f64) -> Vec<usize> {
-        let all = || (0..self.moves.len()).collect();
-        // the moves grouped by their two nodes: one sort, no allocation per group
-        let mut order: Vec<(usize, usize, usize)> = self
-            .moves
-            .iter()
-            .enumerate()
-            .map(|(k, m)| (m.from, m.to, k))
-            .collect();
-        order.sort_unstable();
-        let groups: Vec<&[(usize, usize, usize)]> = order
-            .chunk_by(|a, b| (a.0, a.1) == (b.0, b.1))
-            .filter(|ks| ks.len() > 1)
-            .collect();
-        if groups.is_empty() {
-            return all();
+    fn kept_moves(&self, delta: f64, stop: &Stop) -> Option<Vec<usize>> {
+        // the moves by tail (a counting sort), then by head and index within each tail's few
+        let n = self.nodes.len();
+        let mut start = vec![0usize; n + 1];
+        for m in &self.moves {
+            start[m.from + 1] += 1;
         }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0usize; self.moves.len()];
+        for (k, m) in self.moves.iter().enumerate() {
+            order[fill[m.from]] = k;
+            fill[m.from] += 1;
+        }
+        drop(fill);
         let key = |k: usize| {
             let m = &self.moves[k];
             let n = m.messages.unwrap_or(1.0);
@@ -354,17 +362,26 @@ impl PlanningGraph {
             no_worse && (better || f < e)
         };
         let mut keep = vec![true; self.moves.len()];
-        for ks in groups {
-            for &(_, _, e) in ks {
-                if ks
-                    .iter()
-                    .any(|&(_, _, f)| f != e && keep[f] && dominates(f, e))
-                {
-                    keep[e] = false;
+        for v in 0..n {
+            if v % STOP_EVERY_NODES == 0 && stop.expired() {
+                return None;
+            }
+            let out = &mut order[start[v]..start[v + 1]];
+            // indices ascend within a tail already: a stable sort by head keeps them so
+            out.sort_by_key(|&k| self.moves[k].to);
+            for ks in out.chunk_by(|&a, &b| self.moves[a].to == self.moves[b].to) {
+                if ks.len() < 2 {
+                    continue;
+                }
+                for &e in ks {
+                    if ks.iter().any(|&f| f != e && keep[f] && dominates(f, e)) {
+                        keep[e] = false;
+                    }
                 }
             }
         }
-        (0..self.moves.len()).filter(|&k| keep[k]).collect()
+        order.retain(|&k| keep[k]);
+        Some(order)
     }
 
     /// Plans on the graph at `delta`: the exact constrained search (ties to the most delivering
@@ -377,22 +394,45 @@ impl PlanningGraph {
         budget: &Budget,
         started: Instant,
     ) -> Result<Plan, PlanningError> {
-        let kept = self.kept_moves(delta);
-        let moves: Vec<Move> = kept
-            .iter()
-            .map(|&k| {
-                let m = &self.moves[k];
-                Move {
-                    from: NodeId(m.from),
-                    to: NodeId(m.to),
-                    cost_s: m.time_s,
-                    score: 1.0 - m.p_loss,
-                    messages: m.messages.unwrap_or(1.0),
-                    energy_j: m.energy_j.unwrap_or(0.0),
-                }
-            })
-            .collect();
-        let graph = Graph::from_moves(self.nodes.len(), &moves)?;
+        self.plan_until(delta, budget, started, &Stop::of_budget(budget, started))
+    }
+
+    /// [`PlanningGraph::plan`], with the passes before the search (dropping dominated moves, the
+    /// solver's graph) given up at `stop` ([`PlanningError::Stopped`]); a search cut by `stop`
+    /// (the budget's deadline or flag) returns its best path and bound, and the shortest path
+    /// unless the plan was cancelled.
+    pub fn plan_until(
+        &self,
+        delta: f64,
+        budget: &Budget,
+        started: Instant,
+        stop: &Stop,
+    ) -> Result<Plan, PlanningError> {
+        let stopped = |phase| PlanningError::Stopped {
+            phase,
+            cancelled: stop.cancelled(),
+        };
+        let kept = self
+            .kept_moves(delta, stop)
+            .ok_or_else(|| stopped("dropping dominated moves"))?;
+        let mut moves: Vec<Move> = Vec::with_capacity(kept.len());
+        for (i, &k) in kept.iter().enumerate() {
+            if i % STOP_EVERY_MOVES == 0 && stop.expired() {
+                return Err(stopped("building the solver's graph"));
+            }
+            let m = &self.moves[k];
+            moves.push(Move {
+                from: NodeId(m.from),
+                to: NodeId(m.to),
+                cost_s: m.time_s,
+                score: 1.0 - m.p_loss,
+                messages: m.messages.unwrap_or(1.0),
+                energy_j: m.energy_j.unwrap_or(0.0),
+            });
+        }
+        let graph = Graph::from_moves_until(self.nodes.len(), &moves, &|| stop.expired())?
+            .ok_or_else(|| stopped("building the solver's graph"))?;
+        drop(moves);
         let mut problem = Problem::new(&graph, NodeId(self.o), NodeId(self.d), delta)?;
         if let Some(b) = self.energy_budget_j {
             problem = problem.with_energy_budget(b)?;
@@ -417,7 +457,12 @@ impl PlanningGraph {
             planned: solution.path.as_ref().map(report),
             lower_bound_hops: solution.lower_bound_hops,
             lower_bound_s: solution.lower_bound_cost_s,
-            shortest: shortest_path(&problem).as_ref().map(report),
+            // a cancelled plan is moot: nothing more is computed
+            shortest: if stop.cancelled() {
+                None
+            } else {
+                shortest_path(&problem).as_ref().map(report)
+            },
             stats: SolveStats {
                 solve_ms: solution.stats.solve_ms,
                 labels: solution.stats.labels,

@@ -26,6 +26,7 @@ use crate::coverage::CoverageMap;
 use crate::energy::message_energy_j;
 use crate::graph::{GraphLimits, GraphMove, GraphNode, MoveKind, Place, PlanningGraph};
 use crate::scenario::Scenario;
+use crate::stop::Stop;
 
 /// What a planning graph is built from: the scenario, its grid, the loss map of every layer
 /// (lowest first, with its altitude), and the AUs of O and D.
@@ -56,11 +57,25 @@ fn limits(sc: &Scenario) -> GraphLimits {
 
 /// The planning graph of the scenario: layered for a 3-D flight, flat otherwise.
 pub fn planning_graph(inputs: &GraphInputs) -> PlanningGraph {
+    planning_graph_until(inputs, &Stop::NEVER).expect("a graph without a stop is built whole")
+}
+
+/// [`planning_graph`], given up (`None`) once `stop` has expired (read every [`STOP_EVERY_AUS`]
+/// AUs of each layer).
+pub fn planning_graph_until(inputs: &GraphInputs, stop: &Stop) -> Option<PlanningGraph> {
     if inputs.scenario.flight().is_3d() {
-        layered(inputs)
+        layered(inputs, stop)
     } else {
-        flat(inputs)
+        flat(inputs, stop)
     }
+}
+
+/// How many AUs the graph's loops take between two readings of the stop (with no-fly zones of
+/// thousands of vertices, about 10 ms of work).
+pub const STOP_EVERY_AUS: usize = 64;
+
+fn stop_at(au: AuId, stop: &Stop) -> bool {
+    au.index() % STOP_EVERY_AUS == 0 && stop.expired()
 }
 
 fn air_node(id: u64, au: AuId, layer: usize, z_m: f64, map: &CoverageMap) -> GraphNode {
@@ -78,7 +93,7 @@ fn air_node(id: u64, au: AuId, layer: usize, z_m: f64, map: &CoverageMap) -> Gra
 }
 
 /// The paper's graph: one layer, one speed.
-fn flat(inputs: &GraphInputs) -> PlanningGraph {
+fn flat(inputs: &GraphInputs, stop: &Stop) -> Option<PlanningGraph> {
     let GraphInputs {
         scenario,
         grid,
@@ -103,6 +118,9 @@ fn flat(inputs: &GraphInputs) -> PlanningGraph {
     let cells = map.cells();
     let mut moves = Vec::with_capacity(grid.len() * 6);
     for from in grid.ids() {
+        if stop_at(from, stop) {
+            return None;
+        }
         let p_i = cells[from.index()].p_loss;
         for to in grid.neighbours(from) {
             let p_j = cells[to.index()].p_loss;
@@ -119,11 +137,17 @@ fn flat(inputs: &GraphInputs) -> PlanningGraph {
             });
         }
     }
-    PlanningGraph::new(nodes, moves, o.index(), d.index(), limits(scenario))
+    Some(PlanningGraph::new(
+        nodes,
+        moves,
+        o.index(),
+        d.index(),
+        limits(scenario),
+    ))
 }
 
 /// The layered graph of a 3-D flight.
-fn layered(inputs: &GraphInputs) -> PlanningGraph {
+fn layered(inputs: &GraphInputs, stop: &Stop) -> Option<PlanningGraph> {
     let GraphInputs {
         scenario: sc,
         grid,
@@ -184,6 +208,9 @@ fn layered(inputs: &GraphInputs) -> PlanningGraph {
     let (climb, descent) = (fl.climb_rate_m_per_s, fl.descent_rate_m_per_s);
     for (l, &(z, map)) in layers.iter().enumerate() {
         for from in grid.ids() {
+            if stop_at(from, stop) {
+                return None;
+            }
             let a = grid.centre(from);
             let p_i = map.cell(from).p_loss;
             for to in grid.neighbours(from) {
@@ -258,5 +285,11 @@ fn layered(inputs: &GraphInputs) -> PlanningGraph {
             fl.rotor.vertical_energy_j(-z0, descent),
         );
     }
-    PlanningGraph::new(nodes, moves, ground_o, ground_d, limits(sc))
+    Some(PlanningGraph::new(
+        nodes,
+        moves,
+        ground_o,
+        ground_d,
+        limits(sc),
+    ))
 }

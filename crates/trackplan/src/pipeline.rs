@@ -12,9 +12,10 @@ use trackplan_planner::{Budget, Instance};
 
 use crate::coverage::{self, CoverageMap};
 use crate::graph::PlanningGraph;
-use crate::layered::{planning_graph, GraphInputs};
+use crate::layered::{planning_graph_until, GraphInputs};
 use crate::plan::{Plan, PlanningError};
 use crate::scenario::{check_delta, Scenario};
+use crate::stop::Stop;
 
 /// Everything computed from a scenario before planning: the grid, the loss map, and O and D snapped
 /// to their AUs. Built only by [`Prepared::new`], so the parts always agree.
@@ -34,15 +35,18 @@ impl Prepared {
         Self::build(scenario, None).expect("without a deadline every AU is computed")
     }
 
-    /// [`Prepared::new`], given up (`None`) once `deadline` has passed (the loss map is computed
-    /// until then).
-    pub fn new_until(scenario: Scenario, deadline: std::time::Instant) -> Option<Prepared> {
+    /// [`Prepared::new`], given up (`None`) once `deadline` has passed: read after the grid is
+    /// built and between slices of the loss maps' AUs (about 10 ms of work each).
+    pub fn new_until(scenario: Scenario, deadline: Instant) -> Option<Prepared> {
         Self::build(scenario, Some(deadline))
     }
 
-    fn build(scenario: Scenario, deadline: Option<std::time::Instant>) -> Option<Prepared> {
+    fn build(scenario: Scenario, deadline: Option<Instant>) -> Option<Prepared> {
         let area = scenario.area();
         let grid = HexGrid::new(area.width_m, area.height_m, area.au_radius_m);
+        if deadline.is_some_and(|t| Instant::now() >= t) {
+            return None;
+        }
         let layers = scenario
             .flight()
             .altitudes_m
@@ -123,6 +127,15 @@ impl Prepared {
 
     /// The planning graph for a request's O and D (the scenario's where the request gives none).
     pub fn planning_graph(&self, request: &PlanRequest) -> Result<PlanningGraph, PlanningError> {
+        self.planning_graph_until(request, &Stop::NEVER)
+    }
+
+    /// [`Prepared::planning_graph`], given up ([`PlanningError::Stopped`]) once `stop` expires.
+    pub fn planning_graph_until(
+        &self,
+        request: &PlanRequest,
+        stop: &Stop,
+    ) -> Result<PlanningGraph, PlanningError> {
         let o = match request.origin_m {
             Some(p) => self.snap("origin_m", p)?,
             None => self.o,
@@ -135,13 +148,17 @@ impl Prepared {
             return Err(PlanningError::SameAu(o.index() as u64));
         }
         let layers: Vec<(f64, &CoverageMap)> = self.layers().collect();
-        Ok(planning_graph(&GraphInputs {
+        let inputs = GraphInputs {
             scenario: &self.scenario,
             grid: &self.grid,
             layers: &layers,
             o,
             d,
-        }))
+        };
+        planning_graph_until(&inputs, stop).ok_or(PlanningError::Stopped {
+            phase: "building the planning graph",
+            cancelled: stop.cancelled(),
+        })
     }
 
     /// The delta a request plans for: its own, or the scenario's.
@@ -161,11 +178,13 @@ impl Prepared {
     /// shortest path, with every figure of both. The one planning path of every front end.
     ///
     /// The time budget counts from the request's start (by default this call): building the graph
-    /// is charged to it.
+    /// is charged to it. Every pass before the search reads the budget's deadline and cancel flag;
+    /// when either stops it, the answer is [`PlanningError::Stopped`], naming the pass.
     pub fn plan(&self, request: &PlanRequest) -> Result<Plan, PlanningError> {
         let started = request.started.unwrap_or_else(Instant::now);
-        let graph = self.planning_graph(request)?;
-        graph.plan(self.delta_of(request), &request.budget, started)
+        let stop = Stop::of_budget(&request.budget, started);
+        let graph = self.planning_graph_until(request, &stop)?;
+        graph.plan_until(self.delta_of(request), &request.budget, started, &stop)
     }
 }
 
@@ -262,6 +281,69 @@ mod tests {
             assert!((m.p_ij - (pi + pj) / 2.0).abs() < 1e-12);
             assert!((m.cost_s - 5.0 * 3f64.sqrt() / 10.0).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_cancelled_plan_stops_before_its_search_and_says_so() {
+        use trackplan_planner::CancelFlag;
+        let p = Prepared::new(Scenario::preset(Preset::Paper, 25, 7).unwrap());
+        let flag = CancelFlag::new();
+        flag.cancel();
+        let request = PlanRequest::new().with_budget(Budget::default().with_cancel(flag));
+        match p.plan(&request) {
+            Err(
+                e @ PlanningError::Stopped {
+                    phase,
+                    cancelled: true,
+                },
+            ) => {
+                assert_eq!(phase, "building the planning graph");
+                assert_eq!(
+                    e.to_string(),
+                    "the plan was cancelled while building the planning graph, before the search could start"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        // A flag that is not raised changes nothing.
+        let free = PlanRequest::new().with_budget(Budget::default().with_cancel(CancelFlag::new()));
+        let plan = p.plan(&free).unwrap();
+        assert_eq!(plan.status(), PlanStatus::Optimal);
+        let again = p.plan(&PlanRequest::new()).unwrap();
+        assert_eq!(plan.planned(), again.planned());
+        assert_eq!(plan.shortest(), again.shortest());
+    }
+
+    #[test]
+    fn a_budget_spent_before_the_search_stops_the_plan_and_a_label_budget_never_does() {
+        let p = Prepared::new(Scenario::preset(Preset::Paper, 25, 7).unwrap());
+        let spent = PlanRequest::new()
+            .with_budget(Budget {
+                time_ms: Some(5),
+                ..Budget::default()
+            })
+            .started_at(Instant::now() - std::time::Duration::from_millis(50));
+        match p.plan(&spent) {
+            Err(PlanningError::Stopped {
+                cancelled: false, ..
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+        let stop = Stop::at(Some(Instant::now()));
+        assert!(matches!(
+            p.planning_graph_until(&PlanRequest::new(), &stop),
+            Err(PlanningError::Stopped { .. })
+        ));
+        // A label budget is the search's: the plan is cut there, with the shortest path beside.
+        let labels = PlanRequest::new()
+            .with_delta(0.95)
+            .unwrap()
+            .with_budget(Budget {
+                max_labels: Some(1),
+                ..Budget::default()
+            });
+        let plan = p.plan(&labels).unwrap();
+        assert!(plan.shortest().is_some());
     }
 
     #[test]

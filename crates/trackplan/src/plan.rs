@@ -231,6 +231,15 @@ impl Plan {
     }
 }
 
+/// What stopped a plan before its search: its cancel flag or its deadline.
+fn stop_cause(cancelled: &bool) -> &'static str {
+    if *cancelled {
+        "the plan was cancelled"
+    } else {
+        "the time budget ran out"
+    }
+}
+
 /// Why an instance cannot be planned.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanningError {
@@ -251,4 +260,12 @@ pub enum PlanningError {
     /// O and D fall in the same AU.
     #[error("the origin and the destination are in the same AU ({0}): there is nothing to plan")]
     SameAu(u64),
+    /// The time budget ran out, or the plan was cancelled, before the search could start.
+    #[error("{} while {phase}, before the search could start", stop_cause(.cancelled))]
+    Stopped {
+        /// The pass that was given up (`building the planning graph`, ...).
+        phase: &'static str,
+        /// The cancel flag was raised (otherwise the deadline passed).
+        cancelled: bool,
+    },
 }
