@@ -612,6 +612,49 @@ fn the_plan_budget_covers_preprocessing() {
 }
 
 #[test]
+fn the_plan_budget_covers_building_the_graph_over_no_fly_zones() {
+    let dir = tempdir();
+    let d = dir.path();
+    // 61,677 AUs under ten zones of 5,000 vertices: the loss map takes well under a second, the
+    // zone tests of the graph's moves tens of seconds.
+    let mut text = String::from(
+        "[area]\nwidth_m = 2000.0\nheight_m = 2000.0\nau_radius_m = 5.0\n[mission]\n\
+         origin_m = [10.0, 10.0]\ndestination_m = [1990.0, 1990.0]\n[stations]\nrandom = { count = 20 }\n",
+    );
+    for z in 0..10 {
+        let (cx, cy) = (
+            300.0 + 350.0 * (z % 4) as f64,
+            300.0 + 450.0 * (z / 4) as f64,
+        );
+        let ring: Vec<String> = (0..5000)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 5000.0;
+                format!("[{:.4}, {:.4}]", cx + 150.0 * t.cos(), cy + 150.0 * t.sin())
+            })
+            .collect();
+        text.push_str(&format!(
+            "[[airspace.no_fly]]\nname = \"z{z}\"\npolygon_m = [{}]\nceiling_m = 1000.0\n",
+            ring.join(", ")
+        ));
+    }
+    write(&d.join("zones.toml"), &text);
+    code_in(
+        d,
+        &[
+            "plan",
+            "zones.toml",
+            "--budget-ms",
+            "1500",
+            "--out",
+            "p.json",
+        ],
+        3,
+        &["time budget of 1500 ms", "ran out while", "--budget-ms"],
+    );
+    assert!(!d.join("p.json").exists());
+}
+
+#[test]
 fn absurd_physical_values_are_refused_with_their_range() {
     let dir = tempdir();
     let d = dir.path();

@@ -682,6 +682,15 @@ fn instance_file_estimate(bytes: u64) -> limits::Estimate {
     est
 }
 
+/// A planning error as `plan` reports it: a pass before the search stopped by the time budget is
+/// a resource limit (exit 3), the rest bad input.
+fn plan_error(deadline: &Deadline, e: trackplan::plan::PlanningError) -> anyhow::Error {
+    match e {
+        trackplan::plan::PlanningError::Stopped { phase, .. } => deadline.ran_out(phase),
+        e => bad(e),
+    }
+}
+
 fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
     let budget = a.budget.budget_or(default_plan_budget());
     // Every phase counts against the time budget, reading and the loss map included.
@@ -753,7 +762,8 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
                 time_ms: deadline.remaining_ms(),
                 ..budget
             };
-            let plan = pipeline::plan_instance(&instance, &solver_budget).map_err(bad)?;
+            let plan = pipeline::plan_instance(&instance, &solver_budget)
+                .map_err(|e| plan_error(&deadline, e))?;
             (Source::Instance(Box::new(instance)), plan)
         }
         None => {
@@ -780,7 +790,9 @@ fn plan(a: &PlanArgs, max_memory: Option<u64>) -> Result<()> {
             if let Some(d) = delta {
                 request = request.with_delta(d).map_err(bad)?;
             }
-            let plan = prepared.plan(&request).map_err(bad)?;
+            let plan = prepared
+                .plan(&request)
+                .map_err(|e| plan_error(&deadline, e))?;
             (Source::Scenario(Box::new(prepared)), plan)
         }
     };

@@ -18,7 +18,7 @@ use trackplan::coverage::CoverageSummary;
 use trackplan::formats::{plan_file_json, PlanFileOptions};
 use trackplan::geo::MissionFormat;
 use trackplan::maps::{coverage_map, MapValue};
-use trackplan::plan::PathReport;
+use trackplan::plan::{PathReport, PlanningError};
 use trackplan::render::{self, Rgb};
 use trackplan::scenario::{to_toml, Preset, RawScenario, DEFAULT_SEED, DEFAULT_STATION_COUNT};
 
@@ -647,6 +647,12 @@ struct StatsView {
     iterations: u64,
 }
 
+/// Why a plan request got no plan: its time budget ran out before the search, or it was refused.
+enum PlanFailure {
+    Stopped(String),
+    Refused(String),
+}
+
 async fn post_plan(
     State(app): State<Arc<AppState>>,
     headers: HeaderMap,
@@ -688,7 +694,7 @@ async fn post_plan(
     let l2 = loaded.clone();
     let outcome = blocking(move || {
         let _turn = turn;
-        let request = l2.request().map_err(|Refused(m)| m);
+        let request = l2.request().map_err(|Refused(m)| PlanFailure::Refused(m));
         // Superseded while the request was built: not started.
         if flag.is_cancelled() {
             return None;
@@ -696,18 +702,25 @@ async fn post_plan(
         Some(request.and_then(|r| {
             l2.prepared
                 .plan(&r.with_budget(budget))
-                .map_err(|e| e.to_string())
+                .map_err(|e| match e {
+                    PlanningError::Stopped { .. } => PlanFailure::Stopped(e.to_string()),
+                    e => PlanFailure::Refused(e.to_string()),
+                })
         }))
     })
     .await?;
     gone.disarm();
-    let plan = match outcome {
-        None => return Err(superseded()),
-        Some(result) => result.map_err(ApiError::bad)?,
-    };
+    // A superseded plan stops wherever it is (its answer, a cut plan or a stopped pass, is moot).
     if !app.plans.is_current(seq) {
         return Err(superseded());
     }
+    let plan = match outcome {
+        None => return Err(superseded()),
+        Some(result) => result.map_err(|e| match e {
+            PlanFailure::Stopped(m) => ApiError::bad(format!("budget_ms: {m}; raise budget_ms")),
+            PlanFailure::Refused(m) => ApiError::bad(m),
+        })?,
+    };
     let mission = loaded.scenario.mission();
     let view = PlanView {
         seq,
