@@ -501,36 +501,136 @@ impl Tally {
     }
 }
 
-/// `trackplan plan` run as a user runs it (this binary, a scenario file, `--budget-ms`) on areas
-/// whose loss map, graph and bounds take seconds: the wall time of the whole command against its
-/// budget (the target: within 10%).
-fn bench_budget(quick: bool) -> Result<()> {
-    println!(
-        "\n## time budgets (`trackplan plan --budget-ms`, preset demo at a = 10 m, delta 0.9)"
+/// A scenario file of the budget rows, and the budgets it is planned at.
+struct BudgetCase {
+    what: String,
+    toml: String,
+    budgets: &'static [u64],
+}
+
+/// The demo preset over a square of `size_m` at a = 10 m, O and D at opposite corners, delta 0.9.
+fn demo_area(size_m: f64, stations: usize, budgets: &'static [u64]) -> Result<BudgetCase> {
+    let mut raw = RawScenario::preset(Preset::Demo, stations, 3);
+    raw.area.width_m = size_m;
+    raw.area.height_m = size_m;
+    raw.area.au_radius_m = 10.0;
+    raw.mission.destination_m = Some([size_m, size_m]);
+    raw.mission.delta = 0.9;
+    let sc = raw.validate().map_err(bad)?;
+    Ok(BudgetCase {
+        what: format!(
+            "demo {:.0} km x {:.0} km at a = 10 m ({} AUs), {stations} stations",
+            size_m / 1000.0,
+            size_m / 1000.0,
+            HexGrid::new(size_m, size_m, 10.0).len()
+        ),
+        toml: trackplan::scenario::to_toml(&sc),
+        budgets,
+    })
+}
+
+/// 2 km x 2 km at a = 5 m (61,677 AUs), 200 stations, O and D at opposite corners, and no-fly zones:
+/// `zones` circles of `vertices` vertices each.
+fn zones_area(zones: usize, vertices: usize, radius_m: f64, budgets: &'static [u64]) -> BudgetCase {
+    let mut toml = String::from(
+        "[area]\nwidth_m = 2000.0\nheight_m = 2000.0\nau_radius_m = 5.0\n[mission]\ndelta = 0.9\n\
+         origin_m = [10.0, 10.0]\ndestination_m = [1990.0, 1990.0]\n[stations]\nrandom = { count = 200 }\n",
     );
+    for z in 0..zones {
+        let (cx, cy) = (
+            300.0 + 350.0 * (z % 4) as f64,
+            300.0 + 450.0 * (z / 4) as f64,
+        );
+        let ring: Vec<String> = (0..vertices)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / vertices as f64;
+                format!(
+                    "[{:.4}, {:.4}]",
+                    cx + radius_m * t.cos(),
+                    cy + radius_m * t.sin()
+                )
+            })
+            .collect();
+        toml.push_str(&format!(
+            "[[airspace.no_fly]]\nname = \"z{z}\"\npolygon_m = [{}]\nfloor_m = 0.0\nceiling_m = 1000.0\n",
+            ring.join(", ")
+        ));
+    }
+    BudgetCase {
+        what: format!(
+            "2 km x 2 km at a = 5 m ({} AUs), 200 stations, {zones} no-fly zone(s) of {vertices} vertices",
+            HexGrid::new(2000.0, 2000.0, 5.0).len()
+        ),
+        toml,
+        budgets,
+    }
+}
+
+/// The `city` preset (19 LTE sites, cellular loss maps) at a = 5 m.
+fn city_fine(budgets: &'static [u64]) -> Result<BudgetCase> {
+    let mut raw = RawScenario::preset(Preset::City, 0, 7);
+    raw.area.au_radius_m = 5.0;
+    let sc = raw.validate().map_err(bad)?;
+    let area = sc.area();
+    Ok(BudgetCase {
+        what: format!(
+            "city at a = 5 m ({} AUs, cellular)",
+            HexGrid::new(area.width_m, area.height_m, 5.0).len()
+        ),
+        toml: trackplan::scenario::to_toml(&sc),
+        budgets,
+    })
+}
+
+/// How a `trackplan plan` run ended, from its standard error: the plan's status, or the exit
+/// code and the phase the budget ran out in (or the refusal).
+fn plan_outcome(out: &std::process::Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if let Some(status) = stderr.lines().find_map(|l| l.strip_prefix("status: ")) {
+        return status.split(':').next().unwrap_or(status).to_string();
+    }
+    let code = out.status.code().unwrap_or(-1);
+    let why = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("trackplan: error: "))
+        .unwrap_or("");
+    match why.split_once("ran out while ") {
+        Some((_, rest)) => format!(
+            "exit {code}, budget ran out while {}",
+            rest.split(" (after").next().unwrap_or(rest)
+        ),
+        None => format!("exit {code}: {}", why.chars().take(90).collect::<String>()),
+    }
+}
+
+/// `trackplan plan` run as a user runs it (this binary, a scenario file, `--budget-ms`) on inputs
+/// whose loss map, graph and bounds take seconds: the wall time of the whole command against its
+/// budget (the target: within 10% or 0.5 s, whichever is larger), and how it ended (a plan's
+/// status, or exit 3 naming the pass the budget ran out in). Then the stop of a superseded plan.
+fn bench_budget(quick: bool) -> Result<()> {
+    println!("\n## time budgets (`trackplan plan --budget-ms`: wall time of the whole command)");
     let exe = std::env::current_exe().context("finding this program to run it")?;
     let dir = tempfile::tempdir().context("creating a temporary folder")?;
-    let cases: &[(f64, usize, &[u64])] = if quick {
-        &[(10_000.0, 2_500, &[5_000])]
+    let cases = if quick {
+        vec![
+            demo_area(10_000.0, 2_500, &[5_000])?,
+            zones_area(10, 5_000, 150.0, &[2_000]),
+        ]
     } else {
-        &[
-            (10_000.0, 2_500, &[2_000, 5_000, 10_000]),
-            (20_000.0, 10_000, &[20_000, 30_000]),
+        vec![
+            demo_area(10_000.0, 2_500, &[2_000, 5_000, 10_000])?,
+            demo_area(20_000.0, 10_000, &[20_000, 30_000])?,
+            demo_area(25_000.0, 20, &[10_000])?,
+            demo_area(50_000.0, 2_500, &[10_000])?,
+            zones_area(10, 5_000, 150.0, &[2_000]),
+            zones_area(1, 40_000, 600.0, &[2_000]),
+            city_fine(&[2_000, 5_000])?,
         ]
     };
-    for &(size_m, stations, budgets) in cases {
-        let mut raw = RawScenario::preset(Preset::Demo, stations, 3);
-        raw.area.width_m = size_m;
-        raw.area.height_m = size_m;
-        raw.area.au_radius_m = 10.0;
-        raw.mission.destination_m = Some([size_m, size_m]);
-        raw.mission.delta = 0.9;
-        let sc = raw.validate().map_err(bad)?;
-        let path = dir.path().join(format!("area-{size_m:.0}.toml"));
-        std::fs::write(&path, trackplan::scenario::to_toml(&sc))
-            .with_context(|| format!("writing {}", path.display()))?;
-        let aus = HexGrid::new(size_m, size_m, 10.0).len();
-        for &budget_ms in budgets {
+    for (k, case) in cases.iter().enumerate() {
+        let path = dir.path().join(format!("case-{k}.toml"));
+        std::fs::write(&path, &case.toml).with_context(|| format!("writing {}", path.display()))?;
+        for &budget_ms in case.budgets {
             let s = Instant::now();
             let out = std::process::Command::new(&exe)
                 .arg("plan")
@@ -539,20 +639,97 @@ fn bench_budget(quick: bool) -> Result<()> {
                 .output()
                 .context("running trackplan plan")?;
             let wall_ms = ms(s);
-            let stderr = String::from_utf8_lossy(&out.stderr);
-            let status = stderr
-                .lines()
-                .find_map(|l| l.strip_prefix("status: "))
-                .map(|l| l.split(':').next().unwrap_or(l).to_string())
-                .unwrap_or_else(|| format!("exit {}", out.status.code().unwrap_or(-1)));
+            let allowed_ms = (budget_ms as f64 * 1.1).max(budget_ms as f64 + 500.0);
             println!(
-                "  {:.0} km x {:.0} km ({aus} AUs), {stations} stations, budget {budget_ms} ms: wall {wall_ms:.0} ms ({:+.1}%), {status}",
-                size_m / 1000.0,
-                size_m / 1000.0,
-                100.0 * (wall_ms / budget_ms as f64 - 1.0)
+                "  {}, budget {budget_ms} ms: wall {wall_ms:.0} ms ({:+.1}%, {}), {}",
+                case.what,
+                100.0 * (wall_ms / budget_ms as f64 - 1.0),
+                if wall_ms <= allowed_ms {
+                    "within"
+                } else {
+                    "OVER"
+                },
+                plan_outcome(&out)
             );
         }
     }
+    bench_stop(quick)
+}
+
+/// How soon a plan stops once its cancel flag is raised (what the server does to a superseded
+/// plan): the flood scenario of the server's tests, 1 km x 1 km at a = 2.5 m (61,677 AUs), 200
+/// stations, delta 0.95. A plan runs on a thread with a 10-minute budget; the flag is raised
+/// after a delay that falls in each pass in turn (graph, dominance, the solver's graph, the
+/// search); the time from the flag to the plan's return is the stop latency (target < 100 ms).
+fn bench_stop(quick: bool) -> Result<()> {
+    use trackplan::plan::PlanningError;
+    use trackplan::planner::CancelFlag;
+    let text = "[area]\nwidth_m = 1000.0\nheight_m = 1000.0\nau_radius_m = 2.5\n\
+                [mission]\ndelta = 0.95\n[stations]\nrandom = { count = 200 }\n";
+    let sc = trackplan::scenario::Scenario::from_toml(text).map_err(bad)?;
+    let prepared = Prepared::new(sc);
+    println!(
+        "\n## stopping a superseded plan (cancel flag; 1 km x 1 km at a = 2.5 m, {} AUs, 200 stations, delta 0.95)",
+        prepared.grid().len()
+    );
+    let long = || Budget {
+        time_ms: Some(600_000),
+        ..Budget::default()
+    };
+    let s = Instant::now();
+    let whole = prepared
+        .plan(&PlanRequest::new().with_budget(long()))
+        .map_err(bad)?;
+    println!(
+        "  the plan uncancelled: {:.0} ms, {}",
+        ms(s),
+        whole.status().as_str()
+    );
+    let reps = if quick { 2 } else { 5 };
+    let mut worst = 0.0f64;
+    for delay_ms in [0u64, 10, 25, 50, 75, 100, 150] {
+        let mut stops = Vec::new();
+        let mut outcomes = std::collections::BTreeSet::new();
+        for _ in 0..reps {
+            let flag = CancelFlag::new();
+            let request = PlanRequest::new().with_budget(long().with_cancel(flag.clone()));
+            let (result, raised, ended) = std::thread::scope(|scope| {
+                let running = scope.spawn(|| {
+                    let r = prepared.plan(&request);
+                    (r, Instant::now())
+                });
+                std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+                let raised = Instant::now();
+                flag.cancel();
+                let (r, ended) = running.join().expect("the plan's thread");
+                (r, raised, ended)
+            });
+            let outcome = match &result {
+                Err(PlanningError::Stopped { phase, .. }) => format!("stopped while {phase}"),
+                Ok(p) if ended <= raised => {
+                    format!("ended before the flag ({})", p.status().as_str())
+                }
+                Ok(p) => format!("{} (cut in the search)", p.status().as_str()),
+                Err(e) => return Err(bad(e)),
+            };
+            outcomes.insert(outcome);
+            if ended > raised {
+                stops.push(ended.duration_since(raised).as_secs_f64() * 1e3);
+            }
+        }
+        let longest = stops.iter().copied().fold(0.0, f64::max);
+        worst = worst.max(longest);
+        println!(
+            "  flag after {delay_ms:>3} ms: stopped {} ms later (longest {longest:.1} ms), {}",
+            if stops.is_empty() {
+                "-".to_string()
+            } else {
+                format!("{:.1}", median(&mut stops))
+            },
+            outcomes.into_iter().collect::<Vec<_>>().join("; ")
+        );
+    }
+    println!("  longest stop: {worst:.1} ms (target < 100 ms)");
     Ok(())
 }
 
