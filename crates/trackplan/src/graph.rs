@@ -433,6 +433,9 @@ impl PlanningGraph {
         let graph = Graph::from_moves_until(self.nodes.len(), &moves, &|| stop.expired())?
             .ok_or_else(|| stopped("building the solver's graph"))?;
         drop(moves);
+        if stop.expired() {
+            return Err(stopped("building the solver's graph"));
+        }
         let mut problem = Problem::new(&graph, NodeId(self.o), NodeId(self.d), delta)?;
         if let Some(b) = self.energy_budget_j {
             problem = problem.with_energy_budget(b)?;
