@@ -947,7 +947,31 @@ pub fn run_layout(
         let request = PlanRequest::new()
             .with_delta(delta)?
             .with_budget(budget.clone());
-        let plan = prepared.plan(&request)?;
+        let plan = match prepared.plan(&request) {
+            Ok(plan) => plan,
+            // The time budget ran out before the search: a `budget` row that found nothing.
+            Err(PlanningError::Stopped { .. }) => {
+                rows.push(
+                    RunRow {
+                        bs: key.bs,
+                        run: key.run,
+                        seed,
+                        delta,
+                        status: crate::plan::PlanStatus::Budget.as_str().to_string(),
+                        hops: None,
+                        length_m: None,
+                        delay_s: None,
+                        delivery_ratio: None,
+                        shortest_length_m: None,
+                        lower_bound_hops: None,
+                        solve_ms: timing.then_some(0.0),
+                    }
+                    .quantized(),
+                );
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
         let planned = plan.planned();
         rows.push(
             RunRow {
