@@ -1402,6 +1402,23 @@ mod tests {
     }
 
     #[test]
+    fn an_instance_stopped_before_its_search_is_a_budget_row_that_found_nothing() {
+        let (spec, check) = demo_check(None);
+        let base = RawScenario::preset(crate::scenario::Preset::Demo, 5, 1);
+        let flag = trackplan_planner::CancelFlag::new();
+        flag.cancel();
+        let budget = Budget::default().with_cancel(flag);
+        let key = LayoutKey { bs: 5, run: 1 };
+        let rows = run_layout(&base, &spec, key, &[0.5, 0.9], &budget, false).unwrap();
+        assert_eq!(rows.len(), 2);
+        for row in &rows {
+            assert_eq!(row.status, "budget");
+            assert!(row.hops.is_none() && row.shortest_length_m.is_none());
+            assert_eq!(check.check(row), Ok(()));
+        }
+    }
+
+    #[test]
     fn row_check_accepts_real_rows_and_names_what_is_wrong() {
         let (spec, check) = demo_check(None);
         let row = good_row(&spec);
