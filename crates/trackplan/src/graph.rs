@@ -398,9 +398,8 @@ impl PlanningGraph {
     }
 
     /// [`PlanningGraph::plan`], with the passes before the search (dropping dominated moves, the
-    /// solver's graph) given up at `stop` ([`PlanningError::Stopped`]); a search cut by `stop`
-    /// (the budget's deadline or flag) returns its best path and bound, and the shortest path
-    /// unless the plan was cancelled.
+    /// solver's graph, the shortest path) given up at `stop` ([`PlanningError::Stopped`]); a
+    /// search cut by `stop` (the budget's deadline or flag) returns its best path and bound.
     pub fn plan_until(
         &self,
         delta: f64,
@@ -445,6 +444,12 @@ impl PlanningGraph {
         }
         // Among least-time paths, the one that delivers most (proven).
         let problem = problem.with_ties(Ties::MostDelivered);
+        // Beside the plan, before the search (one Dijkstra pass, charged to the budget, so that a
+        // search cut at the deadline ends there).
+        let shortest = shortest_path(&problem);
+        if stop.expired() {
+            return Err(stopped("finding the shortest path"));
+        }
         let solution = solve_since(&problem, budget, started);
         let (status, reason) = match solution.status {
             Status::Optimal => (PlanStatus::Optimal, None),
@@ -460,12 +465,7 @@ impl PlanningGraph {
             planned: solution.path.as_ref().map(report),
             lower_bound_hops: solution.lower_bound_hops,
             lower_bound_s: solution.lower_bound_cost_s,
-            // a cancelled plan is moot: nothing more is computed
-            shortest: if stop.cancelled() {
-                None
-            } else {
-                shortest_path(&problem).as_ref().map(report)
-            },
+            shortest: shortest.as_ref().map(report),
             stats: SolveStats {
                 solve_ms: solution.stats.solve_ms,
                 labels: solution.stats.labels,
