@@ -264,7 +264,13 @@ impl Graph {
             fwd_start[i + 1] += fwd_start[i];
         }
         let fwd_to: Vec<usize> = order.iter().map(|&i| moves[i].to.0).collect();
+        if stop() {
+            return Ok(None);
+        }
         let fwd_cost: Vec<f64> = order.iter().map(|&i| moves[i].cost_s).collect();
+        if stop() {
+            return Ok(None);
+        }
         let fwd_score: Vec<f64> = order.iter().map(|&i| moves[i].score).collect();
         if stop() {
             return Ok(None);
