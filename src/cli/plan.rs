@@ -266,7 +266,8 @@ impl<'a> PlanJob<'a> {
                     time_ms: deadline.remaining_ms(),
                     ..budget.clone()
                 };
-                let plan = pipeline::plan_instance(&instance, &solver_budget).map_err(bad)?;
+                let plan = pipeline::plan_instance(&instance, &solver_budget)
+                    .map_err(|e| plan_error(deadline, e))?;
                 (Source::Instance(Box::new(instance)), plan)
             }
             None => {
@@ -293,7 +294,9 @@ impl<'a> PlanJob<'a> {
                 if let Some(d) = delta {
                     request = request.with_delta(d).map_err(bad)?;
                 }
-                let plan = prepared.plan(&request).map_err(bad)?;
+                let plan = prepared
+                    .plan(&request)
+                    .map_err(|e| plan_error(deadline, e))?;
                 (Source::Scenario(Box::new(prepared)), plan)
             }
         })
@@ -485,4 +488,13 @@ fn print_plan_summary(plan: &Plan, simulated: bool, simulation: Option<&Simulati
         count(stats.labels as usize, "label"),
         count(stats.iterations as usize, "iteration")
     );
+}
+
+/// A planning error as `plan` reports it: a pass before the search stopped by the time budget is
+/// a resource limit (exit 3), the rest bad input.
+fn plan_error(deadline: &Deadline, e: trackplan::plan::PlanningError) -> anyhow::Error {
+    match e {
+        trackplan::plan::PlanningError::Stopped { phase, .. } => deadline.ran_out(phase),
+        e => bad(e),
+    }
 }

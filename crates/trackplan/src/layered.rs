@@ -42,6 +42,7 @@ use crate::energy::message_energy_j;
 use crate::graph::{GraphLimits, GraphMove, GraphNode, MoveKind, Place, PlanningGraph};
 use crate::scenario::Scenario;
 use crate::scenario::MIN_HEIGHT_AGL_M;
+use crate::stop::Stop;
 
 /// What a planning graph is built from: the scenario, its grid, the loss map of every layer
 /// (lowest first, with its altitude), and the AUs of O and D.
@@ -72,11 +73,25 @@ fn limits(sc: &Scenario) -> GraphLimits {
 
 /// The planning graph of the scenario: layered for a 3-D flight, flat otherwise.
 pub fn planning_graph(inputs: &GraphInputs) -> PlanningGraph {
+    planning_graph_until(inputs, &Stop::NEVER).expect("a graph without a stop is built whole")
+}
+
+/// [`planning_graph`], given up (`None`) once `stop` has expired (read every [`STOP_EVERY_AUS`]
+/// AUs of each layer).
+pub fn planning_graph_until(inputs: &GraphInputs, stop: &Stop) -> Option<PlanningGraph> {
     if inputs.scenario.flight().is_3d() {
-        layered(inputs)
+        layered(inputs, stop)
     } else {
-        flat(inputs)
+        flat(inputs, stop)
     }
+}
+
+/// How many AUs the graph's loops take between two readings of the stop (with no-fly zones of
+/// thousands of vertices, about 10 ms of work).
+pub const STOP_EVERY_AUS: usize = 64;
+
+fn stop_at(au: AuId, stop: &Stop) -> bool {
+    au.index() % STOP_EVERY_AUS == 0 && stop.expired()
 }
 
 fn air_node(
@@ -144,7 +159,7 @@ impl Frames {
 }
 
 /// The paper's graph: one layer, one speed.
-fn flat(inputs: &GraphInputs) -> PlanningGraph {
+fn flat(inputs: &GraphInputs, stop: &Stop) -> Option<PlanningGraph> {
     let GraphInputs {
         scenario,
         grid,
@@ -169,6 +184,9 @@ fn flat(inputs: &GraphInputs) -> PlanningGraph {
     let cells = map.cells();
     let mut moves = Vec::with_capacity(grid.len() * 6);
     for from in grid.ids() {
+        if stop_at(from, stop) {
+            return None;
+        }
         let p_i = cells[from.index()].p_loss;
         for to in grid.neighbours(from) {
             let p_j = cells[to.index()].p_loss;
@@ -185,11 +203,17 @@ fn flat(inputs: &GraphInputs) -> PlanningGraph {
             });
         }
     }
-    PlanningGraph::new(nodes, moves, o.index(), d.index(), limits(scenario))
+    Some(PlanningGraph::new(
+        nodes,
+        moves,
+        o.index(),
+        d.index(),
+        limits(scenario),
+    ))
 }
 
 /// The layered graph of a 3-D flight.
-fn layered(inputs: &GraphInputs) -> PlanningGraph {
+fn layered(inputs: &GraphInputs, stop: &Stop) -> Option<PlanningGraph> {
     let GraphInputs {
         scenario: sc,
         grid,
@@ -270,6 +294,9 @@ fn layered(inputs: &GraphInputs) -> PlanningGraph {
     let (climb, descent) = (fl.climb_rate_m_per_s, fl.descent_rate_m_per_s);
     for (l, &(_, map)) in layers.iter().enumerate() {
         for from in grid.ids() {
+            if stop_at(from, stop) {
+                return None;
+            }
             let Some((h_from, alt_from)) = place(l, from) else {
                 continue;
             };
@@ -368,7 +395,13 @@ fn layered(inputs: &GraphInputs) -> PlanningGraph {
             );
         }
     }
-    PlanningGraph::new(nodes, moves, ground_o, ground_d, limits(sc))
+    Some(PlanningGraph::new(
+        nodes,
+        moves,
+        ground_o,
+        ground_d,
+        limits(sc),
+    ))
 }
 
 #[cfg(test)]

@@ -947,7 +947,31 @@ pub fn run_layout(
         let request = PlanRequest::new()
             .with_delta(delta)?
             .with_budget(budget.clone());
-        let plan = prepared.plan(&request)?;
+        let plan = match prepared.plan(&request) {
+            Ok(plan) => plan,
+            // The time budget ran out before the search: a `budget` row that found nothing.
+            Err(PlanningError::Stopped { .. }) => {
+                rows.push(
+                    RunRow {
+                        bs: key.bs,
+                        run: key.run,
+                        seed,
+                        delta,
+                        status: crate::plan::PlanStatus::Budget.as_str().to_string(),
+                        hops: None,
+                        length_m: None,
+                        delay_s: None,
+                        delivery_ratio: None,
+                        shortest_length_m: None,
+                        lower_bound_hops: None,
+                        solve_ms: timing.then_some(0.0),
+                    }
+                    .quantized(),
+                );
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
         let planned = plan.planned();
         rows.push(
             RunRow {
@@ -1374,6 +1398,23 @@ mod tests {
             shortest_length_m: Some(389.711),
             lower_bound_hops: Some(45),
             solve_ms: None,
+        }
+    }
+
+    #[test]
+    fn an_instance_stopped_before_its_search_is_a_budget_row_that_found_nothing() {
+        let (spec, check) = demo_check(None);
+        let base = RawScenario::preset(crate::scenario::Preset::Demo, 5, 1);
+        let flag = trackplan_planner::CancelFlag::new();
+        flag.cancel();
+        let budget = Budget::default().with_cancel(flag);
+        let key = LayoutKey { bs: 5, run: 1 };
+        let rows = run_layout(&base, &spec, key, &[0.5, 0.9], &budget, false).unwrap();
+        assert_eq!(rows.len(), 2);
+        for row in &rows {
+            assert_eq!(row.status, "budget");
+            assert!(row.hops.is_none() && row.shortest_length_m.is_none());
+            assert_eq!(check.check(row), Ok(()));
         }
     }
 
