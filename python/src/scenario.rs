@@ -27,16 +27,48 @@ pub struct PyScenario {
     /// The validated scenario.
     pub scenario: Arc<Scenario>,
     prepared: OnceLock<Arc<Prepared>>,
+    /// The folder the maps it names (`[terrain] dem`, `[buildings] file`) are read from: the
+    /// scenario file's (`None`: the working folder).
+    dir: Option<PathBuf>,
 }
 
 impl PyScenario {
     /// Validates `raw`; a refused field raises `ValueError` naming it.
     pub fn from_raw(raw: RawScenario) -> PyResult<PyScenario> {
-        let scenario = raw.clone().validate().map_err(value_error)?;
+        PyScenario::from_raw_in(raw, None)
+    }
+
+    /// Validates `raw` and attaches the maps it names, read relative to `dir` (the library's
+    /// `Scenario::attach_maps`, as the CLI does).
+    fn from_raw_in(raw: RawScenario, dir: Option<PathBuf>) -> PyResult<PyScenario> {
+        PyScenario::from_raw_prefixed(raw, dir, "")
+    }
+
+    /// [`Self::from_raw_in`], messages prefixed by `prefix`.
+    fn from_raw_prefixed(
+        raw: RawScenario,
+        dir: Option<PathBuf>,
+        prefix: &str,
+    ) -> PyResult<PyScenario> {
+        let pre = |e: &dyn std::fmt::Display| value_error(format!("{prefix}{e}"));
+        let scenario = raw.clone().validate().map_err(|e| pre(&e))?;
+        let scenario = scenario
+            .attach_maps(|name| {
+                let file = std::path::Path::new(name);
+                let path = match &dir {
+                    Some(d) if file.is_relative() => d.join(file),
+                    _ => file.to_path_buf(),
+                };
+                let bytes = std::fs::read(&path)
+                    .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+                Ok((path.display().to_string(), bytes))
+            })
+            .map_err(|e| pre(&e))?;
         Ok(PyScenario {
             raw,
             scenario: Arc::new(scenario),
             prepared: OnceLock::new(),
+            dir,
         })
     }
 
@@ -55,7 +87,7 @@ impl PyScenario {
     fn derived(&self, change: impl FnOnce(&mut RawScenario)) -> PyResult<PyScenario> {
         let mut raw = self.raw.clone();
         change(&mut raw);
-        PyScenario::from_raw(raw)
+        PyScenario::from_raw_in(raw, self.dir.clone())
     }
 }
 
@@ -119,12 +151,8 @@ impl PyScenario {
                 let prefix =
                     |e: scenario::ScenarioError| value_error(format!("{}: {e}", path.display()));
                 let raw = RawScenario::from_toml(&text).map_err(prefix)?;
-                let validated = raw.clone().validate().map_err(prefix)?;
-                Ok(PyScenario {
-                    raw,
-                    scenario: Arc::new(validated),
-                    prepared: OnceLock::new(),
-                })
+                let dir = path.parent().map(std::path::Path::to_path_buf);
+                PyScenario::from_raw_prefixed(raw, dir, &format!("{}: ", path.display()))
             }
         }
     }

@@ -155,6 +155,7 @@ pub fn sweep<'py>(
         probe
             .validate()
             .map_err(|e| value_error(format!("scenario: {e}")))?;
+        trackplan::sweep::check_maps(&base).map_err(|e| value_error(format!("scenario: {e}")))?;
     }
     let runs = non_negative("runs", runs)? as usize;
     if runs == 0 || runs > 1_000_000 {

@@ -106,39 +106,23 @@ impl ScenarioInput {
             None => format!("preset {}", raw.name),
         };
         let scenario = raw.validate().map_err(|e| bad(format!("{what}: {e}")))?;
-        self.attach_terrain(scenario)
+        scenario
+            .attach_maps(|name| {
+                let path = self.beside_scenario(Path::new(name));
+                let bytes = files::read_bytes(&path).map_err(|e| e.to_string())?;
+                Ok((path.display().to_string(), bytes))
+            })
+            .map_err(bad)
     }
 
-    /// Reads the elevation model that `[terrain]` names (relative to the scenario file's folder)
-    /// and attaches it to the scenario.
-    fn attach_terrain(&self, scenario: Scenario) -> Result<Scenario> {
-        let (Some(spec), Some(plane)) = (scenario.terrain_spec(), scenario.plane()) else {
-            return Ok(scenario);
-        };
-        let dem = Path::new(&spec.dem);
-        let path = match self.scenario.as_deref().and_then(Path::parent) {
-            Some(dir) if dem.is_relative() => dir.join(dem),
-            _ => dem.to_path_buf(),
-        };
-        let bytes = files::read_bytes(&path)?;
-        let area = scenario.area();
-        let terrain = trackplan::terrain::Terrain::from_geotiff(
-            &path.display().to_string(),
-            &bytes,
-            plane,
-            area.width_m,
-            area.height_m,
-            scenario.terrain_extent(TERRAIN_MARGIN_M),
-        )
-        .map_err(|e| bad(format!("terrain.dem: {e}")))?;
-        scenario
-            .with_terrain(terrain)
-            .map_err(|e| bad(format!("terrain.dem: {e}")))
+    /// A file named in the scenario: relative to the scenario file's folder.
+    fn beside_scenario(&self, file: &Path) -> PathBuf {
+        match self.scenario.as_deref().and_then(Path::parent) {
+            Some(dir) if file.is_relative() => dir.join(file),
+            _ => file.to_path_buf(),
+        }
     }
 }
-
-/// Margin of the elevation model's obstruction surface around the area and the stations, m.
-const TERRAIN_MARGIN_M: f64 = 200.0;
 
 /// `--preset NAME`: the library's presets, with their descriptions in `--help`.
 fn preset_parser() -> impl clap::builder::TypedValueParser<Value = Preset> {

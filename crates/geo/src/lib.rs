@@ -15,6 +15,8 @@
 //!   and `D` in GeoJSON and KML, in 3-D, cut at the antimeridian.
 //! - Rasters ([`raster`]): GeoTIFF bands written with their georeferencing, band descriptions
 //!   and nodata; single-band elevation models read in EPSG:4326 or a WGS84 UTM zone.
+//! - Buildings ([`buildings`]): GeoJSON footprints with a height (`height_m`, OpenStreetMap's
+//!   `height` or `building:levels`), in WGS84 or the area's metres.
 //! - Command-line values: [`parse_lat_lon`] (`"LAT,LON"`), [`parse_size`] (`"2000x2000"`).
 //!
 //! The library works on strings and returns strings: it reads and writes no files and prints
@@ -30,6 +32,7 @@
 )]
 #![deny(missing_docs)]
 
+pub mod buildings;
 pub mod flight;
 pub mod gis;
 pub mod legs;
@@ -38,6 +41,7 @@ pub mod mission;
 pub mod raster;
 pub mod stations;
 
+pub use buildings::{parse_buildings_geojson, BuildingCrs, BuildingRecord, BuildingsError};
 pub use flight::{
     area_fence_m, check_flight, flight_items, mavlink_deg, plan_flight, qgc_plan_text,
     to_qgc_plan_flight, to_waypoints_flight, waypoints_text, write_flight_mission,

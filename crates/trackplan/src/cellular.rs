@@ -64,6 +64,14 @@ pub struct SectorBudget {
     /// Mean received power (over LoS state and shadowing) in the direction that decides the
     /// association (downlink, or uplink for an uplink-only scenario), dBm.
     pub rx_power_dbm: f64,
+    /// Over a map: what decided `p_los` (`"map"`, or `"statistical"` where the map does not
+    /// cover the link or the model makes LoS certain).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub los_source: Option<&'static str>,
+    /// Over a map: the diffraction loss of the straight line (Deygout), dB; the WiFi model
+    /// adds it, the 3GPP models take the obstruction through the NLoS state only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstruction_db: Option<f64>,
 }
 
 /// Percentiles of a SINR over the large-scale states, dB.
@@ -262,6 +270,10 @@ struct Scratch {
     sinr_down: Vec<f64>,
     sinr_up: Vec<f64>,
     counts: Vec<u32>,
+    /// Per channel: the station's copy and whether the map blocks the link, where the map
+    /// decides its LoS state ([`crate::obstruction`]).
+    map_los: Vec<Option<(PointM, bool)>>,
+    link: crate::obstruction::LinkScratch,
 }
 
 /// The result of the draws at one place.
@@ -292,6 +304,8 @@ struct Context<'a> {
     seed: u64,
     /// The normal strata of the shadowing draws.
     strata: Vec<f64>,
+    /// The map that decides the LoS state of the links it covers (`los_source = "map"`).
+    los_map: Option<crate::obstruction::Obstacles<'a>>,
 }
 
 /// `ln 10 / 10`: dB to natural log units.
@@ -380,6 +394,7 @@ impl<'a> Context<'a> {
             altitude_m,
             seed: scenario.seed(),
             strata: trackplan_radio::draws::normal_strata(1 << STRATA_BITS),
+            los_map: scenario.obstacles(),
         }
     }
 
@@ -389,6 +404,7 @@ impl<'a> Context<'a> {
         scratch.channels.clear();
         scratch.sectors.clear();
         scratch.sites.clear();
+        scratch.map_los.clear();
         let max_d = self.channel.scenario.aerial_max_distance_m();
         let Some(at_height) = &self.at_height else {
             return;
@@ -409,7 +425,24 @@ impl<'a> Context<'a> {
             let Ok(ls) = at_height.large_scale(d2d, site.height_m) else {
                 continue;
             };
-            let ls = self.cellular.calibrated(ls);
+            let mut ls = self.cellular.calibrated(ls);
+            // The map's LoS state where it covers the link and the model has an NLoS state.
+            let map_los = self
+                .los_map
+                .as_ref()
+                .filter(|_| ls.nlos.is_some())
+                .and_then(|m| {
+                    let p_los = m.p_los(
+                        position,
+                        site.height_m,
+                        p,
+                        self.altitude_m,
+                        &mut scratch.link,
+                    )?;
+                    ls.p_los = p_los;
+                    Some((position, p_los == 0.0))
+                });
+            scratch.map_los.push(map_los);
             let direction = Direction::towards([
                 p.x_m - position.x_m,
                 p.y_m - position.y_m,
@@ -670,6 +703,21 @@ impl<'a> Context<'a> {
                     pathloss_nlos_db: ls.nlos.map(|n| n.loss_db.0),
                     antenna_gain_db: gain.0,
                     rx_power_dbm: rx_dbm,
+                    los_source: self.los_map.map(|_| match scratch.map_los[s.channel] {
+                        Some(_) => crate::obstruction::LosSource::Map.name(),
+                        None => crate::obstruction::LosSource::Statistical.name(),
+                    }),
+                    obstruction_db: self.los_map.and_then(|m| {
+                        let (at, _) = scratch.map_los[s.channel]?;
+                        let site = &self.sites[s.station];
+                        let station = m.above_ground(at.x_m, at.y_m, site.height_m)?;
+                        let drone = m.above_ground(p.x_m, p.y_m, self.altitude_m)?;
+                        let wl = trackplan_radio::wavelength_m(self.channel.frequency_hz);
+                        Some(
+                            m.link(station, drone, wl, &mut Scratch::default().link)
+                                .obstruction_db,
+                        )
+                    }),
                 }
             })
             .collect();

@@ -65,7 +65,7 @@ pub struct AuCoverage {
 pub struct CoverageMap {
     cells: Vec<AuCoverage>,
     cellular: bool,
-    /// With an elevation model: the serving link's diffraction loss per AU, dB.
+    /// Over a map (terrain, buildings): the serving link's diffraction loss per AU, dB.
     obstruction_db: Option<Vec<f64>>,
 }
 
@@ -90,8 +90,8 @@ impl CoverageMap {
         self.cellular
     }
 
-    /// With an elevation model (the paper's WiFi link): the diffraction loss of each AU's serving
-    /// link over the terrain, dB, in id order ([`crate::terrain`]).
+    /// Over a map of terrain or buildings (the paper's WiFi link): the diffraction loss of each
+    /// AU's serving link, dB, in id order ([`crate::obstruction`]).
     pub fn obstruction_db(&self) -> Option<&[f64]> {
         self.obstruction_db.as_deref()
     }
@@ -294,8 +294,8 @@ pub fn compute_until_at(
             obstruction_db: None,
         });
     }
-    if let Some(terrain) = scenario.terrain() {
-        return compute_over_terrain(scenario, grid, altitude_m, terrain, deadline);
+    if let Some(map) = scenario.obstacles() {
+        return compute_over_map(scenario, grid, altitude_m, map, deadline);
     }
     let model = scenario.radio.propagation_model();
     let z = altitude_m;
@@ -331,75 +331,29 @@ pub fn compute_until_at(
     })
 }
 
-/// The paper's loss map over an elevation model: each station's mean power over the hexagon
-/// (eq. 5-8, heights above ground as without terrain) less the diffraction loss of the straight
-/// line from the station's antenna to the drone above the AU's centre (both at their ground
-/// elevation plus their height; [`crate::terrain::Terrain::link`]); the best server is the
-/// highest of those. Stations are taken in decreasing unobstructed power and the search stops at
-/// the first whose unobstructed power is below the best obstructed one (a loss is never
-/// negative). Where the model has no data under the AU or a station, that link has no loss.
-fn compute_over_terrain(
+/// The paper's loss map over the map of obstacles (terrain, buildings; [`crate::obstruction`]):
+/// each station's mean power over the hexagon (eq. 5-8, heights above ground as without a map)
+/// less the diffraction loss of the straight line from the station's antenna to the drone above
+/// the AU's centre (both at their ground elevation plus their height;
+/// [`crate::obstruction::Obstacles::link`]); the best server is the highest of those. Stations
+/// are taken in decreasing unobstructed power and the search stops at the first whose
+/// unobstructed power is below the best obstructed one (a loss is never negative). Where the
+/// model has no data under the AU or a station, that link has no loss.
+fn compute_over_map(
     scenario: &Scenario,
     grid: &HexGrid,
     altitude_m: f64,
-    terrain: &crate::terrain::Terrain,
+    map: crate::obstruction::Obstacles<'_>,
     deadline: Option<std::time::Instant>,
 ) -> Option<CoverageMap> {
-    let model = scenario.radio.propagation_model();
-    let wavelength_m = model.wavelength_m;
-    let a = grid.au_radius_m();
-    let stations: Vec<([f64; 3], Option<f64>, f64)> = scenario
-        .stations
-        .iter()
-        .map(|s| {
-            let p = s.power.unwrap_or(scenario.uav.tx_power);
-            (
-                [s.x_m, s.y_m, s.height_m],
-                terrain.ground_m(s.x_m, s.y_m).map(|g| g + s.height_m),
-                (p + scenario.uav.antenna_gain + s.antenna_gain).to_mw(),
-            )
-        })
-        .collect();
+    let ctx = MapContext::new(scenario, grid, altitude_m, map);
     let cells = (0..grid.len())
         .into_par_iter()
-        .map_init(Vec::new, |order: &mut Vec<(usize, f64)>, k| {
+        .map_init(Default::default, |scratch, k| {
             if deadline.is_some_and(|t| std::time::Instant::now() > t) {
                 return None;
             }
-            let id = AuId::new(k);
-            let c = grid.centre(id);
-            order.clear();
-            order.extend(stations.iter().enumerate().map(|(i, (pos, _, budget))| {
-                (
-                    i,
-                    budget * model.hex_mean_gain(c.x_m, c.y_m, a, altitude_m, *pos),
-                )
-            }));
-            // Decreasing power, ties to the lower index.
-            order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
-            let drone = terrain
-                .ground_m(c.x_m, c.y_m)
-                .map(|g| [c.x_m, c.y_m, g + altitude_m]);
-            let mut best = (0usize, f64::NEG_INFINITY, 0.0);
-            for &(i, pr_mw) in order.iter() {
-                if pr_mw < best.1 {
-                    break;
-                }
-                let (pos, amsl, _) = stations[i];
-                let loss_db = match (amsl, drone) {
-                    (Some(z), Some(drone)) => {
-                        terrain
-                            .link([pos[0], pos[1], z], drone, wavelength_m)
-                            .obstruction_db
-                    }
-                    _ => 0.0,
-                };
-                let pr = pr_mw * Db(-loss_db).to_linear();
-                if pr > best.1 {
-                    best = (i, pr, loss_db);
-                }
-            }
-            Some((paper_cell(scenario, grid, id, best.0, best.1), best.2))
+            Some(ctx.cell(AuId::new(k), scratch))
         })
         .collect::<Option<Vec<_>>>()?;
     let (cells, obstruction): (Vec<AuCoverage>, Vec<f64>) = cells.into_iter().unzip();
@@ -408,6 +362,127 @@ fn compute_over_terrain(
         cellular: false,
         obstruction_db: Some(obstruction),
     })
+}
+
+/// What every AU of a map over obstacles needs.
+struct MapContext<'a> {
+    scenario: &'a Scenario,
+    grid: &'a HexGrid,
+    altitude_m: f64,
+    map: crate::obstruction::Obstacles<'a>,
+    model: Propagation,
+    /// Per station: its antenna on the plane, its antenna above the datum (`None` without
+    /// ground), its budget in mW.
+    stations: Vec<([f64; 3], Option<f64>, f64)>,
+}
+
+/// Buffers of one thread.
+#[derive(Default)]
+struct MapScratch {
+    order: Vec<(usize, f64)>,
+    link: crate::obstruction::LinkScratch,
+}
+
+impl<'a> MapContext<'a> {
+    fn new(
+        scenario: &'a Scenario,
+        grid: &'a HexGrid,
+        altitude_m: f64,
+        map: crate::obstruction::Obstacles<'a>,
+    ) -> MapContext<'a> {
+        let stations = scenario
+            .stations
+            .iter()
+            .map(|s| {
+                let p = s.power.unwrap_or(scenario.uav.tx_power);
+                (
+                    [s.x_m, s.y_m, s.height_m],
+                    map.ground_m(s.x_m, s.y_m).map(|g| g + s.height_m),
+                    (p + scenario.uav.antenna_gain + s.antenna_gain).to_mw(),
+                )
+            })
+            .collect();
+        MapContext {
+            scenario,
+            grid,
+            altitude_m,
+            map,
+            model: scenario.radio.propagation_model(),
+            stations,
+        }
+    }
+
+    /// The AU's map value and the serving link's obstruction loss, dB.
+    fn cell(&self, id: AuId, scratch: &mut MapScratch) -> (AuCoverage, f64) {
+        let c = self.grid.centre(id);
+        let a = self.grid.au_radius_m();
+        let order = &mut scratch.order;
+        order.clear();
+        order.extend(
+            self.stations
+                .iter()
+                .enumerate()
+                .map(|(i, (pos, _, budget))| {
+                    (
+                        i,
+                        budget
+                            * self
+                                .model
+                                .hex_mean_gain(c.x_m, c.y_m, a, self.altitude_m, *pos),
+                    )
+                }),
+        );
+        // Decreasing power, ties to the lower index.
+        order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+        let drone = self.map.above_ground(c.x_m, c.y_m, self.altitude_m);
+        let mut best = (0usize, f64::NEG_INFINITY, 0.0);
+        for &(i, pr_mw) in order.iter() {
+            if pr_mw < best.1 {
+                break;
+            }
+            let (pos, amsl, _) = self.stations[i];
+            let loss_db = match (amsl, drone) {
+                (Some(z), Some(drone)) => {
+                    self.map
+                        .link(
+                            [pos[0], pos[1], z],
+                            drone,
+                            self.model.wavelength_m,
+                            &mut scratch.link,
+                        )
+                        .obstruction_db
+                }
+                _ => 0.0,
+            };
+            let pr = pr_mw * Db(-loss_db).to_linear();
+            if pr > best.1 {
+                best = (i, pr, loss_db);
+            }
+        }
+        (
+            paper_cell(self.scenario, self.grid, id, best.0, best.1),
+            best.2,
+        )
+    }
+}
+
+/// The serving link's obstruction loss of the single AU `id` (paper's model over a map; `None`
+/// without one), as [`compute_at`] gives it.
+pub fn obstruction_at(
+    scenario: &Scenario,
+    grid: &HexGrid,
+    id: AuId,
+    altitude_m: f64,
+) -> Option<f64> {
+    if scenario.radio.cellular.is_some() {
+        return None;
+    }
+    let map = scenario.obstacles()?;
+    Some(
+        MapContext::new(scenario, grid, altitude_m, map)
+            .cell(id, &mut Default::default())
+            .1,
+    )
 }
 
 /// The map's value of one AU, with the paper's link from the serving station's mean power.
@@ -447,6 +522,11 @@ fn paper_cell(
 pub fn cell_at(scenario: &Scenario, grid: &HexGrid, id: AuId, altitude_m: f64) -> AuCoverage {
     if let Some(cellular) = &scenario.radio.cellular {
         return crate::cellular::cell(scenario, cellular, grid, id, altitude_m);
+    }
+    if let Some(map) = scenario.obstacles() {
+        return MapContext::new(scenario, grid, altitude_m, map)
+            .cell(id, &mut Default::default())
+            .0;
     }
     let model = scenario.radio.propagation_model();
     let centre = grid.centre(id);

@@ -229,13 +229,28 @@ pub fn probe_text(p: &Probe) -> String {
         "point ({:.1}, {:.1}) m at {:.1} m, model {}\n",
         p.x_m, p.y_m, p.altitude_m, p.model
     );
+    // Over a map of terrain or buildings: what decided p_los, and the diffraction loss.
+    let map = b.sectors.iter().any(|s| s.los_source.is_some());
     out.push_str(&format!(
-        "{:>7} {:>6} {:>8} {:>10} {:>6} {:>9} {:>9} {:>8} {:>9}\n",
-        "station", "sector", "az_deg", "dist_m", "p_los", "pl_los", "pl_nlos", "gain_db", "rx_dbm"
+        "{:>7} {:>6} {:>8} {:>10} {:>6} {:>9} {:>9} {:>8} {:>9}{}\n",
+        "station",
+        "sector",
+        "az_deg",
+        "dist_m",
+        "p_los",
+        "pl_los",
+        "pl_nlos",
+        "gain_db",
+        "rx_dbm",
+        if map {
+            format!(" {:>11} {:>14}", "los_source", "obstruction_db")
+        } else {
+            String::new()
+        }
     ));
     for (i, s) in b.sectors.iter().enumerate() {
         out.push_str(&format!(
-            "{:>7} {:>6} {:>8.1} {:>10.1} {:>6.3} {:>9.2} {:>9} {:>8.2} {:>9.2}{}\n",
+            "{:>7} {:>6} {:>8.1} {:>10.1} {:>6.3} {:>9.2} {:>9} {:>8.2} {:>9.2}{}{}\n",
             s.station,
             s.sector,
             s.azimuth_deg,
@@ -246,6 +261,16 @@ pub fn probe_text(p: &Probe) -> String {
                 .map_or("-".to_string(), |v| format!("{v:.2}")),
             s.antenna_gain_db,
             s.rx_power_dbm,
+            if map {
+                format!(
+                    " {:>11} {:>14}",
+                    s.los_source.unwrap_or("-"),
+                    s.obstruction_db
+                        .map_or("-".to_string(), |v| format!("{v:.2}"))
+                )
+            } else {
+                String::new()
+            },
             if b.serving == Some(i) {
                 "  <- serving"
             } else {

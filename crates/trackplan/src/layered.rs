@@ -165,7 +165,10 @@ fn layered(inputs: &GraphInputs) -> PlanningGraph {
         });
     }
     let blocked = |a: PointM, b: PointM, z0: f64, z1: f64| {
-        fl.zones.iter().any(|zone| zone.blocks(a, b, z0, z1))
+        fl.zones
+            .iter()
+            .chain(&fl.buildings)
+            .any(|zone| zone.blocks(a, b, z0, z1))
     };
     let mut moves = Vec::new();
     let mut push = |from: usize, to: usize, kind: MoveKind, time_s: f64, p_loss: f64, e_j: f64| {

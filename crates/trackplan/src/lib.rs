@@ -52,6 +52,7 @@
 #![deny(missing_docs)]
 
 pub mod airspace;
+pub mod buildings;
 pub mod calibrate;
 pub mod cellular;
 pub mod coverage;
@@ -61,6 +62,7 @@ pub mod graph;
 pub mod layered;
 pub mod maps;
 pub mod missions;
+pub mod obstruction;
 pub mod pipeline;
 pub mod plan;
 pub mod probe;

@@ -55,11 +55,16 @@ pub fn probe(scenario: &Scenario, point: PointM, altitude_m: Option<f64>) -> Pro
     }
 }
 
-/// The paper's link at a point: one omnidirectional antenna per station, LoS always.
+/// The paper's link at a point: one omnidirectional antenna per station, LoS always; over a map
+/// of terrain or buildings, each station's power less the diffraction loss of the straight line
+/// ([`crate::obstruction`]), `p_los` 0 where the line is blocked.
 fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
     let radio = scenario.radio();
     let uav = scenario.uav();
     let model = radio.propagation_model();
+    let map = scenario.obstacles();
+    let mut scratch = crate::obstruction::LinkScratch::default();
+    let drone = map.and_then(|m| m.above_ground(point.x_m, point.y_m, z));
     let sectors: Vec<SectorBudget> = scenario
         .stations()
         .iter()
@@ -68,7 +73,13 @@ fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
             let gain = model.gain([point.x_m, point.y_m, z], [s.x_m, s.y_m, s.height_m]);
             let loss_db = -10.0 * gain.log10();
             let p = s.power.unwrap_or(uav.tx_power);
-            let rx: Dbm = p + uav.antenna_gain + s.antenna_gain + Db(-loss_db);
+            // Over a map: the straight line's diffraction loss, added to the path loss.
+            let link = map.zip(drone).and_then(|(m, drone)| {
+                let station = m.above_ground(s.x_m, s.y_m, s.height_m)?;
+                Some(m.link(station, drone, model.wavelength_m, &mut scratch))
+            });
+            let obstruction_db = link.map_or(0.0, |l| l.obstruction_db);
+            let rx: Dbm = p + uav.antenna_gain + s.antenna_gain + Db(-loss_db - obstruction_db);
             let d = ((s.x_m - point.x_m).powi(2)
                 + (s.y_m - point.y_m).powi(2)
                 + (s.height_m - z).powi(2))
@@ -78,11 +89,20 @@ fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
                 sector: 0,
                 azimuth_deg: 0.0,
                 distance_m: d,
-                p_los: 1.0,
+                p_los: if link.is_some_and(|l| l.blocked) {
+                    0.0
+                } else {
+                    1.0
+                },
                 pathloss_los_db: loss_db,
                 pathloss_nlos_db: None,
                 antenna_gain_db: s.antenna_gain.0,
                 rx_power_dbm: rx.0,
+                los_source: map.map(|_| match link {
+                    Some(_) => crate::obstruction::LosSource::Map.name(),
+                    None => crate::obstruction::LosSource::Statistical.name(),
+                }),
+                obstruction_db: link.map(|l| l.obstruction_db),
             }
         })
         .collect();

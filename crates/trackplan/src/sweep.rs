@@ -308,6 +308,22 @@ pub struct RowCheck {
     flat: bool,
 }
 
+/// Refuses a sweep base that names an elevation model or buildings: a sweep's layouts are
+/// validated from the raw scenario and would be computed over flat ground without them.
+pub fn check_maps(base: &RawScenario) -> Result<(), ScenarioError> {
+    let field = if base.terrain.is_some() {
+        "terrain"
+    } else if base.buildings.is_some() {
+        "buildings"
+    } else {
+        return Ok(());
+    };
+    Err(ScenarioError::Field {
+        field: field.to_string(),
+        message: "sweeps do not apply elevation models or buildings (their random layouts would be computed over flat ground): remove the table, or plan each layout with `trackplan plan`".to_string(),
+    })
+}
+
 impl RowCheck {
     /// The check of the rows of `spec` (of shard `[index, count]` of it, if given) on an area of
     /// `width_m` x `height_m` cut in AUs of radius `au_radius_m`, flown at `speed_m_per_s`.
@@ -339,6 +355,7 @@ impl RowCheck {
         shard: Option<[usize; 2]>,
         base: &RawScenario,
     ) -> Result<RowCheck, ScenarioError> {
+        check_maps(base)?;
         let scenario = probe(base).validate()?;
         let area = scenario.area();
         let mut check = RowCheck::new(
@@ -855,6 +872,7 @@ pub fn run_layout(
     budget: &Budget,
     timing: bool,
 ) -> Result<Vec<RunRow>, SweepError> {
+    check_maps(base)?;
     let seed = layout_seed(spec.seed, key);
     let mut raw = base.clone();
     raw.seed = seed;

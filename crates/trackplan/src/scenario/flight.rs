@@ -117,6 +117,9 @@ pub struct Flight {
     pub max_altitude_m: f64,
     /// The no-fly zones.
     pub zones: Vec<NoFlyZone>,
+    /// The buildings as no-fly volumes from the ground to their roofs (set when the buildings
+    /// are attached; not written back, not fenced in missions).
+    pub buildings: Vec<NoFlyZone>,
     /// The gap limit: the outage threshold and the longest outage allowed, s.
     pub gap: Option<(f64, f64)>,
 }
@@ -129,6 +132,7 @@ impl Flight {
             || self.speeds_m_per_s.len() > 1
             || self.battery_wh.is_some()
             || !self.zones.is_empty()
+            || !self.buildings.is_empty()
     }
 
     /// The energy the planner may spend: the battery less its reserve, J.
@@ -277,6 +281,7 @@ pub(crate) fn validate_flight(
         battery_reserve,
         max_altitude_m,
         zones,
+        buildings: Vec::new(),
         gap,
     })
 }

@@ -12,6 +12,7 @@
 //! Defaults where the paper is silent (`docs/model.md`): station height 8 m, speed 10 m/s, one
 //! position message a second, the 802.11n MCS0-7 table, the `crossover` propagation rule.
 
+mod buildings;
 mod cellular;
 mod flight;
 mod preset;
@@ -24,6 +25,7 @@ mod write;
 use trackplan_hex::PointM;
 use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, PropagationRule};
 
+pub use buildings::{BuildingsModel, BuildingsSpec, RawBuildings};
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
 pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
 pub use preset::{city_3d_demo, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
@@ -34,6 +36,19 @@ pub use raw::{
 pub use terrain::{RawTerrain, TerrainModel, TerrainSpec};
 pub use validate::{check_delta, random_positions, GROUND_ALT_RANGE_M};
 pub use write::to_toml;
+
+/// Margin of the elevation model's obstruction surface around the area and the stations, m.
+pub const MAP_MARGIN_M: f64 = 200.0;
+
+/// Why a map the scenario names could not be attached ([`Scenario::attach_maps`]).
+#[derive(Debug, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct MapError {
+    /// `terrain.dem` or `buildings.file`.
+    pub field: &'static str,
+    /// What is wrong (naming the file).
+    pub message: String,
+}
 
 /// Why a scenario was refused. The message names the field.
 #[derive(Debug, thiserror::Error)]
@@ -235,6 +250,14 @@ pub struct Scenario {
     pub(crate) terrain: Option<TerrainSpec>,
     /// The elevation model, once the caller has read it ([`Scenario::with_terrain`]).
     pub(crate) terrain_model: Option<TerrainModel>,
+    /// `[buildings]`, if given.
+    pub(crate) buildings: Option<BuildingsSpec>,
+    /// The buildings, once the caller has read them ([`Scenario::with_buildings`]).
+    pub(crate) buildings_model: Option<BuildingsModel>,
+    /// What decides the 3GPP models' LoS state (`[radio] los_source`, its default resolved).
+    pub(crate) los_source: crate::obstruction::LosSource,
+    /// Whether `los_source` was written in the file (so that it is written back).
+    pub(crate) los_source_given: bool,
 }
 
 impl Scenario {
@@ -370,6 +393,94 @@ impl Scenario {
             y_min_m: e.y_min_m - margin_m,
             x_max_m: e.x_max_m + margin_m,
             y_max_m: e.y_max_m + margin_m,
+        }
+    }
+
+    /// `[buildings]`: the footprints' file and frame, if the scenario names them.
+    pub fn buildings_spec(&self) -> Option<&BuildingsSpec> {
+        self.buildings.as_ref()
+    }
+
+    /// The buildings, if attached.
+    pub fn buildings(&self) -> Option<&crate::buildings::Buildings> {
+        self.buildings_model.as_ref().map(|b| b.0.as_ref())
+    }
+
+    /// Attaches the buildings that `[buildings]` names (read by the caller); checks that O and
+    /// D are outside every footprint, and makes each footprint a no-fly volume from the ground
+    /// to its roof ([`Flight::buildings`]).
+    pub fn with_buildings(
+        mut self,
+        buildings: crate::buildings::Buildings,
+    ) -> Result<Scenario, crate::buildings::BuildingsError> {
+        buildings.check_endpoints(self.mission.origin_m, self.mission.destination_m)?;
+        self.flight.buildings = buildings.zones();
+        self.buildings_model = Some(BuildingsModel(std::sync::Arc::new(buildings)));
+        Ok(self)
+    }
+
+    /// What decides the LoS state of the 3GPP models (`[radio] los_source`).
+    pub fn los_source(&self) -> crate::obstruction::LosSource {
+        self.los_source
+    }
+
+    /// The map of obstacles (terrain, buildings) once attached, when `los_source` is `"map"`:
+    /// what the radio maps are computed over. `None`: the flat, statistical model.
+    pub fn obstacles(&self) -> Option<crate::obstruction::Obstacles<'_>> {
+        if self.los_source != crate::obstruction::LosSource::Map {
+            return None;
+        }
+        let (terrain, buildings) = (self.terrain(), self.buildings());
+        (terrain.is_some() || buildings.is_some())
+            .then_some(crate::obstruction::Obstacles { terrain, buildings })
+    }
+
+    /// Reads and attaches every map the scenario names (`[terrain] dem`, `[buildings] file`):
+    /// `read` is given the file name as written and returns the name to show in messages and
+    /// the bytes (the caller resolves the name, e.g. beside the scenario file, and does the I/O).
+    /// The one way front ends attach maps, so that the CLI and Python compute the same maps.
+    pub fn attach_maps(
+        mut self,
+        mut read: impl FnMut(&str) -> Result<(String, Vec<u8>), String>,
+    ) -> Result<Scenario, MapError> {
+        let err = |field: &'static str| move |message: String| MapError { field, message };
+        if let (Some(spec), Some(plane)) = (self.terrain.clone(), self.plane()) {
+            let (shown, bytes) = read(&spec.dem).map_err(err("terrain.dem"))?;
+            let terrain = crate::terrain::Terrain::from_geotiff(
+                &shown,
+                &bytes,
+                plane,
+                self.area.width_m,
+                self.area.height_m,
+                self.terrain_extent(MAP_MARGIN_M),
+            )
+            .map_err(|e| err("terrain.dem")(e.to_string()))?;
+            self = self
+                .with_terrain(terrain)
+                .map_err(|e| err("terrain.dem")(e.to_string()))?;
+        }
+        if let Some(spec) = self.buildings.clone() {
+            let (shown, bytes) = read(&spec.file).map_err(err("buildings.file"))?;
+            let plane = self.plane();
+            let buildings =
+                crate::buildings::Buildings::from_geojson(&shown, &bytes, spec.crs, plane.as_ref())
+                    .map_err(|e| err("buildings.file")(e.to_string()))?;
+            self = self
+                .with_buildings(buildings)
+                .map_err(|e| err("buildings.file")(e.to_string()))?;
+        }
+        Ok(self)
+    }
+
+    /// Whether the scenario names a map (`[terrain]` or `[buildings]`) that is not attached yet:
+    /// a front end that reads no files must refuse such a scenario rather than compute flat maps.
+    pub fn missing_maps(&self) -> Option<&'static str> {
+        if self.terrain.is_some() && self.terrain_model.is_none() {
+            Some("[terrain] dem")
+        } else if self.buildings.is_some() && self.buildings_model.is_none() {
+            Some("[buildings] file")
+        } else {
+            None
         }
     }
 

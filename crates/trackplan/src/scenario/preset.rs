@@ -108,6 +108,7 @@ impl RawScenario {
             geo: None,
             airspace: Default::default(),
             terrain: None,
+            buildings: None,
         };
         match preset {
             Preset::Paper => {}

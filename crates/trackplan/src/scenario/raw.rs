@@ -59,6 +59,13 @@ pub struct RawScenario {
         skip_serializing_if = "Option::is_none"
     )]
     pub terrain: Option<super::RawTerrain>,
+    /// The building footprints over the area.
+    #[serde(
+        default,
+        deserialize_with = "strict::opt_table",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub buildings: Option<super::RawBuildings>,
 }
 
 fn default_name() -> String {
@@ -225,6 +232,10 @@ pub struct RawRadio {
     /// every place has interference from all sides (default false).
     #[serde(skip_serializing_if = "is_false")]
     pub wrap_around: bool,
+    /// What decides the LoS state of the 3GPP models, and whether the WiFi model adds the
+    /// obstruction loss: `"map"` (default with `[terrain]` or `[buildings]`) or `"statistical"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub los_source: Option<crate::obstruction::LosSource>,
 }
 impl Default for RawRadio {
     fn default() -> Self {
@@ -252,6 +263,7 @@ impl Default for RawRadio {
             resource_blocks: None,
             state_draws: DEFAULT_STATE_DRAWS,
             wrap_around: false,
+            los_source: None,
         }
     }
 }

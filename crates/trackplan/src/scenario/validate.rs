@@ -160,6 +160,17 @@ impl RawScenario {
                 .map(|t| super::terrain::validate_terrain(t, geo.is_some()))
                 .transpose()?,
             terrain_model: None,
+            buildings: self
+                .buildings
+                .as_ref()
+                .map(|b| super::buildings::validate_buildings(b, geo.is_some()))
+                .transpose()?,
+            buildings_model: None,
+            los_source: super::buildings::validate_los_source(
+                self.radio.los_source,
+                self.terrain.is_some() || self.buildings.is_some(),
+            )?,
+            los_source_given: self.radio.los_source.is_some(),
         })
     }
 }

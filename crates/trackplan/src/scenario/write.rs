@@ -124,6 +124,12 @@ pub fn to_toml(s: &Scenario) -> String {
             })
         ));
     }
+    if s.los_source_given {
+        line(
+            "# LoS from the terrain and buildings (map) or the model's probability (statistical).",
+        );
+        line(&format!("los_source = {}", toml_str(s.los_source.name())));
+    }
     line("# System loss L of the two-ray and free-space models, dB (>= 0).");
     line(&format!("system_loss_db = {}", f(s.radio.system_loss.0)));
     line("# Es/N0 = SINR * B / R: B the channel bandwidth, R the symbol rate (52 data subcarriers x 250 k");
@@ -162,6 +168,17 @@ pub fn to_toml(s: &Scenario) -> String {
         line("# The elevation model under the area (a GeoTIFF, relative to this file).");
         line("[terrain]");
         line(&format!("dem = {}", toml::Value::String(t.dem.clone())));
+        line("");
+    }
+    if let Some(b) = &s.buildings {
+        line(
+            "# Building footprints with heights above the ground (GeoJSON, relative to this file).",
+        );
+        line("[buildings]");
+        line(&format!("file = {}", toml::Value::String(b.file.clone())));
+        if b.crs == trackplan_geo::BuildingCrs::Local {
+            line("crs = \"local\"");
+        }
         line("");
     }
     line("[mission]");
