@@ -655,69 +655,118 @@ fn synthetic_dem() -> Result<Vec<u8>> {
     .map_err(bad)
 }
 
+/// `n` seeded rectangular footprints (10-40 m sides, 6-45 m high) over a `w` x `h` m area, as a
+/// GeoJSON text in the area's metres.
+fn synthetic_buildings(n: usize, w: f64, h: f64, seed: u64) -> String {
+    let mut rng = trackplan::radio::draws::SplitMix64::new(seed);
+    let features: Vec<String> = (0..n)
+        .map(|k| {
+            let (x, y) = (w * rng.uniform(), h * rng.uniform());
+            let (a, b) = (10.0 + 30.0 * rng.uniform(), 10.0 + 30.0 * rng.uniform());
+            let height = 6.0 + 39.0 * rng.uniform();
+            format!(
+                r#"{{"type":"Feature","id":{k},"properties":{{"height_m":{height:.1}}},"geometry":{{"type":"Polygon","coordinates":[[[{x:.2},{y:.2}],[{:.2},{y:.2}],[{:.2},{:.2}],[{x:.2},{:.2}],[{x:.2},{y:.2}]]]}}}}"#,
+                x + a,
+                x + a,
+                y + b,
+                y + b
+            )
+        })
+        .collect();
+    format!(
+        r#"{{"type":"FeatureCollection","features":[{}]}}"#,
+        features.join(",")
+    )
+}
+
 fn bench_terrain(quick: bool) -> Result<()> {
     use rayon::prelude::*;
-    println!("\n## obstruction over terrain (preset city at a = 10 m, 4 altitudes, 19 sites, a 30 m model)");
+    use trackplan::obstruction::{LinkScratch, Obstacles};
+    println!("\n## obstruction over terrain and buildings (preset city at a = 10 m, 4 altitudes, 19 sites, a 30 m model, 500 seeded footprints)");
     let mut raw = RawScenario::preset(Preset::City, 0, 7);
     raw.area.au_radius_m = 10.0;
     let sc = raw.validate().map_err(bad)?;
     let plane = trackplan::geo::LocalTangentPlane::new(45.5, 7.25, 0.0).map_err(bad)?;
     let dem = synthetic_dem()?;
-    let grid = HexGrid::new(sc.area().width_m, sc.area().height_m, 10.0);
+    let (w, h) = (sc.area().width_m, sc.area().height_m);
+    let footprints = synthetic_buildings(500, w, h, 7);
+    let grid = HexGrid::new(w, h, 10.0);
     let altitudes = [30.0, 60.0, 90.0, 120.0];
     let reps = if quick { 1 } else { 3 };
-    let mut load = Vec::new();
-    let mut links = Vec::new();
-    let mut blocked = 0;
-    for _ in 0..reps {
-        let s = Instant::now();
-        let terrain = trackplan::terrain::Terrain::from_geotiff(
-            "synthetic.tif",
-            &dem,
-            plane,
-            sc.area().width_m,
-            sc.area().height_m,
-            sc.terrain_extent(200.0),
-        )
-        .map_err(bad)?;
-        load.push(ms(s));
-        let s = Instant::now();
-        let stations: Vec<[f64; 3]> = sc
-            .stations()
-            .iter()
-            .map(|st| {
-                terrain
-                    .above_ground(st.x_m, st.y_m, st.height_m)
-                    .unwrap_or([st.x_m, st.y_m, 0.0])
-            })
-            .collect();
-        let ids: Vec<_> = grid.ids().collect();
-        blocked = ids
-            .par_iter()
-            .map(|&id| {
-                let c = grid.centre(id);
-                let g = terrain.ground_m(c.x_m, c.y_m).unwrap_or(0.0);
-                let mut n = 0usize;
-                for z in altitudes {
-                    for st in &stations {
-                        let link = terrain.link(*st, [c.x_m, c.y_m, g + z], 0.125);
-                        n += usize::from(link.blocked);
-                        std::hint::black_box(link.obstruction_db);
-                    }
-                }
-                n
-            })
-            .sum::<usize>();
-        links.push(ms(s));
-    }
+    let terrain = trackplan::terrain::Terrain::from_geotiff(
+        "synthetic.tif",
+        &dem,
+        plane,
+        w,
+        h,
+        sc.terrain_extent(200.0),
+    )
+    .map_err(bad)?;
+    let buildings = trackplan::buildings::Buildings::from_geojson(
+        "synthetic.geojson",
+        footprints.as_bytes(),
+        trackplan::geo::BuildingCrs::Local,
+        None,
+    )
+    .map_err(bad)?;
     let total = grid.len() * altitudes.len() * sc.stations().len();
-    println!(
-        "{} AUs x 4 altitudes x {} sites = {total} links ({blocked} blocked): model read and mapped in {:.0} ms, profiles and Deygout loss in {:.0} ms (medians of {reps}; target: < 5 s on 2 cores, with 500 buildings)",
-        grid.len(),
-        sc.stations().len(),
-        median(&mut load),
-        median(&mut links)
-    );
+    let ids: Vec<_> = grid.ids().collect();
+    for (name, map) in [
+        (
+            "terrain",
+            Obstacles {
+                terrain: Some(&terrain),
+                buildings: None,
+            },
+        ),
+        (
+            "terrain + 500 buildings",
+            Obstacles {
+                terrain: Some(&terrain),
+                buildings: Some(&buildings),
+            },
+        ),
+    ] {
+        let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+        let mut blocked = 0;
+        for _ in 0..reps {
+            let (s, c) = (Instant::now(), cpu_s().unwrap_or(f64::NAN));
+            let stations: Vec<[f64; 3]> = sc
+                .stations()
+                .iter()
+                .map(|st| {
+                    map.above_ground(st.x_m, st.y_m, st.height_m)
+                        .unwrap_or([st.x_m, st.y_m, 0.0])
+                })
+                .collect();
+            blocked = ids
+                .par_iter()
+                .map_init(LinkScratch::default, |scratch, &id| {
+                    let c = grid.centre(id);
+                    let g = map.ground_m(c.x_m, c.y_m).unwrap_or(0.0);
+                    let mut n = 0usize;
+                    for z in altitudes {
+                        for st in &stations {
+                            let link = map.link(*st, [c.x_m, c.y_m, g + z], 0.125, scratch);
+                            n += usize::from(link.blocked);
+                            std::hint::black_box(link.obstruction_db);
+                        }
+                    }
+                    n
+                })
+                .sum::<usize>();
+            wall.push(ms(s));
+            cpu.push((cpu_s().unwrap_or(f64::NAN) - c) * 1e3);
+        }
+        println!(
+            "{name}: {} AUs x 4 altitudes x {} sites = {total} links ({blocked} blocked): profiles and Deygout loss in {:.0} ms wall, {:.0} ms CPU on {} threads (medians of {reps}; target: < 5 s on 2 cores with 500 buildings)",
+            grid.len(),
+            sc.stations().len(),
+            median(&mut wall),
+            median(&mut cpu),
+            rayon::current_num_threads()
+        );
+    }
     Ok(())
 }
 

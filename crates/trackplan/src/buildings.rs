@@ -409,12 +409,10 @@ impl Buildings {
         }
         let (cands, ts) = scratch;
         self.candidates(a, b, cands);
-        let (minx, maxx) = (a.x_m.min(b.x_m), a.x_m.max(b.x_m));
-        let (miny, maxy) = (a.y_m.min(b.y_m), a.y_m.max(b.y_m));
         let at = |t: f64| PointM::new(a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m));
         for &k in cands.iter() {
             let f = &self.items[k as usize];
-            if f.bbox[0] > maxx || f.bbox[2] < minx || f.bbox[1] > maxy || f.bbox[3] < miny {
+            if !segment_meets_box(a, b, &f.bbox) {
                 continue;
             }
             let poly = f.polygon();
@@ -471,6 +469,30 @@ fn push_interval(
             });
         }
     }
+}
+
+/// Whether the segment `ab` meets the box `[x0, y0, x1, y1]` (slabs, widened by 1e-9 m).
+fn segment_meets_box(a: PointM, b: PointM, bbox: &[f64; 4]) -> bool {
+    let (dx, dy) = (b.x_m - a.x_m, b.y_m - a.y_m);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, lo, hi, d) in [
+        (a.x_m, bbox[0] - 1e-9, bbox[2] + 1e-9, dx),
+        (a.y_m, bbox[1] - 1e-9, bbox[3] + 1e-9, dy),
+    ] {
+        if d == 0.0 {
+            if p < lo || p > hi {
+                return false;
+            }
+        } else {
+            let (u, v) = ((lo - p) / d, (hi - p) / d);
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+            if t0 > t1 {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// The parameter `t` along `ab` where it crosses the segment `cd`, if they cross (collinear

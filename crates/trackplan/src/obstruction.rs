@@ -100,7 +100,15 @@ impl Obstacles<'_> {
             );
             b.edges(a, z, &mut scratch.index, &mut scratch.edges);
             for e in &scratch.edges {
-                let Some(ground) = self.ground_m(e.at.x_m, e.at.y_m) else {
+                // The obstruction surface (the model's bilinear surface through the tabulated
+                // pixel map, as the terrain's own profile samples), else the flat ground.
+                let ground = match self.terrain {
+                    Some(t) => t
+                        .surface_m(e.at.x_m, e.at.y_m)
+                        .or_else(|| t.ground_m(e.at.x_m, e.at.y_m)),
+                    None => Some(0.0),
+                };
+                let Some(ground) = ground else {
                     continue;
                 };
                 let d1 = e.t * length_m;

@@ -257,7 +257,7 @@ impl Terrain {
 
     /// The ground height at `(x, y)` through the tabulated pixel map (the obstruction surface);
     /// `None` outside the map's extent or where the model has no data.
-    fn surface_m(&self, x: f64, y: f64) -> Option<f64> {
+    pub(crate) fn surface_m(&self, x: f64, y: f64) -> Option<f64> {
         let (u, v) = self.pixels.pixel_of(x, y)?;
         self.dem.sample_pixel(u, v)
     }
