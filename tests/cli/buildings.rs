@@ -5,7 +5,7 @@
 //! `ogr2ogr` comes from `gdal-bin` (installed by `.ci/run`). Without it the GDAL test says it is
 //! skipped, except under `CI=true`, where it fails.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;
