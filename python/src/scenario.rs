@@ -140,6 +140,10 @@ impl PyScenario {
     /// TOML text itself. Raises `ValueError` with the library's message, which names the field
     /// (`mission.delta: must be in (0, 1], got 1.5`), prefixed by the path when read from a file;
     /// `OSError` when the file cannot be read.
+    ///
+    /// The maps it names (`[terrain] dem`, `[buildings] file`) are read and applied as by the CLI,
+    /// relative to the file's folder (the working folder for TOML text); a map that cannot be
+    /// read or used raises `ValueError` naming the field and the file.
     #[staticmethod]
     fn from_toml(source: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
         match source_of(source)? {
