@@ -466,25 +466,6 @@ impl<'a> MapContext<'a> {
     }
 }
 
-/// The serving link's obstruction loss of the single AU `id` (paper's model over a map; `None`
-/// without one), as [`compute_at`] gives it.
-pub fn obstruction_at(
-    scenario: &Scenario,
-    grid: &HexGrid,
-    id: AuId,
-    altitude_m: f64,
-) -> Option<f64> {
-    if scenario.radio.cellular.is_some() {
-        return None;
-    }
-    let map = scenario.obstacles()?;
-    Some(
-        MapContext::new(scenario, grid, altitude_m, map)
-            .cell(id, &mut Default::default())
-            .1,
-    )
-}
-
 /// The map's value of one AU, with the paper's link from the serving station's mean power.
 fn paper_cell(
     scenario: &Scenario,
