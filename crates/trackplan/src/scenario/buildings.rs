@@ -69,6 +69,28 @@ pub(super) fn validate_buildings(
     })
 }
 
+/// The `los_source` written: `[radio]`'s, or with `[[networks]]` the networks' (which must agree:
+/// it applies to the whole map).
+pub(super) fn los_source_of(
+    radio: &super::RawRadio,
+    networks: Option<&[super::RawNetwork]>,
+) -> Result<Option<LosSource>, ScenarioError> {
+    let mut found = radio.los_source;
+    for (k, n) in networks.unwrap_or_default().iter().enumerate() {
+        match (found, n.radio.los_source) {
+            (Some(a), Some(b)) if a != b => {
+                return Err(field_error(
+                    format!("networks[{k}].radio.los_source"),
+                    "every network must give the same los_source (it applies to the whole map)",
+                ))
+            }
+            (None, b) => found = b,
+            _ => {}
+        }
+    }
+    Ok(found)
+}
+
 /// Checks `[radio] los_source` against the maps the scenario names.
 pub(super) fn validate_los_source(
     raw: Option<LosSource>,

@@ -147,6 +147,7 @@ impl RawScenario {
                 }
             }
         }
+        let los_raw = super::buildings::los_source_of(&self.radio, self.networks.as_deref())?;
         Ok(Scenario {
             name: self.name,
             seed: self.seed,
@@ -172,10 +173,10 @@ impl RawScenario {
                 .transpose()?,
             buildings_model: None,
             los_source: super::buildings::validate_los_source(
-                self.radio.los_source,
+                los_raw,
                 self.terrain.is_some() || self.buildings.is_some(),
             )?,
-            los_source_given: self.radio.los_source.is_some(),
+            los_source_given: los_raw.is_some(),
             networks,
         })
     }

@@ -112,7 +112,12 @@ pub fn to_toml(s: &Scenario) -> String {
         line("[[networks]]");
         line(&format!("name = {}", toml_str(&n.name)));
         line("");
-        write_radio(&mut line, &n.radio, "networks.", None);
+        write_radio(
+            &mut line,
+            &n.radio,
+            "networks.",
+            s.los_source_given.then(|| s.los_source.name()),
+        );
         write_stations(
             &mut line,
             &n.radio,
