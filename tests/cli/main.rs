@@ -6,6 +6,7 @@
 mod common;
 
 mod altitude;
+mod buildings;
 mod calibrate;
 mod cellular;
 mod commands;

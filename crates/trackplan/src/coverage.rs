@@ -28,7 +28,7 @@ use crate::scenario::Scenario;
 pub struct CoverageMap {
     cells: Vec<AuCoverage>,
     cellular: bool,
-    /// With an elevation model: the serving link's diffraction loss per AU, dB.
+    /// Over a map (terrain, buildings): the serving link's diffraction loss per AU, dB.
     obstruction_db: Option<Vec<f64>>,
     /// With several networks: each network's map (empty with one network).
     networks: Vec<NetworkMap>,
@@ -57,8 +57,8 @@ impl CoverageMap {
         self.cellular
     }
 
-    /// With an elevation model (the paper's WiFi link): the diffraction loss of each AU's serving
-    /// link over the terrain, dB, in id order ([`crate::terrain`]).
+    /// Over a map of terrain or buildings (the paper's WiFi link): the diffraction loss of each
+    /// AU's serving link, dB, in id order ([`crate::obstruction`]).
     pub fn obstruction_db(&self) -> Option<&[f64]> {
         self.obstruction_db.as_deref()
     }
@@ -281,8 +281,8 @@ pub fn compute_until_at(
             best_network: Vec::new(),
         });
     }
-    if let Some(terrain) = scenario.terrain() {
-        return compute_over_terrain(scenario, grid, altitude_m, terrain, deadline);
+    if let Some(map) = scenario.obstacles() {
+        return compute_over_map(scenario, grid, altitude_m, map, deadline);
     }
     let model = scenario.radio.propagation_model();
     let z = altitude_m;
@@ -349,82 +349,29 @@ fn compute_networks(
     })
 }
 
-/// The paper's loss map over an elevation model: each station's mean power over the hexagon
-/// (eq. 5-8, heights above ground as without terrain; for `amsl` layers the layer less the
-/// AU's ground, [`crate::terrain::height_above_ground_m`]) less the diffraction loss of the straight
-/// line from the station's antenna to the drone above the AU's centre (both at their ground
-/// elevation plus their height; [`crate::terrain::Terrain::link`]); the best server is the
-/// highest of those. Stations are taken in decreasing unobstructed power and the search stops at
-/// the first whose unobstructed power is below the best obstructed one (a loss is never
-/// negative). Where the model has no data under the AU or a station, that link has no loss.
-fn compute_over_terrain(
+/// The paper's loss map over the map of obstacles (terrain, buildings; [`crate::obstruction`]):
+/// each station's mean power over the hexagon (eq. 5-8, heights above ground as without a map)
+/// less the diffraction loss of the straight line from the station's antenna to the drone above
+/// the AU's centre (both at their ground elevation plus their height;
+/// [`crate::obstruction::Obstacles::link`]); the best server is the highest of those. Stations
+/// are taken in decreasing unobstructed power and the search stops at the first whose
+/// unobstructed power is below the best obstructed one (a loss is never negative). Where the
+/// model has no data under the AU or a station, that link has no loss. For `amsl` layers the
+/// drone's height above ground is the layer less the AU's ground
+/// ([`crate::terrain::height_above_ground_m`]).
+fn compute_over_map(
     scenario: &Scenario,
     grid: &HexGrid,
     altitude_m: f64,
-    terrain: &crate::terrain::Terrain,
+    map: crate::obstruction::Obstacles<'_>,
     deadline: Option<std::time::Instant>,
 ) -> Option<CoverageMap> {
-    let model = scenario.radio.propagation_model();
-    let wavelength_m = model.wavelength_m;
-    // `amsl` layers: `altitude_m` is above the datum, the height above ground varies by AU.
-    let amsl = scenario.flight().amsl_over_terrain;
-    let a = grid.au_radius_m();
-    let stations: Vec<([f64; 3], Option<f64>, f64)> = scenario
-        .stations
-        .iter()
-        .map(|s| {
-            let p = s.power.unwrap_or(scenario.uav.tx_power);
-            (
-                [s.x_m, s.y_m, s.height_m],
-                terrain.ground_m(s.x_m, s.y_m).map(|g| g + s.height_m),
-                (p + scenario.uav.antenna_gain + s.antenna_gain).to_mw(),
-            )
-        })
-        .collect();
+    let ctx = MapContext::new(scenario, grid, altitude_m, map);
     let stop = crate::stop::Stop::at(deadline);
-    let cells = crate::stop::par_map_until(
-        grid.len(),
-        &stop,
-        Vec::new,
-        |order: &mut Vec<(usize, f64)>, k| {
-            let id = AuId::new(k);
-            let c = grid.centre(id);
-            // An edge AU's centre may lie outside the area, beyond the model: then the ground at
-            // the nearest point of the area.
-            let ground = terrain.ground_m(c.x_m, c.y_m).or_else(|| {
-                let x = c.x_m.clamp(0.0, grid.width_m());
-                terrain.ground_m(x, c.y_m.clamp(0.0, grid.height_m()))
-            });
-            let h = crate::terrain::height_above_ground_m(amsl, altitude_m, ground);
-            order.clear();
-            order.extend(stations.iter().enumerate().map(|(i, (pos, _, budget))| {
-                (i, budget * model.hex_mean_gain(c.x_m, c.y_m, a, h, *pos))
-            }));
-            // Decreasing power, ties to the lower index.
-            order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
-            let drone = ground.map(|g| [c.x_m, c.y_m, g + h]);
-            let mut best = (0usize, f64::NEG_INFINITY, 0.0);
-            for &(i, pr_mw) in order.iter() {
-                if pr_mw < best.1 {
-                    break;
-                }
-                let (pos, amsl, _) = stations[i];
-                let loss_db = match (amsl, drone) {
-                    (Some(z), Some(drone)) => {
-                        terrain
-                            .link([pos[0], pos[1], z], drone, wavelength_m)
-                            .obstruction_db
-                    }
-                    _ => 0.0,
-                };
-                let pr = pr_mw * Db(-loss_db).to_linear();
-                if pr > best.1 {
-                    best = (i, pr, loss_db);
-                }
-            }
-            (paper_cell(scenario, grid, id, best.0, best.1), best.2)
-        },
-    )?;
+    let cells =
+        crate::stop::par_map_until(grid.len(), &stop, MapScratch::default, |scratch, k| {
+            ctx.cell(AuId::new(k), scratch)
+        })?;
     let (cells, obstruction): (Vec<AuCoverage>, Vec<f64>) = cells.into_iter().unzip();
     Some(CoverageMap {
         cells,
@@ -433,6 +380,116 @@ fn compute_over_terrain(
         networks: Vec::new(),
         best_network: Vec::new(),
     })
+}
+
+/// What every AU of a map over obstacles needs.
+struct MapContext<'a> {
+    scenario: &'a Scenario,
+    grid: &'a HexGrid,
+    altitude_m: f64,
+    /// `amsl` layers over a model: `altitude_m` is above the datum, the height above ground
+    /// varies by AU.
+    amsl: bool,
+    map: crate::obstruction::Obstacles<'a>,
+    model: Propagation,
+    /// Per station: its antenna on the plane, its antenna above the datum (`None` without
+    /// ground), its budget in mW.
+    stations: Vec<([f64; 3], Option<f64>, f64)>,
+}
+
+/// Buffers of one thread.
+#[derive(Default)]
+struct MapScratch {
+    order: Vec<(usize, f64)>,
+    link: crate::obstruction::LinkScratch,
+}
+
+impl<'a> MapContext<'a> {
+    fn new(
+        scenario: &'a Scenario,
+        grid: &'a HexGrid,
+        altitude_m: f64,
+        map: crate::obstruction::Obstacles<'a>,
+    ) -> MapContext<'a> {
+        let stations = scenario
+            .stations
+            .iter()
+            .map(|s| {
+                let p = s.power.unwrap_or(scenario.uav.tx_power);
+                (
+                    [s.x_m, s.y_m, s.height_m],
+                    map.ground_m(s.x_m, s.y_m).map(|g| g + s.height_m),
+                    (p + scenario.uav.antenna_gain + s.antenna_gain).to_mw(),
+                )
+            })
+            .collect();
+        MapContext {
+            scenario,
+            grid,
+            altitude_m,
+            amsl: scenario.flight().amsl_over_terrain,
+            map,
+            model: scenario.radio.propagation_model(),
+            stations,
+        }
+    }
+
+    /// The AU's map value and the serving link's obstruction loss, dB.
+    fn cell(&self, id: AuId, scratch: &mut MapScratch) -> (AuCoverage, f64) {
+        let c = self.grid.centre(id);
+        let a = self.grid.au_radius_m();
+        // An edge AU's centre may lie outside the area, beyond the model: then the ground at the
+        // nearest point of the area.
+        let ground = self.map.ground_m(c.x_m, c.y_m).or_else(|| {
+            let x = c.x_m.clamp(0.0, self.grid.width_m());
+            self.map.ground_m(x, c.y_m.clamp(0.0, self.grid.height_m()))
+        });
+        let h = crate::terrain::height_above_ground_m(self.amsl, self.altitude_m, ground);
+        let order = &mut scratch.order;
+        order.clear();
+        order.extend(
+            self.stations
+                .iter()
+                .enumerate()
+                .map(|(i, (pos, _, budget))| {
+                    (
+                        i,
+                        budget * self.model.hex_mean_gain(c.x_m, c.y_m, a, h, *pos),
+                    )
+                }),
+        );
+        // Decreasing power, ties to the lower index.
+        order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+        let drone = ground.map(|g| [c.x_m, c.y_m, g + h]);
+        let mut best = (0usize, f64::NEG_INFINITY, 0.0);
+        for &(i, pr_mw) in order.iter() {
+            if pr_mw < best.1 {
+                break;
+            }
+            let (pos, amsl, _) = self.stations[i];
+            let loss_db = match (amsl, drone) {
+                (Some(z), Some(drone)) => {
+                    self.map
+                        .link(
+                            [pos[0], pos[1], z],
+                            drone,
+                            self.model.wavelength_m,
+                            &mut scratch.link,
+                        )
+                        .obstruction_db
+                }
+                _ => 0.0,
+            };
+            let pr = pr_mw * Db(-loss_db).to_linear();
+            if pr > best.1 {
+                best = (i, pr, loss_db);
+            }
+        }
+        (
+            paper_cell(self.scenario, self.grid, id, best.0, best.1),
+            best.2,
+        )
+    }
 }
 
 /// The map's value of one AU, with the paper's link from the serving station's mean power.
@@ -476,6 +533,11 @@ pub fn cell_at(scenario: &Scenario, grid: &HexGrid, id: AuId, altitude_m: f64) -
     }
     if let Some(cellular) = &scenario.radio.cellular {
         return crate::cellular::cell(scenario, cellular, grid, id, altitude_m);
+    }
+    if let Some(map) = scenario.obstacles() {
+        return MapContext::new(scenario, grid, altitude_m, map)
+            .cell(id, &mut Default::default())
+            .0;
     }
     let model = scenario.radio.propagation_model();
     let centre = grid.centre(id);

@@ -339,13 +339,28 @@ pub fn probe_text(p: &Probe) -> String {
 
 /// One link budget's table and figures, into `out`.
 fn budget_text(out: &mut String, b: &crate::cellular::LinkBudget) {
+    // Over a map of terrain or buildings: what decided p_los, and the diffraction loss.
+    let map = b.sectors.iter().any(|s| s.los_source.is_some());
     out.push_str(&format!(
-        "{:>7} {:>6} {:>8} {:>10} {:>6} {:>9} {:>9} {:>8} {:>9}\n",
-        "station", "sector", "az_deg", "dist_m", "p_los", "pl_los", "pl_nlos", "gain_db", "rx_dbm"
+        "{:>7} {:>6} {:>8} {:>10} {:>6} {:>9} {:>9} {:>8} {:>9}{}\n",
+        "station",
+        "sector",
+        "az_deg",
+        "dist_m",
+        "p_los",
+        "pl_los",
+        "pl_nlos",
+        "gain_db",
+        "rx_dbm",
+        if map {
+            format!(" {:>11} {:>14}", "los_source", "obstruction_db")
+        } else {
+            String::new()
+        }
     ));
     for (i, s) in b.sectors.iter().enumerate() {
         out.push_str(&format!(
-            "{:>7} {:>6} {:>8.1} {:>10.1} {:>6.3} {:>9.2} {:>9} {:>8.2} {:>9.2}{}\n",
+            "{:>7} {:>6} {:>8.1} {:>10.1} {:>6.3} {:>9.2} {:>9} {:>8.2} {:>9.2}{}{}\n",
             s.station,
             s.sector,
             s.azimuth_deg,
@@ -356,6 +371,16 @@ fn budget_text(out: &mut String, b: &crate::cellular::LinkBudget) {
                 .map_or("-".to_string(), |v| format!("{v:.2}")),
             s.antenna_gain_db,
             s.rx_power_dbm,
+            if map {
+                format!(
+                    " {:>11} {:>14}",
+                    s.los_source.unwrap_or("-"),
+                    s.obstruction_db
+                        .map_or("-".to_string(), |v| format!("{v:.2}"))
+                )
+            } else {
+                String::new()
+            },
             if b.serving == Some(i) {
                 "  <- serving"
             } else {

@@ -54,6 +54,7 @@
 
 pub mod airspace;
 pub mod budgets;
+pub mod buildings;
 pub mod calibrate;
 pub mod cellular;
 pub mod coverage;
@@ -65,6 +66,7 @@ pub mod lossmap;
 pub mod maps;
 pub mod missions;
 pub mod networks;
+pub mod obstruction;
 pub mod pipeline;
 pub mod plan;
 pub mod probe;

@@ -175,6 +175,10 @@ impl Scenario {
             flight: self.flight.clone(),
             terrain: self.terrain.clone(),
             terrain_model: self.terrain_model.clone(),
+            buildings: self.buildings.clone(),
+            buildings_model: self.buildings_model.clone(),
+            los_source: self.los_source,
+            los_source_given: self.los_source_given,
             networks: Vec::new(),
         }
     }

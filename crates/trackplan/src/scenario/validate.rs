@@ -164,6 +164,7 @@ impl RawScenario {
                 }
             }
         }
+        let los_raw = super::buildings::los_source_of(&self.radio, self.networks.as_deref())?;
         Ok(Scenario {
             name: self.name,
             seed: self.seed,
@@ -182,6 +183,17 @@ impl RawScenario {
                 .map(|t| super::terrain::validate_terrain(t, geo.is_some()))
                 .transpose()?,
             terrain_model: None,
+            buildings: self
+                .buildings
+                .as_ref()
+                .map(|b| super::buildings::validate_buildings(b, geo.is_some()))
+                .transpose()?,
+            buildings_model: None,
+            los_source: super::buildings::validate_los_source(
+                los_raw,
+                self.terrain.is_some() || self.buildings.is_some(),
+            )?,
+            los_source_given: los_raw.is_some(),
             networks,
         })
     }

@@ -61,7 +61,12 @@ pub fn to_toml(s: &Scenario) -> String {
     write_flight(&mut line, s);
     line("");
     if s.networks.is_empty() {
-        write_radio(&mut line, &s.radio, "");
+        write_radio(
+            &mut line,
+            &s.radio,
+            "",
+            s.los_source_given.then(|| s.los_source.name()),
+        );
     }
     if let Some(g) = s.geo {
         line(
@@ -77,6 +82,17 @@ pub fn to_toml(s: &Scenario) -> String {
         line("# The elevation model under the area (a GeoTIFF, relative to this file).");
         line("[terrain]");
         line(&format!("dem = {}", toml::Value::String(t.dem.clone())));
+        line("");
+    }
+    if let Some(b) = &s.buildings {
+        line(
+            "# Building footprints with heights above the ground (GeoJSON, relative to this file).",
+        );
+        line("[buildings]");
+        line(&format!("file = {}", toml::Value::String(b.file.clone())));
+        if b.crs == trackplan_geo::BuildingCrs::Local {
+            line("crs = \"local\"");
+        }
         line("");
     }
     line("[mission]");
@@ -116,7 +132,12 @@ pub fn to_toml(s: &Scenario) -> String {
         line("[[networks]]");
         line(&format!("name = {}", toml_str(&n.name)));
         line("");
-        write_radio(&mut line, &n.radio, "networks.");
+        write_radio(
+            &mut line,
+            &n.radio,
+            "networks.",
+            s.los_source_given.then(|| s.los_source.name()),
+        );
         write_stations(
             &mut line,
             &n.radio,
@@ -131,7 +152,8 @@ pub fn to_toml(s: &Scenario) -> String {
 }
 
 /// `[radio]` (`prefix` `networks.`: a network's), ending with a blank line.
-fn write_radio(line: &mut impl FnMut(&str), radio: &Radio, prefix: &str) {
+/// `los_source`: the scenario's `[radio] los_source` when the file gave it.
+fn write_radio(line: &mut impl FnMut(&str), radio: &Radio, prefix: &str, los_source: Option<&str>) {
     line(&format!("[{prefix}radio]"));
     line(&format!("frequency_hz = {}", f(radio.frequency_hz)));
     line("# Noise plus interference at the station, constant (eq. 9).");
@@ -212,6 +234,12 @@ fn write_radio(line: &mut impl FnMut(&str), radio: &Radio, prefix: &str) {
                 RangePolicy::Clamp => "clamp",
             })
         ));
+    }
+    if let Some(los) = los_source {
+        line(
+            "# LoS from the terrain and buildings (map) or the model's probability (statistical).",
+        );
+        line(&format!("los_source = {}", toml_str(los)));
     }
     line("# System loss L of the two-ray and free-space models, dB (>= 0).");
     line(&format!("system_loss_db = {}", f(radio.system_loss.0)));
