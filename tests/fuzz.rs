@@ -22,7 +22,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use common::*;
 use trackplan::pipeline::{self, Prepared};
-use trackplan::planner::{Budget, Instance};
+use trackplan::planner::Budget;
 use trackplan::scenario::{self, RawScenario};
 use trackplan::stations::{apply_station_file, StationFileOptions};
 
@@ -274,7 +274,7 @@ fn scenario_target(_name: &str, text: &str) -> bool {
 }
 
 fn instance_target(_name: &str, text: &str) -> bool {
-    let Ok(instance) = Instance::from_json(text) else {
+    let Ok(instance) = trackplan::instance_file::parse(text) else {
         return false;
     };
     let budget = Budget {

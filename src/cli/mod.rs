@@ -658,7 +658,8 @@ enum Source {
 }
 
 fn load_instance(path: &Path) -> Result<Instance> {
-    Instance::from_json(&read_text(path)?).map_err(|e| bad(format!("{}: {e}", path.display())))
+    trackplan::instance_file::parse(&read_text(path)?)
+        .map_err(|e| bad(format!("{}: {e}", path.display())))
 }
 
 /// Most simulated position messages of one `plan --simulate` (flights times messages per flight):
@@ -1026,7 +1027,10 @@ fn export(a: &ExportArgs, max_memory: Option<u64>) -> Result<()> {
     let instance = prepared.instance(&request).map_err(bad)?;
     let mut outputs = Outputs::default();
     if let Some(path) = &a.instance {
-        outputs.add(path, instance.to_json().into_bytes());
+        outputs.add(
+            path,
+            trackplan::instance_file::to_json(&instance).into_bytes(),
+        );
     }
     if let Some(path) = &a.lp {
         outputs.add(path, write_lp(&instance).into_bytes());

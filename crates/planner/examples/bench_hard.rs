@@ -8,8 +8,8 @@
 // A test or example, not the library: it may read and write files.
 #![allow(clippy::disallowed_methods, clippy::disallowed_types)]
 
-use trackplan_planner::synth::{synth_instance, LayeredConfig, SynthConfig};
 use trackplan_planner::{check_path, solve, Budget, Instance};
+use trackplan_synth::{synth_instance, LayeredConfig, SynthConfig};
 
 fn load(arg: &str) -> Instance {
     if let Some(spec) = arg.strip_prefix("synth:") {
@@ -42,7 +42,9 @@ fn load(arg: &str) -> Instance {
         });
     }
     let text = std::fs::read_to_string(arg).expect("readable file");
-    Instance::from_json(&text).expect("valid instance")
+    let inst: Instance = serde_json::from_str(&text).expect("an instance file");
+    inst.validate().expect("a valid instance");
+    inst
 }
 
 fn main() {
@@ -64,7 +66,11 @@ fn main() {
     for (i, file) in files.iter().enumerate() {
         let inst = load(file);
         if let Some(dir) = &dump {
-            std::fs::write(format!("{dir}/instance{i}.json"), inst.to_json()).expect("writable");
+            std::fs::write(
+                format!("{dir}/instance{i}.json"),
+                serde_json::to_string_pretty(&inst).expect("serializable"),
+            )
+            .expect("writable");
         }
         let (g, _, _) = inst.graph().expect("valid graph");
         let problem = inst.problem(&g).expect("valid problem");

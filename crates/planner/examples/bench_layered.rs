@@ -1,6 +1,6 @@
 //! Benchmark of the exact planner on 3-D-like synthetic instances: the paper's area (986 AUs)
 //! on 4 flight layers with 3 speeds, vertical moves, `n_e = t_e / T` messages and an energy
-//! budget at 1.2 times the least-energy route ([`trackplan_planner::synth::LayeredConfig`]).
+//! budget at 1.2 times the least-energy route ([`trackplan_synth::LayeredConfig`]).
 //!
 //! `cargo run --release -p trackplan-planner --example bench_layered -- [seeds] [budget_ms] [gap_s] [battery]`
 //! Defaults: 5 seeds, stations {5, 15, 25, 35} x delta {0.1, 0.3, 0.5, 0.7, 0.9}, no time limit;
@@ -8,8 +8,8 @@
 //! fourth sets the battery as a factor of the least energy (default 1.2).
 
 use std::time::Instant;
-use trackplan_planner::synth::{synth_instance, LayeredConfig, SynthConfig};
 use trackplan_planner::{check_path, solve, Budget, Status};
+use trackplan_synth::{synth_instance, LayeredConfig, SynthConfig};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

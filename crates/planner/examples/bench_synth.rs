@@ -5,8 +5,8 @@
 //! for larger areas the station count is scaled with the area.
 
 use std::time::Instant;
-use trackplan_planner::synth::{synth_instance, SynthConfig};
 use trackplan_planner::{check_path, solve, Budget, Status};
+use trackplan_synth::{synth_instance, SynthConfig};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

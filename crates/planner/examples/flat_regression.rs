@@ -6,8 +6,8 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use trackplan_planner::synth::{synth_instance, SynthConfig, HEX_DIRECTIONS};
 use trackplan_planner::{solve, Budget, Graph, Move, NodeId, Problem, Solution};
+use trackplan_synth::{synth_instance, SynthConfig, HEX_DIRECTIONS};
 
 fn line(tag: &str, sol: &Solution) -> String {
     format!(

@@ -1,7 +1,10 @@
-//! The planning-instance file: a graph of area units with per-move cost and loss, written and read
-//! as JSON (`trackplan export --instance`, `trackplan plan --instance`).
+//! A planning instance as plain data: a graph of area units with per-move cost and loss, its
+//! origin, destination, threshold and budgets, validated field by field and turned into the
+//! planner's [`Graph`] and [`Problem`]. The serde derives give the schema of the instance file
+//! (`trackplan export --instance`, `trackplan plan --instance`); reading and writing its JSON text
+//! is the domain library's (`trackplan::instance_file`).
 //!
-//! Format: `{"nodes": [{id, q, r, x_m, y_m, p_loss}], "moves": [{from, to, cost_s, p_ij,
+//! Schema: `{"nodes": [{id, q, r, x_m, y_m, p_loss}], "moves": [{from, to, cost_s, p_ij,
 //! messages?, energy_j?}], "o", "d", "delta", "seed"?, "energy_budget_j"?, "gap"?: {loss_threshold,
 //! max_s}}`. Unknown fields are rejected. Node ids are arbitrary distinct u64; moves and `o`, `d`
 //! refer to ids; several moves may join two nodes. A move's score is `1 - p_ij`
@@ -9,6 +12,7 @@
 //! flat model: one message per move, no energy, no budgets) read and write as before; a move
 //! without `messages` carries one message, without `energy_j` none.
 
+use crate::dijkstra::distances_to;
 use crate::graph::{Graph, Move, NodeId, PlanError};
 use crate::problem::Problem;
 use serde::{Deserialize, Serialize};
@@ -87,12 +91,9 @@ pub struct Instance {
     pub gap: Option<InstanceGap>,
 }
 
-/// Errors reading or validating an instance; each names the field and index at fault.
+/// Errors validating an instance; each names the field and index at fault.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum InstanceError {
-    /// The text is not valid JSON for the format (serde's message includes line and column).
-    #[error("instance JSON: {0}")]
-    Json(String),
     /// A field value is invalid.
     #[error("{field} = {value} {problem}")]
     Field {
@@ -141,19 +142,6 @@ pub(crate) fn index_in(ids: &[(u64, usize)], id: u64) -> Option<usize> {
 }
 
 impl Instance {
-    /// Parses and validates an instance.
-    pub fn from_json(text: &str) -> Result<Instance, InstanceError> {
-        let inst: Instance =
-            serde_json::from_str(text).map_err(|e| InstanceError::Json(e.to_string()))?;
-        inst.validate()?;
-        Ok(inst)
-    }
-
-    /// Pretty JSON text of the instance.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("an instance always serializes")
-    }
-
     /// Sorted `(id, index)` pairs for id lookup with [`index_in`] (no hash map: deterministic).
     pub(crate) fn id_index(&self) -> Vec<(u64, usize)> {
         let mut v: Vec<(u64, usize)> = self
@@ -321,6 +309,13 @@ impl Instance {
         Ok((g, idx(self.o), idx(self.d)))
     }
 
+    /// The least energy of an o-d route, joules (a backward Dijkstra from d on the moves'
+    /// `energy_j`; `INFINITY` when d cannot be reached from o).
+    pub fn least_energy_j(&self) -> Result<f64, InstanceError> {
+        let (g, o, d) = self.graph()?;
+        Ok(distances_to(&g, &[d.index()], |e| g.internal(e).energy_j)[o.index()])
+    }
+
     /// The planning problem of the instance on its graph (from [`Instance::graph`]): o, d,
     /// delta, and the energy budget and gap limit when set.
     pub fn problem<'a>(&self, graph: &'a Graph) -> Result<Problem<'a>, InstanceError> {
@@ -375,10 +370,8 @@ mod tests {
     }
 
     #[test]
-    fn round_trip_and_graph() {
+    fn graph_and_problem() {
         let inst = tiny();
-        let back = Instance::from_json(&inst.to_json()).unwrap();
-        assert_eq!(back, inst);
         let (g, o, d) = inst.graph().unwrap();
         assert_eq!(
             (g.n_nodes(), g.n_moves(), o, d),
@@ -388,7 +381,6 @@ mod tests {
         assert_eq!(g.get(crate::MoveId(0)).messages, 1.0);
         let p = inst.problem(&g).unwrap();
         assert_eq!((p.o(), p.d(), p.delta()), (o, d, 0.5));
-        assert!(!inst.to_json().contains("messages"), "old format kept");
         assert_eq!(inst.index_of(20), Some(1));
         assert_eq!(inst.index_of(99), None);
     }
@@ -426,7 +418,7 @@ mod tests {
     }
 
     #[test]
-    fn new_fields_round_trip_and_reach_the_problem() {
+    fn new_fields_reach_the_problem() {
         let mut inst = tiny();
         inst.moves.push(InstanceMove {
             messages: Some(2.0),
@@ -438,12 +430,13 @@ mod tests {
             loss_threshold: 0.6,
             max_s: 4.0,
         });
-        let back = Instance::from_json(&inst.to_json()).unwrap();
-        assert_eq!(back, inst);
         let (g, _, _) = inst.graph().unwrap();
         assert_eq!(g.n_moves(), 5, "a parallel move");
         let p = inst.problem(&g).unwrap();
         assert_eq!(p.energy_budget_j(), Some(100.0));
+        // the least energy to d: 10 -> 20 by the move without energy (none), then 5 J
+        inst.moves[1].energy_j = Some(5.0);
+        assert_eq!(inst.least_energy_j(), Ok(5.0));
         assert_eq!((p.outage_loss(), p.max_gap_s()), (0.6, Some(4.0)));
     }
 
@@ -458,17 +451,5 @@ mod tests {
         );
         inst.moves[0].energy_j = Some(1.0);
         assert!(inst.validate().is_ok());
-    }
-
-    #[test]
-    fn json_errors() {
-        let text = tiny().to_json().replace("\"p_loss\"", "\"p_lost\"");
-        let e = Instance::from_json(&text).unwrap_err().to_string();
-        assert!(e.contains("unknown field `p_lost`"), "{e}");
-        let text = tiny().to_json().replace("\"delta\": 0.5,", "");
-        let e = Instance::from_json(&text).unwrap_err().to_string();
-        assert!(e.contains("missing field `delta`"), "{e}");
-        let text = tiny().to_json().replace("\"o\": 10", "\"o\": -3");
-        assert!(Instance::from_json(&text).is_err());
     }
 }

@@ -23,9 +23,14 @@
 //!   [`InfeasibleReason`], or [`Status::BudgetExhausted`] with the best path found and a proven
 //!   lower bound.
 //! - [`check_path`]: an independent checker of every constraint of any returned path.
-//! - [`Instance`]: the planning-instance JSON file; [`write_lp`] / [`write_lp_paper`]: the ILPs.
-//! - [`synth`]: seeded synthetic instances (flat hex grids; layered grids with several speeds
-//!   and a battery) for tests and benchmarks.
+//! - [`Instance`]: a planning instance as plain data (node ids, moves, o, d, delta, budgets),
+//!   validated and turned into a [`Graph`] and [`Problem`]; its JSON file is the domain
+//!   library's. [`write_lp`] / [`write_lp_paper`]: the ILPs of an instance.
+//! - [`memory`]: the sizes of the planner's graph and tables, for callers that refuse work too
+//!   large for the machine.
+//!
+//! Seeded synthetic instances (flat hex grids; layered grids with several speeds and a battery)
+//! for the tests and benchmarks are the dev-only crate `trackplan-synth`.
 //!
 //! ## The method, and why
 //! This is a resource-constrained elementary shortest path problem (RCSPP) with one
@@ -187,7 +192,7 @@
 //!    What is not interrupted is linear and short (reachability, the gap pass, a table's first
 //!    layer). A [`CancelFlag`] in the [`Budget`] is read with the clock (the one test is
 //!    `clock::Until::expired`), so a cancelled solve stops as soon as a time budget would:
-//!    within tens of milliseconds on the 62,000-node layered grids of `synth`, with
+//!    within tens of milliseconds on the 62,000-node layered grids of `trackplan-synth`, with
 //!    [`Status::BudgetExhausted`].
 //!    [`solve_since`] counts the time from an earlier instant, so that a caller's own work
 //!    (building the graph) is charged to the same budget. On exhaustion the answer carries the
@@ -246,19 +251,29 @@ mod dijkstra;
 mod graph;
 mod heur;
 mod hops;
-pub mod instance;
+mod instance;
 mod lp;
+pub mod memory;
 mod path;
 mod problem;
 mod search;
 mod solve;
-pub mod synth;
 mod ties;
+
+// The unit tests build grids with the dev-only crate `trackplan-synth`, compiled from its source
+// into this crate so that its instances are this crate's `Instance` (a dev-dependency would be a
+// second copy of the planner's types); in that file `trackplan_planner` names this crate.
+#[cfg(test)]
+extern crate self as trackplan_planner;
+#[cfg(test)]
+#[allow(dead_code)]
+#[path = "../../synth/src/lib.rs"]
+mod synth;
 
 pub use clock::CancelFlag;
 pub use dijkstra::shortest_path;
 pub use graph::{Graph, Move, MoveId, NodeId, PlanError};
-pub use instance::{Instance, InstanceError, InstanceMove, InstanceNode};
+pub use instance::{Instance, InstanceError, InstanceGap, InstanceMove, InstanceNode};
 pub use lp::{write_lp, write_lp_paper};
 pub use path::{check_path, Path, PathDefect};
 pub use problem::{Problem, Ties, DEFAULT_OUTAGE_LOSS, FEAS_TOL};

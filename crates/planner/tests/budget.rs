@@ -2,10 +2,10 @@
 //! graph, or cut in the tie-breaking passes after the least time is proven.
 
 use std::time::Duration;
-use trackplan_planner::synth::{synth_instance, LayeredConfig, SynthConfig};
 use trackplan_planner::{
     check_path, solve, Budget, CancelFlag, Graph, Move, NodeId, Problem, Status, TieProof, Ties,
 };
+use trackplan_synth::{synth_instance, LayeredConfig, SynthConfig};
 
 #[test]
 fn a_solve_cancelled_from_another_thread_stops_early_with_a_sound_answer() {

@@ -4,11 +4,11 @@
 //! paper on grids of up to 20 cells.
 
 use proptest::prelude::*;
-use trackplan_planner::synth::HEX_DIRECTIONS;
 use trackplan_planner::{
     check_path, shortest_path, solve, Budget, Graph, InfeasibleReason, Move, MoveId, NodeId,
     Problem, Status, TieProof, Ties, FEAS_TOL,
 };
+use trackplan_synth::HEX_DIRECTIONS;
 
 /// Every elementary o-d path of `g` as `(cost_s, delivery ratio, feasible)`, by enumeration.
 fn brute(p: &Problem) -> Vec<(f64, f64, bool)> {

@@ -1,10 +1,10 @@
 //! The planner on synthetic 986-AU grids (the paper's area): answers are checked, never timed.
 
-use trackplan_planner::synth::{synth_instance, SynthConfig};
 use trackplan_planner::{
     check_path, shortest_path, solve, solve_since, Budget, Graph, Instance, NodeId, Problem,
     Solution, Status,
 };
+use trackplan_synth::{synth_instance, SynthConfig};
 
 fn problem_of(inst: &Instance) -> (Graph, NodeId, NodeId) {
     inst.graph().expect("synthetic instances are valid")
@@ -219,7 +219,7 @@ fn layered_battery_instance_is_proven_by_the_speeds_along_a_base_route() {
         n_stations: 35,
         delta: 0.9,
         seed: 35,
-        layered: Some(trackplan_planner::synth::LayeredConfig::default()),
+        layered: Some(trackplan_synth::LayeredConfig::default()),
         ..SynthConfig::default()
     });
     let (g, _, _) = problem_of(&inst);
@@ -248,9 +248,9 @@ fn a_gap_limit_near_the_shortest_time_is_settled_by_dominance_across_node_sets()
             n_stations: 5,
             delta,
             seed: 2005,
-            layered: Some(trackplan_planner::synth::LayeredConfig {
+            layered: Some(trackplan_synth::LayeredConfig {
                 energy_budget_factor: 1.1,
-                ..trackplan_planner::synth::LayeredConfig::default()
+                ..trackplan_synth::LayeredConfig::default()
             }),
             ..SynthConfig::default()
         });

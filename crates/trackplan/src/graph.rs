@@ -14,10 +14,9 @@
 use std::time::Instant;
 
 use trackplan_hex::AuId;
-use trackplan_planner::instance::InstanceGap;
 use trackplan_planner::{
-    shortest_path, solve_since, Budget, Graph, Instance, InstanceMove, InstanceNode, Move, NodeId,
-    Path, Problem, Status, Ties,
+    shortest_path, solve_since, Budget, Graph, Instance, InstanceGap, InstanceMove, InstanceNode,
+    Move, NodeId, Path, Problem, Status, Ties,
 };
 
 use crate::plan::{

@@ -58,6 +58,7 @@ pub mod coverage;
 pub mod energy;
 pub mod formats;
 pub mod graph;
+pub mod instance_file;
 pub mod layered;
 pub mod maps;
 pub mod missions;

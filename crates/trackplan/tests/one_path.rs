@@ -112,7 +112,7 @@ fn an_instance_file_of_the_graph_plans_the_same_path_with_the_same_figures() {
     let plan = prepared.plan(&request).unwrap();
     let instance = prepared.instance(&request).unwrap();
     let from_file = plan_instance(
-        &trackplan::planner::Instance::from_json(&instance.to_json()).unwrap(),
+        &trackplan::instance_file::parse(&trackplan::instance_file::to_json(&instance)).unwrap(),
         &budget(),
     )
     .unwrap();

@@ -1,4 +1,6 @@
-//! Synthetic planning instances for tests and benchmarks: the paper's hex grid (`docs/model.md`,
+//! # trackplan-synth: synthetic planning instances for the planner's tests and benchmarks
+//!
+//! Dev-only (no library depends on it): the paper's hex grid (`docs/model.md`,
 //! section 1: flat-topped hexagons of circumradius `a`, centres `x = 1.5 a q`,
 //! `y = sqrt(3) a (r + q/2)`, every centre in the closed rectangle), with disc-shaped coverage
 //! around random "stations": `P_i = 0` within radius `R` of a station, 1 beyond `R + ring`,
@@ -12,11 +14,15 @@
 //! least-energy o-d route.
 //!
 //! This is not the radio model (that is trackplan-radio); it only yields realistic-looking maps.
+//!
+//! The planner's own unit tests compile this file into the planner (`#[path]`, so that its
+//! [`Instance`] is the planner's own type); `trackplan_planner` then names the planner itself.
 
-use crate::dijkstra::distances_to;
-use crate::instance::{Instance, InstanceMove, InstanceNode};
+#![deny(missing_docs)]
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use trackplan_planner::{Instance, InstanceMove, InstanceNode};
 
 /// Parameters of a synthetic instance.
 #[derive(Clone, Debug, PartialEq)]
@@ -261,8 +267,7 @@ fn layered_instance(cfg: &SynthConfig, l: &LayeredConfig) -> Instance {
         energy_budget_j: None,
         gap: None,
     };
-    let (g, o_n, d_n) = inst.graph().expect("a valid synthetic instance");
-    let least_j = distances_to(&g, &[d_n.index()], |e| g.internal(e).energy_j)[o_n.index()];
+    let least_j = inst.least_energy_j().expect("a valid synthetic instance");
     inst.energy_budget_j = Some(l.energy_budget_factor * least_j);
     inst
 }
@@ -352,6 +357,7 @@ fn flat_instance(cfg: &SynthConfig) -> Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use trackplan_planner::{shortest_path, Graph, Move, Problem};
 
     #[test]
     fn paper_grid_has_986_cells() {
@@ -408,7 +414,6 @@ mod tests {
         inst.validate().unwrap();
         let nc = hex_cells(40.0, 40.0, 5.0).len();
         assert_eq!(inst.nodes.len(), 4 * nc);
-        let (g, o, d) = inst.graph().unwrap();
         // three parallel moves per horizontal neighbour pair, one per vertical step
         let first = inst.moves.iter().filter(|m| m.from == 0).count();
         assert_eq!(
@@ -416,8 +421,26 @@ mod tests {
             3 * 2 + 1,
             "corner cell: 2 neighbours x 3 speeds + 1 climb"
         );
-        let least = distances_to(&g, &[d.index()], |e| g.internal(e).energy_j)[o.index()];
-        assert!((inst.energy_budget_j.unwrap() - 1.2 * least).abs() < 1e-9 * least);
+        let least = inst.least_energy_j().unwrap();
+        assert_eq!(inst.energy_budget_j, Some(1.2 * least));
+        // the least energy is the planner's shortest path on a graph timed by energy
+        let (g, o, d) = inst.graph().unwrap();
+        let by_energy: Vec<Move> = g
+            .moves()
+            .iter()
+            .map(|m| Move {
+                cost_s: m.energy_j,
+                ..*m
+            })
+            .collect();
+        let g = Graph::from_moves(g.n_nodes(), &by_energy).unwrap();
+        let problem = Problem::new(&g, o, d, 0.5).unwrap();
+        let path = shortest_path(&problem).unwrap();
+        assert!(
+            (path.cost_s - least).abs() < 1e-9 * least,
+            "{} {least}",
+            path.cost_s
+        );
         assert_eq!(inst, synth_instance(&cfg));
     }
 }
