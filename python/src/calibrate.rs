@@ -2,15 +2,15 @@
 //! `trackplan::calibrate`), returning the fitted scenario and the report as a dict.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use trackplan::calibrate::{self, CalibrateOptions, LogFormat};
 use trackplan::geo::LocalTangentPlane;
-use trackplan::scenario::{to_toml, RawScenario};
+use trackplan::scenario::{to_toml, RawScenario, Scenario};
 
 use crate::errors::{io_error, value_error};
-use crate::scenario::PyScenario;
 use crate::work::{self, OnInterrupt};
 
 /// The text of a log argument: a path (`os.PathLike`, or a `str` without a newline) or the text.
@@ -31,12 +31,12 @@ fn text_of(arg: &Bound<'_, PyAny>) -> PyResult<(String, Option<PathBuf>)> {
         .map_err(|e| io_error(&path, e))
 }
 
-/// Fits `sc` to `log` (see `Scenario.calibrate`); the report comes back as a dict through
-/// Python's `json` module.
+/// Fits `scenario` to `log` (see `Scenario.calibrate`): the fitted scenario as a raw scenario
+/// (for `Scenario` to wrap), and the report as a dict through Python's `json` module.
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate_scenario(
     py: Python<'_>,
-    sc: &PyScenario,
+    scenario: Arc<Scenario>,
     log: &Bound<'_, PyAny>,
     origin: Option<(f64, f64)>,
     cell_map: Option<&Bound<'_, PyAny>>,
@@ -44,10 +44,9 @@ pub fn calibrate_scenario(
     block_m: f64,
     cv_seed: u64,
     station_prior_db: Option<f64>,
-) -> PyResult<(PyScenario, Py<PyAny>)> {
+) -> PyResult<(RawScenario, Py<PyAny>)> {
     let (text, path) = text_of(log)?;
     let cell_map = cell_map.map(text_of).transpose()?.map(|(t, _)| t);
-    let scenario = sc.scenario.clone();
     let plane = match origin {
         Some((lat, lon)) => Some(LocalTangentPlane::new(lat, lon, 0.0).map_err(value_error)?),
         None => scenario.plane(),
@@ -75,8 +74,7 @@ pub fn calibrate_scenario(
     })?
     .map_err(value_error)?;
     let raw = RawScenario::from_toml(&to_toml(&result.scenario)).map_err(value_error)?;
-    let fitted = PyScenario::from_raw(raw)?;
     let json = result.report.to_json();
     let report = py.import("json")?.call_method1("loads", (json,))?.unbind();
-    Ok((fitted, report))
+    Ok((raw, report))
 }

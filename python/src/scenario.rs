@@ -158,9 +158,9 @@ impl PyScenario {
         cv_seed: u64,
         station_prior_db: Option<f64>,
     ) -> PyResult<(PyScenario, Py<PyAny>)> {
-        crate::calibrate::calibrate_scenario(
+        let (fitted, report) = crate::calibrate::calibrate_scenario(
             py,
-            self,
+            Arc::clone(&self.scenario),
             log,
             origin,
             cell_map,
@@ -168,7 +168,8 @@ impl PyScenario {
             block_m,
             cv_seed,
             station_prior_db,
-        )
+        )?;
+        Ok((PyScenario::from_raw(fitted)?, report))
     }
 
     /// The same scenario with another delivery threshold (`mission.delta`, in (0, 1]).

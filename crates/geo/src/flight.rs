@@ -80,10 +80,10 @@ use std::fmt::Write as _;
 
 use serde_json::{json, Value};
 
-use crate::legs::{segment_inside, FlightPoint, PathAu, SAME_POINT_M};
-use crate::ltp::LocalTangentPlane;
+use crate::legs::{segment_inside, FlightPoint, SAME_POINT_M};
 use crate::mission::{
-    MissionError, MissionFormat, MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    FlightMission, MissionError, MissionFormat, NoFlyZone, MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
 };
 
 pub use crate::mission::MAV_CMD_NAV_WAYPOINT;
@@ -210,40 +210,6 @@ impl Default for MissionOptions {
             landing_slope_deg: DEFAULT_LANDING_SLOPE_DEG,
         }
     }
-}
-
-/// A no-fly zone: a simple polygon in local metres and its optional altitude band.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoFlyZone {
-    /// The zone's name, written where the format has one.
-    pub name: String,
-    /// Vertices in local metres (at least 3; the ring need not be closed).
-    pub polygon_m: Vec<(f64, f64)>,
-    /// Lowest altitude of the zone above ground, metres (`None`: from the ground).
-    pub floor_m: Option<f64>,
-    /// Highest altitude of the zone above ground, metres (`None`: unlimited).
-    pub ceiling_m: Option<f64>,
-}
-
-/// A flight to write.
-#[derive(Debug, Clone)]
-pub struct FlightMission<'a> {
-    /// The scenario's plane (origin = south-west corner; its altitude is the ground's, AMSL).
-    pub plane: &'a LocalTangentPlane,
-    /// The flight in order, `O` first, `D` last (typically merged with
-    /// [`crate::legs::merge_legs`]).
-    pub points: &'a [FlightPoint],
-    /// Mission name, written where the format has one.
-    pub name: String,
-    /// Inclusion geofence in local metres (`None`: none written); see [`area_fence_m`].
-    pub fence_m: Option<Vec<(f64, f64)>>,
-    /// No-fly zones, written as exclusion geofences where the flight never passes over them.
-    pub no_fly: &'a [NoFlyZone],
-    /// The planned AUs, inside which a fixed-wing's landing approach should stay (empty: the
-    /// fence alone decides).
-    pub aus: &'a [PathAu],
-    /// Highest altitude above ground allowed, m: the altitude fence (`None`: none).
-    pub max_altitude_m: Option<f64>,
 }
 
 /// The inclusion fence of a planning area `[0, width_m] x [0, height_m]` grown by `margin_m` on
@@ -1187,6 +1153,7 @@ pub fn write_flight_mission_planned(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ltp::LocalTangentPlane;
 
     fn plane() -> LocalTangentPlane {
         LocalTangentPlane::new(45.0, 10.0, 100.0).unwrap()

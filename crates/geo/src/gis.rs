@@ -32,9 +32,8 @@ use std::fmt::Write as _;
 use serde_json::{json, Map, Value};
 use thiserror::Error;
 
-use crate::flight::FlightMission;
 use crate::ltp::LocalTangentPlane;
-use crate::mission::MissionError;
+use crate::mission::{FlightMission, MissionError};
 
 /// The `altitude_reference` member written into every GeoJSON document with a third coordinate.
 pub const ALTITUDE_REFERENCE: &str =

@@ -41,9 +41,8 @@ pub mod stations;
 pub use flight::{
     area_fence_m, check_flight, flight_items, mavlink_deg, plan_flight, qgc_plan_text,
     to_qgc_plan_flight, to_waypoints_flight, waypoints_text, write_flight_mission,
-    write_flight_mission_planned, Firmware, FirmwareParameter, FlightMission, FlightPlan,
-    MissionEnd, MissionItem, MissionOptions, NoFlyZone, UnfencedZone, Vehicle,
-    DEFAULT_LANDING_SLOPE_DEG,
+    write_flight_mission_planned, Firmware, FirmwareParameter, FlightPlan, MissionEnd, MissionItem,
+    MissionOptions, UnfencedZone, Vehicle, DEFAULT_LANDING_SLOPE_DEG,
 };
 pub use gis::{
     coverage_geojson, path_geojson, path_kml, round_deg, split_at_antimeridian, stations_geojson,
@@ -54,7 +53,7 @@ pub use legs::{
     LegReport, MergedPath, PathAu, PathFigures,
 };
 pub use ltp::{parse_lat_lon, parse_size, GeoError, LocalTangentPlane};
-pub use mission::{MissionError, MissionFormat};
+pub use mission::{FlightMission, MissionError, MissionFormat, NoFlyZone};
 pub use raster::{
     utm_forward, write_geotiff, ElevationModel, GeoTransform, RasterBand, RasterCrs, RasterError,
     RasterImage,

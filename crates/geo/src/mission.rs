@@ -1,5 +1,6 @@
-//! What the mission writers of [`crate::flight`] share: the export formats ([`MissionFormat`],
-//! chosen by extension), their errors ([`MissionError`]) and the MAVLink numbers they write.
+//! What the mission writers of [`crate::flight`] and [`crate::gis`] share: the flight to write
+//! ([`FlightMission`], with its [`NoFlyZone`]s), the export formats ([`MissionFormat`], chosen by
+//! extension), their errors ([`MissionError`]) and the MAVLink numbers they write.
 //!
 //! References: QGroundControl Dev Guide, "Plan File Format" (mission version 2, `SimpleItem`);
 //! MAVLink "Mission Plain-Text File Format" (`QGC WPL 110`); OGC KML 2.2 (07-147r2); RFC 7946
@@ -9,6 +10,9 @@
 use std::path::Path;
 
 use thiserror::Error;
+
+use crate::legs::{FlightPoint, PathAu};
+use crate::ltp::LocalTangentPlane;
 
 /// `MAV_CMD_NAV_WAYPOINT`.
 pub const MAV_CMD_NAV_WAYPOINT: u16 = 16;
@@ -167,6 +171,40 @@ impl MissionFormat {
             MissionFormat::GeoJson => "geojson",
         }
     }
+}
+
+/// A no-fly zone: a simple polygon in local metres and its optional altitude band.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoFlyZone {
+    /// The zone's name, written where the format has one.
+    pub name: String,
+    /// Vertices in local metres (at least 3; the ring need not be closed).
+    pub polygon_m: Vec<(f64, f64)>,
+    /// Lowest altitude of the zone above ground, metres (`None`: from the ground).
+    pub floor_m: Option<f64>,
+    /// Highest altitude of the zone above ground, metres (`None`: unlimited).
+    pub ceiling_m: Option<f64>,
+}
+
+/// A flight to write.
+#[derive(Debug, Clone)]
+pub struct FlightMission<'a> {
+    /// The scenario's plane (origin = south-west corner; its altitude is the ground's, AMSL).
+    pub plane: &'a LocalTangentPlane,
+    /// The flight in order, `O` first, `D` last (typically merged with
+    /// [`crate::legs::merge_legs`]).
+    pub points: &'a [FlightPoint],
+    /// Mission name, written where the format has one.
+    pub name: String,
+    /// Inclusion geofence in local metres (`None`: none written); see [`crate::flight::area_fence_m`].
+    pub fence_m: Option<Vec<(f64, f64)>>,
+    /// No-fly zones, written as exclusion geofences where the flight never passes over them.
+    pub no_fly: &'a [NoFlyZone],
+    /// The planned AUs, inside which a fixed-wing's landing approach should stay (empty: the
+    /// fence alone decides).
+    pub aus: &'a [PathAu],
+    /// Highest altitude above ground allowed, m: the altitude fence (`None`: none).
+    pub max_altitude_m: Option<f64>,
 }
 
 #[cfg(test)]

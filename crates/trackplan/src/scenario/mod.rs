@@ -26,10 +26,10 @@ use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, Propa
 
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
 pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
-pub use preset::{city_3d_demo, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT};
+pub use preset::{city_3d_demo, Preset, UnknownPreset, DEFAULT_STATION_COUNT};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
-    RawUav,
+    RawUav, DEFAULT_SEED,
 };
 pub use terrain::{RawTerrain, TerrainModel, TerrainSpec};
 pub use validate::{check_delta, random_positions, GROUND_ALT_RANGE_M};

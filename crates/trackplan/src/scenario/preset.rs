@@ -82,8 +82,6 @@ impl FromStr for Preset {
 
 /// Default number of stations of a preset without `--bs`.
 pub const DEFAULT_STATION_COUNT: usize = 25;
-/// Default seed of a preset without `--seed`.
-pub const DEFAULT_SEED: u64 = 7;
 
 impl RawScenario {
     /// The raw form of a preset.

@@ -12,7 +12,6 @@ use super::flight::{
     DEFAULT_GAP_LOSS_THRESHOLD,
 };
 
-use super::preset::DEFAULT_SEED;
 use super::strict;
 use super::ScenarioError;
 
@@ -64,6 +63,9 @@ pub struct RawScenario {
 fn default_name() -> String {
     "scenario".to_string()
 }
+/// Default seed of a scenario file without `seed`, and of a preset without `--seed`.
+pub const DEFAULT_SEED: u64 = 7;
+
 fn default_seed() -> u64 {
     DEFAULT_SEED
 }
