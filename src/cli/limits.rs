@@ -2,58 +2,27 @@
 //! of `plan` shared by every phase.
 //!
 //! The estimate counts the large tables of a command, per AU: the grid (axial coordinates), the
-//! loss map, the planning instance (nodes and six moves per AU), the planner's graph and tables,
-//! and the output text held in memory before it is written. The per-AU figures are the sizes of
-//! the types (`size_of`) and measured bytes per AU of each output format, rounded up; measured
-//! peak resident memory stayed below the estimate (`plan` on 1.54 million AUs: 1.49 GB measured,
-//! 1.83 GB estimated; see the README, "Exit codes, outputs and limits"). The limit is `--max-memory` if given, else the memory the machine has
-//! available (`MemAvailable` in `/proc/meminfo`, or the cgroup's remaining limit if lower).
+//! loss map, the planning graph (nodes and six moves per AU and speed), the planner's graph and
+//! tables, and the output text held in memory before it is written. Each crate publishes the
+//! figures of what it allocates (`HexGrid::BYTES_PER_AU`, `trackplan::memory`,
+//! `trackplan::planner::memory`, the bytes per AU of each output format); this module adds them
+//! up and refuses. Measured peak resident memory stayed below the estimate (`plan` on 1.54
+//! million AUs: 1.49 GB measured, 2.7 GiB estimated; see the README, "Exit codes, outputs and
+//! limits"). The limit is `--max-memory` if given, else the memory the machine has available
+//! (`MemAvailable` in `/proc/meminfo`, or the cgroup's remaining limit if lower).
 
-use std::mem::size_of;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
 
-use trackplan::coverage::AuCoverage;
-use trackplan::planner::{InstanceMove, InstanceNode};
+use trackplan::hex::HexGrid;
+use trackplan::memory::{self as domain, COVERAGE_CSV_BYTES_PER_AU, COVERAGE_JSON_BYTES_PER_AU};
+use trackplan::planner::memory::{self as planner, LP_BYTES_PER_AU};
 use trackplan::scenario::Scenario;
 
 use super::exit::limit;
 use super::files::bad;
 
-/// Moves per AU of the planning instance (the six hexagonal neighbours).
-const MOVES_PER_AU: u64 = 6;
-/// Bytes per move of the planner's graph (adjacency, costs and scores) and of its copy while built.
-const GRAPH_BYTES_PER_MOVE: u64 = 80;
-/// Bytes per node of the planner's per-node tables (distances, bounds, labels' heads, id index).
-const PLANNER_BYTES_PER_NODE: u64 = 324;
-/// The planner's tables for moves of several durations, at their largest: the time table
-/// (6 M entries of 20 bytes), the dominance cache (12 MB) and the labels kept per node in the
-/// levels near the shortest time (2^18 of 32 bytes, in per-node vectors of at least four, with
-/// their headers: under 64 MiB).
-const SEVERAL_MOVES_TABLE_BYTES: u64 = 200 << 20;
-/// The planner's hop table at its largest (it grows by layers of hop slack as the search needs
-/// them, up to 256 MiB and one layer, or 20 bytes per node and layer when every layer fits).
-const HOP_TABLE_MAX_BYTES: u64 = (256 << 20) + (32 << 20);
-/// Bytes per entry (node and layer) of the hop table stored exactly.
-const HOP_TABLE_BYTES_PER_ENTRY: u64 = 20;
-/// Bytes per move of the hop table's own adjacency (head, units, weight).
-const HOP_TABLE_BYTES_PER_MOVE: u64 = 16;
-/// Bytes per move of the per-move arrays of the bounds and the heuristic with moves of several
-/// durations (measured: 5 km x 5 km at a = 10 m, 4 layers x 3 speeds, 7.3 M moves, peaks at
-/// 1.43 GB at delta 0.5 and 1.94 GB at delta 0.9 within 20 s), plus the time table's reduced
-/// time and class per move (9 bytes) and their residues while it picks its classes (8 bytes).
-const SEVERAL_MOVES_BYTES_PER_MOVE: u64 = 81;
-/// Measured output sizes per AU (the largest seen, rounded up), bytes.
-const COVERAGE_CSV_BYTES_PER_AU: u64 = 180;
-/// JSON loss map, bytes per AU.
-const COVERAGE_JSON_BYTES_PER_AU: u64 = 340;
-/// Instance JSON, bytes per AU (one node and six moves).
-const INSTANCE_JSON_BYTES_PER_AU: u64 = 700;
-/// One LP model, bytes per AU.
-const LP_BYTES_PER_AU: u64 = 900;
-/// An SVG map, bytes per AU.
-const SVG_BYTES_PER_AU: u64 = 260;
 /// Fixed overhead of the process (code, thread stacks, the rendered picture), bytes.
 const BASE_BYTES: u64 = 64 << 20;
 
@@ -62,7 +31,7 @@ const BASE_BYTES: u64 = 64 << 20;
 pub struct Work {
     /// The loss map is computed.
     pub coverage: bool,
-    /// The planning instance is built.
+    /// The planning graph is built.
     pub instance: bool,
     /// The planner runs on it.
     pub plan: bool,
@@ -80,18 +49,15 @@ pub fn coverage_text_per_au(ext: &str) -> u64 {
 }
 
 /// Output text per AU of the instance JSON.
-pub const INSTANCE_TEXT_PER_AU: u64 = INSTANCE_JSON_BYTES_PER_AU;
+pub const INSTANCE_TEXT_PER_AU: u64 = trackplan::instance_file::JSON_BYTES_PER_AU;
 /// Output text per AU of one LP model.
 pub const LP_TEXT_PER_AU: u64 = LP_BYTES_PER_AU;
 /// Output text per AU of an SVG map.
-pub const SVG_TEXT_PER_AU: u64 = SVG_BYTES_PER_AU;
+pub const SVG_TEXT_PER_AU: u64 = trackplan::render::SVG_BYTES_PER_CELL;
 
-/// Number of AUs of a scenario's grid, from the same formula as the grid (without building it).
+/// Number of AUs of a scenario's grid (at least; without building it).
 pub fn au_count(sc: &Scenario) -> u64 {
-    let a = sc.area().au_radius_m;
-    let columns = (sc.area().width_m / (1.5 * a)).floor() + 1.0;
-    let rows = sc.area().height_m / (3f64.sqrt() * a) + 1.0;
-    (columns * rows).ceil() as u64
+    domain::au_count(sc)
 }
 
 /// The estimate: total bytes and its parts.
@@ -122,38 +88,20 @@ pub fn estimate_flight(aus: u64, layers: u64, speeds: u64, work: Work) -> Estima
     let layers = layers.max(1);
     let speeds = speeds.max(1);
     let nodes = aus * layers;
-    let moves_per_node = MOVES_PER_AU * speeds + if layers > 1 { 2 } else { 0 };
-    let mut parts = vec![("grid", aus * 8)];
+    let moves = nodes * domain::moves_per_node(layers, speeds);
+    let mut parts = vec![("grid", aus * HexGrid::BYTES_PER_AU)];
     if work.coverage {
-        parts.push(("loss map", nodes * size_of::<AuCoverage>() as u64));
+        parts.push(("loss map", domain::loss_map_bytes(nodes)));
     }
     if work.instance {
-        parts.push((
-            "planning instance",
-            nodes
-                * (size_of::<InstanceNode>() as u64
-                    + moves_per_node * size_of::<InstanceMove>() as u64),
-        ));
+        parts.push(("planning graph", domain::planning_graph_bytes(nodes, moves)));
     }
     if work.plan {
-        parts.push((
-            "planner graph and tables",
-            nodes * (moves_per_node * GRAPH_BYTES_PER_MOVE + PLANNER_BYTES_PER_NODE),
+        parts.extend(planner::estimate_bytes(
+            nodes,
+            moves,
+            layers > 1 || speeds > 1,
         ));
-        parts.push((
-            "planner hop table",
-            HOP_TABLE_MAX_BYTES.min(
-                (nodes + 2)
-                    .saturating_mul(nodes)
-                    .saturating_mul(HOP_TABLE_BYTES_PER_ENTRY),
-            ) + nodes * moves_per_node * HOP_TABLE_BYTES_PER_MOVE,
-        ));
-        if layers > 1 || speeds > 1 {
-            parts.push((
-                "planner time table, dominance cache and per-move bounds",
-                SEVERAL_MOVES_TABLE_BYTES + nodes * moves_per_node * SEVERAL_MOVES_BYTES_PER_MOVE,
-            ));
-        }
     }
     if work.text_bytes_per_au > 0 {
         parts.push(("output text", nodes * work.text_bytes_per_au));

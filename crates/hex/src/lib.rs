@@ -224,6 +224,19 @@ struct Column {
 }
 
 impl HexGrid {
+    /// Bytes per AU of a grid: its axial coordinates (the column index adds a few bytes per
+    /// column).
+    pub const BYTES_PER_AU: u64 = std::mem::size_of::<Axial>() as u64;
+
+    /// At least the number of AUs of `HexGrid::new(width_m, height_m, au_radius_m)`, without
+    /// building it: `floor(X / 1.5a) + 1` columns of at most `Y / (sqrt(3) a) + 1` AUs.
+    pub fn count_bound(width_m: f64, height_m: f64, au_radius_m: f64) -> u64 {
+        let a = au_radius_m;
+        let columns = (width_m / (1.5 * a)).floor() + 1.0;
+        let rows = height_m / (SQRT_3 * a) + 1.0;
+        (columns * rows).ceil() as u64
+    }
+
     /// Builds the grid. The caller guarantees `au_radius_m > 0` and a positive, finite area (the
     /// validated scenario does).
     pub fn new(width_m: f64, height_m: f64, au_radius_m: f64) -> HexGrid {
@@ -372,6 +385,18 @@ mod tests {
     #[test]
     fn table1_has_986_aus() {
         assert_eq!(table1().len(), 986);
+    }
+
+    #[test]
+    fn the_count_bound_holds_without_the_grid() {
+        for (w, h, a) in [(250.0, 250.0, 5.0), (2000.0, 700.0, 7.5), (10.0, 3.0, 4.0)] {
+            let n = HexGrid::new(w, h, a).len() as u64;
+            let bound = HexGrid::count_bound(w, h, a);
+            assert!(
+                bound >= n && bound <= n + n / 20 + 2,
+                "{w} {h} {a}: {bound} {n}"
+            );
+        }
     }
 
     #[test]

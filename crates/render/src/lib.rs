@@ -52,6 +52,7 @@ pub use map::{
     percentile, render_map, ColourScale, HexCell, HexMap, MapGeometry, MapLayout, PathKind,
     PathLayer, PixelRect, ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, DESTINATION_RGB, NO_FLY_RGB,
     NO_LINK_RGB, ORIGIN_RGB, PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB,
+    SVG_BYTES_PER_CELL,
 };
 pub use profile::{render_profile, Profile, ProfilePanel, PROFILE_PALETTE};
 

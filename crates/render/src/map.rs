@@ -685,6 +685,9 @@ pub fn map_transform(
     Ok(move |x_m: f64, y_m: f64| coord.translate(&(x_m, y_m)))
 }
 
+/// Bytes of an SVG map ([`render_map`]) per hexagon: the largest measured, rounded up.
+pub const SVG_BYTES_PER_CELL: u64 = 260;
+
 /// Draws `map` as a PNG or SVG picture of `layout`'s size and returns the encoded bytes.
 ///
 /// # Errors

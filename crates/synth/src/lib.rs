@@ -140,8 +140,8 @@ impl Default for SynthConfig {
     }
 }
 
-/// Axial neighbour offsets of a flat-topped hex grid.
-pub const HEX_DIRECTIONS: [(i32, i32); 6] = [(1, 0), (1, -1), (0, -1), (-1, 0), (-1, 1), (0, 1)];
+/// Axial neighbour offsets of a flat-topped hex grid (the hex crate's).
+pub const HEX_DIRECTIONS: [(i32, i32); 6] = trackplan_hex::NEIGHBOUR_OFFSETS;
 
 /// Centre of AU `(q, r)` in metres: `x = 1.5 a q`, `y = sqrt(3) a (r + q/2)` (`docs/model.md`, section 1).
 pub fn hex_centre_m(a_m: f64, q: i32, r: i32) -> (f64, f64) {

@@ -61,6 +61,7 @@ pub mod graph;
 pub mod instance_file;
 pub mod layered;
 pub mod maps;
+pub mod memory;
 pub mod missions;
 pub mod pipeline;
 pub mod plan;
