@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 /// Pairs known to import each other, each being broken apart now. Every pair listed must still
 /// exist (so that the list cannot go stale), and no other pair may: the list only shrinks, to
 /// empty. Paths are from the workspace root.
-const KNOWN_PAIRS: [(&str, &str); 4] = [
+const KNOWN_PAIRS: [(&str, &str); 3] = [
     // the cellular model and the coverage map
     (
         "crates/trackplan/src/cellular.rs",
@@ -29,8 +29,6 @@ const KNOWN_PAIRS: [(&str, &str); 4] = [
         "crates/planner/src/heur/dive.rs",
         "crates/planner/src/search.rs",
     ),
-    // the command's file checks and its output writer
-    ("src/cli/files.rs", "src/cli/output.rs"),
 ];
 
 fn workspace_root() -> PathBuf {
