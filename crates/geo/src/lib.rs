@@ -1,19 +1,19 @@
 //! trackplan-geo: geography and file formats for trackplan.
 //!
 //! - [`LocalTangentPlane`]: WGS84 latitude/longitude <-> local east/north metres around the
-//!   scenario's south-west corner, through ECEF and ENU ([`ltp`] module docs give the formulas).
-//! - Base stations in ([`stations`]): OpenCelliD CSV, a plain `x_m,y_m` CSV, GeoJSON points, plain
+//!   scenario's south-west corner, through ECEF and ENU (`ltp` module docs give the formulas).
+//! - Base stations in (`stations`): OpenCelliD CSV, a plain `x_m,y_m` CSV, GeoJSON points, plain
 //!   or gzip-compressed, with or without a byte-order mark ([`read_station_file`]); every
 //!   malformed row is either rejected with its line and column or skipped and counted.
-//! - Missions out: [`flight`] writes missions that fly the plan (take-off at `O`, per-waypoint
+//! - Missions out: `flight` writes missions that fly the plan (take-off at `O`, per-waypoint
 //!   altitude and speed changes, landing at `D` or return to launch, geofence and no-fly zones,
-//!   firmware and vehicle) as QGroundControl `.plan` and `.waypoints`; [`mission`] has the
+//!   firmware and vehicle) as QGroundControl `.plan` and `.waypoints`; `mission` has the
 //!   formats, their errors and the MAVLink numbers.
-//! - Fewer legs ([`legs`]): consecutive path points merged into straight legs that stay inside the
+//! - Fewer legs (`legs`): consecutive path points merged into straight legs that stay inside the
 //!   path's AUs (exact clipping), with the flown legs' length, time and delivery ratio.
-//! - GIS layers ([`gis`]): coverage hexagons and stations as GeoJSON in WGS84, the path with `O`
+//! - GIS layers (`gis`): coverage hexagons and stations as GeoJSON in WGS84, the path with `O`
 //!   and `D` in GeoJSON and KML, in 3-D, cut at the antimeridian.
-//! - Rasters ([`raster`]): GeoTIFF bands written with their georeferencing, band descriptions
+//! - Rasters (`raster`): GeoTIFF bands written with their georeferencing, band descriptions
 //!   and nodata; single-band elevation models read in EPSG:4326 or a WGS84 UTM zone.
 //! - Command-line values: [`parse_lat_lon`] (`"LAT,LON"`), [`parse_size`] (`"2000x2000"`).
 //!
@@ -29,41 +29,42 @@
     clippy::disallowed_types
 )]
 #![deny(missing_docs)]
+// Every type a public item mentions can be named by its callers.
+#![warn(unnameable_types)]
 
-pub mod flight;
-pub mod gis;
-pub mod legs;
-pub mod ltp;
-pub mod mission;
-pub mod raster;
-pub mod stations;
+mod flight;
+mod gis;
+mod legs;
+mod ltp;
+mod mission;
+mod raster;
+mod stations;
 
 pub use flight::{
-    area_fence_m, check_flight, flight_items, mavlink_deg, plan_flight, qgc_plan_text,
-    to_qgc_plan_flight, to_waypoints_flight, waypoints_text, write_flight_mission,
+    area_fence_m, flight_items, to_qgc_plan_flight, to_waypoints_flight, write_flight_mission,
     write_flight_mission_planned, Firmware, FirmwareParameter, FlightPlan, MissionEnd, MissionItem,
     MissionOptions, UnfencedZone, Vehicle, DEFAULT_LANDING_SLOPE_DEG,
 };
 pub use gis::{
-    coverage_geojson, path_geojson, path_kml, round_deg, split_at_antimeridian, stations_geojson,
-    GisCell, GisError, GisStation, GisValue,
+    coverage_geojson, path_geojson, path_kml, stations_geojson, GisCell, GisError, GisStation,
+    GisValue,
 };
 pub use legs::{
-    acceptance_radius_m, flat_top_hexagon_m, merge_legs, segment_inside, FlightPoint, LegError,
-    LegReport, MergedPath, PathAu, PathFigures,
+    acceptance_radius_m, flat_top_hexagon_m, merge_legs, FlightPoint, LegError, LegReport,
+    MergedPath, PathAu, PathFigures,
 };
-pub use ltp::{parse_lat_lon, parse_size, GeoError, LocalTangentPlane};
+pub use ltp::{
+    check_lat_deg, check_lon_deg, parse_lat_lon, parse_size, GeoError, LocalTangentPlane,
+    MAX_PLANE_DISTANCE_M,
+};
 pub use mission::{FlightMission, MissionError, MissionFormat, NoFlyZone};
 pub use raster::{
     utm_forward, write_geotiff, ElevationModel, GeoTransform, RasterBand, RasterCrs, RasterError,
     RasterImage,
 };
-pub use stations::{
-    check_merge_radius_m, decode_station_bytes, read_station_file, strip_bom, StationFileOptions,
-    StationFormat, GZIP_MAGIC,
-};
+pub use stations::{decode_station_bytes, read_station_file, StationFileOptions, StationFormat};
 pub use stations::{
     parse_geojson, parse_opencellid, parse_opencellid_reader, parse_plain_csv,
     parse_plain_csv_reader, BadRowPolicy, BsFileError, GeoJsonOptions, OpenCellIdOptions,
-    ParsedStations, PlainCsvOptions, SkippedRow, StationRecord, DEFAULT_MERGE_RADIUS_M,
+    ParsedStations, PlainCsvOptions, SkippedRow, StationRecord, OPENCELLID_COLUMNS,
 };

@@ -3,7 +3,6 @@
 
 use std::hint::black_box;
 use std::time::Instant;
-use trackplan_radio::shadowing::expect_normal_piecewise;
 use trackplan_radio::*;
 
 fn main() {

@@ -4,9 +4,6 @@
 //! TR 38.901 Table 7.3-1 pattern values, and the expected loss of the LTE chain against brute
 //! force integration.
 
-use trackplan_radio::antenna::{element_gain_dbi, Sector};
-use trackplan_radio::lte::CQI_TABLE;
-use trackplan_radio::shadowing::expect_normal_piecewise;
 use trackplan_radio::*;
 
 fn strict(s: AerialScenario, f: f64) -> AerialChannel {
@@ -171,11 +168,9 @@ fn independent_values_aerial_and_terrestrial() {
     let l = strict(UmiAv, 2e9).large_scale(300.0, 10.0, 50.0).unwrap();
     assert_eq!(l.nlos.unwrap().sigma_db, Db(8.0));
     // Breakpoints of the terrestrial rows.
-    assert!((tr38901::effective_breakpoint_distance_m(25.0, 1.5, 2e9) - 320.0).abs() < 1e-9);
-    assert!((tr38901::effective_breakpoint_distance_m(10.0, 1.5, 2e9) - 120.0).abs() < 1e-9);
-    assert!(
-        (tr38901::rma_breakpoint_distance_m(35.0, 1.5, 0.7e9) - 769.690_200_129_499_3).abs() < 1e-6
-    );
+    assert!((effective_breakpoint_distance_m(25.0, 1.5, 2e9) - 320.0).abs() < 1e-9);
+    assert!((effective_breakpoint_distance_m(10.0, 1.5, 2e9) - 120.0).abs() < 1e-9);
+    assert!((rma_breakpoint_distance_m(35.0, 1.5, 0.7e9) - 769.690_200_129_499_3).abs() < 1e-6);
 }
 
 #[test]

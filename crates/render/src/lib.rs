@@ -36,6 +36,8 @@
     clippy::disallowed_types
 )]
 #![deny(missing_docs)]
+// Every type a public item mentions can be named by its callers.
+#![warn(unnameable_types)]
 
 mod chart;
 mod colour;
@@ -48,13 +50,12 @@ use std::path::Path;
 pub use chart::{render_chart, LineChart, Series, SERIES_PALETTE};
 pub use colour::{viridis, Rgb};
 pub use map::{
-    altitude_colour, altitude_range, colour_bar_range, map_geometry, map_transform, nice_ticks,
-    percentile, render_map, ColourScale, HexCell, HexMap, MapGeometry, MapLayout, PathKind,
-    PathLayer, PixelRect, ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, DESTINATION_RGB, NO_FLY_RGB,
-    NO_LINK_RGB, ORIGIN_RGB, PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB,
-    SVG_BYTES_PER_CELL,
+    altitude_colour, colour_bar_range, map_geometry, map_transform, percentile, render_map,
+    ColourScale, HexCell, HexMap, MapGeometry, MapLayout, PathKind, PathLayer, PixelRect,
+    ZoneLayer, BAR_TICK_GAP_PX, BAR_TICK_PX, DESTINATION_RGB, NO_FLY_RGB, NO_LINK_RGB, ORIGIN_RGB,
+    PLANNED_RGB, SHORTEST_DASH_RGB, SHORTEST_RGB, STATION_RGB, SVG_BYTES_PER_CELL,
 };
-pub use profile::{render_profile, Profile, ProfilePanel, PROFILE_PALETTE};
+pub use profile::{render_profile, Profile, ProfilePanel};
 
 /// The largest picture side accepted, in pixels (guards against huge allocations).
 pub const MAX_SIDE_PX: u32 = 16_384;

@@ -33,7 +33,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 use trackplan_hex::{AuId, HexGrid, PointM};
-use trackplan_radio::draws::{mix64, SplitMix64};
+use trackplan_radio::{mix64, SplitMix64};
 use trackplan_radio::{
     AerialAtHeight, AerialChannel, Db, Dbm, Direction, LargeScale, LinkDirection, RangePolicy,
     SectorPattern, CQI_TABLE,
@@ -212,7 +212,7 @@ struct SiteDraw {
 }
 
 /// Strata of the shadowing per draw: the low [`STRATA_BITS`] bits of a draw pick one of
-/// `2^STRATA_BITS` equiprobable normal strata ([`trackplan_radio::draws::normal_strata`]).
+/// `2^STRATA_BITS` equiprobable normal strata ([`trackplan_radio::normal_strata`]).
 const STRATA_BITS: u32 = 12;
 
 /// `10^(-σ w z_i / 10)` over the strata `z_i`, for one σ (`w`: the weight of a site's own
@@ -379,7 +379,7 @@ impl<'a> Context<'a> {
             downlink_noise_mw: cellular.downlink_noise.to_mw(),
             altitude_m,
             seed: scenario.seed(),
-            strata: trackplan_radio::draws::normal_strata(1 << STRATA_BITS),
+            strata: trackplan_radio::normal_strata(1 << STRATA_BITS),
         }
     }
 
@@ -832,9 +832,7 @@ mod tests {
     use super::*;
     use crate::scenario::{Preset, RawScenario, RawStation};
     use rand::{Rng, SeedableRng};
-    use trackplan_radio::antenna::{
-        element_gain_dbi, global_to_local_deg, vertical_array_factor_db,
-    };
+    use trackplan_radio::{element_gain_dbi, global_to_local_deg, vertical_array_factor_db};
 
     /// The nearest copy of a station from `p` (the station itself without wrap-around).
     fn nearest_copy(c: &Cellular, st: (f64, f64), p: PointM) -> PointM {

@@ -161,7 +161,7 @@ pub fn apply_station_file<R: std::io::Read>(
         notes.push(format!(
             "{} farther than {:.0} km from the origin left out (the first: {row})",
             count(parsed.too_far, "row"),
-            trackplan_geo::ltp::MAX_PLANE_DISTANCE_M / 1e3
+            trackplan_geo::MAX_PLANE_DISTANCE_M / 1e3
         ));
     }
     for s in &parsed.skipped {

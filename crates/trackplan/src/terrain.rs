@@ -15,7 +15,7 @@
 //!   the straight line between the ends is compared with the curved ground.
 //! - A link is blocked ([`Terrain::los_blocked`]) when some profile point is above the straight
 //!   line; its diffraction loss ([`Terrain::link`]) is the Deygout loss of the profile
-//!   ([`trackplan_radio::diffraction::deygout_loss`]), which is also positive for a clear line
+//!   ([`trackplan_radio::deygout_loss`]), which is also positive for a clear line
 //!   whose first Fresnel zone is cut (`v > -0.78`).
 //!
 //! Points are `[x_m, y_m, z_m]` with `z_m` above the model's datum (AMSL for most models):
@@ -24,7 +24,7 @@
 use thiserror::Error;
 use trackplan_geo::{ElevationModel, LocalTangentPlane, RasterError};
 use trackplan_hex::{HexGrid, PointM};
-use trackplan_radio::diffraction::{deygout_loss, ProfilePoint};
+use trackplan_radio::{deygout_loss, ProfilePoint};
 
 /// Effective Earth radius factor of the bulge (standard atmosphere).
 pub const EFFECTIVE_EARTH_FACTOR: f64 = 4.0 / 3.0;

@@ -556,8 +556,8 @@ fn validate(
                             .into(),
                     )
                 })?;
-                trackplan_geo::ltp::check_lat_deg("lat_deg", lat_deg)
-                    .and_then(|_| trackplan_geo::ltp::check_lon_deg("lon_deg", lon_deg))
+                trackplan_geo::check_lat_deg("lat_deg", lat_deg)
+                    .and_then(|_| trackplan_geo::check_lon_deg("lon_deg", lon_deg))
                     .and_then(|_| plane.try_to_local(lat_deg, lon_deg))
                     .map_err(|e| line_error(p.line, e.to_string()))?
             }

@@ -65,7 +65,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use statrs::function::erf::erfc;
 use trackplan_hex::{HexGrid, PointM};
-use trackplan_radio::lte::lte_resource_blocks;
+use trackplan_radio::lte_resource_blocks;
 use trackplan_radio::{AerialChannel, Direction, RangePolicy, SectorPattern};
 use trackplan_render::{ColourScale, HexCell, HexMap};
 

@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trackplan_geo::LocalTangentPlane;
 use trackplan_hex::{HexGrid, PointM};
-use trackplan_radio::lte::lte_resource_blocks;
+use trackplan_radio::lte_resource_blocks;
 use trackplan_radio::{AerialChannel, Direction, RangePolicy, SectorPattern};
 
 use super::{CalibrationError, RSRP_RANGE_DBM};

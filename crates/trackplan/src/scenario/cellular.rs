@@ -315,12 +315,12 @@ pub(crate) fn validate_cellular(raw: &RawCellular) -> Result<Cellular, ScenarioE
             format!("must be in [-20, 0] dB, got {}", raw.q_out_db),
         ));
     }
-    if !(1..=trackplan_radio::harq::MAX_HARQ_TX).contains(&raw.harq_max_tx) {
+    if !(1..=trackplan_radio::MAX_HARQ_TX).contains(&raw.harq_max_tx) {
         return Err(field_error(
             "radio.harq_max_tx",
             format!(
                 "must be 1 to {} transmissions, got {}",
-                trackplan_radio::harq::MAX_HARQ_TX,
+                trackplan_radio::MAX_HARQ_TX,
                 raw.harq_max_tx
             ),
         ));
@@ -331,7 +331,7 @@ pub(crate) fn validate_cellular(raw: &RawCellular) -> Result<Cellular, ScenarioE
             format!("must be 16 to 65536, got {}", raw.state_draws),
         ));
     }
-    let channel_rbs = trackplan_radio::lte::lte_resource_blocks(raw.bandwidth_hz)
+    let channel_rbs = trackplan_radio::lte_resource_blocks(raw.bandwidth_hz)
         .map_err(|e| radio_error("radio.bandwidth_hz", e))?;
     let resource_blocks = raw.resource_blocks.unwrap_or(channel_rbs);
     if !(1..=channel_rbs).contains(&resource_blocks) {

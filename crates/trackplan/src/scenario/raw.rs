@@ -249,8 +249,8 @@ impl Default for RawRadio {
             shadowing_scale: DEFAULT_SHADOWING_SCALE,
             shadowing_site_correlation: 0.0,
             handover_margin_db: 0.0,
-            q_out_db: trackplan_radio::harq::DEFAULT_Q_OUT_DB,
-            harq_max_tx: trackplan_radio::harq::DEFAULT_HARQ_MAX_TX,
+            q_out_db: trackplan_radio::DEFAULT_Q_OUT_DB,
+            harq_max_tx: trackplan_radio::DEFAULT_HARQ_MAX_TX,
             resource_blocks: None,
             state_draws: DEFAULT_STATE_DRAWS,
             wrap_around: false,
@@ -407,10 +407,10 @@ fn is_default_shadowing_scale(v: &f64) -> bool {
     *v == DEFAULT_SHADOWING_SCALE
 }
 fn is_default_q_out(v: &f64) -> bool {
-    *v == trackplan_radio::harq::DEFAULT_Q_OUT_DB
+    *v == trackplan_radio::DEFAULT_Q_OUT_DB
 }
 fn is_default_harq(v: &u32) -> bool {
-    *v == trackplan_radio::harq::DEFAULT_HARQ_MAX_TX
+    *v == trackplan_radio::DEFAULT_HARQ_MAX_TX
 }
 fn is_default_state_draws(v: &u32) -> bool {
     *v == DEFAULT_STATE_DRAWS

@@ -376,11 +376,11 @@ fn validate_radio(r: &RawRadio, uav: &Uav) -> Result<Radio, ScenarioError> {
             ("radio.handover_margin_db", r.handover_margin_db != 0.0),
             (
                 "radio.q_out_db",
-                r.q_out_db != trackplan_radio::harq::DEFAULT_Q_OUT_DB,
+                r.q_out_db != trackplan_radio::DEFAULT_Q_OUT_DB,
             ),
             (
                 "radio.harq_max_tx",
-                r.harq_max_tx != trackplan_radio::harq::DEFAULT_HARQ_MAX_TX,
+                r.harq_max_tx != trackplan_radio::DEFAULT_HARQ_MAX_TX,
             ),
             ("radio.resource_blocks", r.resource_blocks.is_some()),
             (
@@ -485,8 +485,8 @@ impl Frame<'_> {
             field: field.to_string(),
             message: e.to_string(),
         };
-        let lat = trackplan_geo::ltp::check_lat_deg(lat_field, lat).map_err(geo)?;
-        let lon = trackplan_geo::ltp::check_lon_deg(lon_field, lon).map_err(geo)?;
+        let lat = trackplan_geo::check_lat_deg(lat_field, lat).map_err(geo)?;
+        let lon = trackplan_geo::check_lon_deg(lon_field, lon).map_err(geo)?;
         // A point beyond the plane's reach would be folded onto the area: refused.
         Ok(plane
             .to_local_near("position", lat, lon)

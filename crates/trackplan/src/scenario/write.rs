@@ -96,11 +96,11 @@ pub fn to_toml(s: &Scenario) -> String {
             line("# A state keeps the mean-power server unless another is stronger by this, dB.");
             line(&format!("handover_margin_db = {}", f(c.handover_margin.0)));
         }
-        if c.q_out.0 != trackplan_radio::harq::DEFAULT_Q_OUT_DB {
+        if c.q_out.0 != trackplan_radio::DEFAULT_Q_OUT_DB {
             line("# Below this SINR the control channel fails: the message is lost, dB.");
             line(&format!("q_out_db = {}", f(c.q_out.0)));
         }
-        if c.harq_max_tx != trackplan_radio::harq::DEFAULT_HARQ_MAX_TX {
+        if c.harq_max_tx != trackplan_radio::DEFAULT_HARQ_MAX_TX {
             line("# Transmissions of a transport block (HARQ, chase combining).");
             line(&format!("harq_max_tx = {}", c.harq_max_tx));
         }
