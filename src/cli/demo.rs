@@ -263,7 +263,7 @@ fn demo_3d(out: &Path, files: &mut Outputs, text: &mut String) -> Result<()> {
                     planned,
                     &plane,
                     trackplan::geo::MissionFormat::QgcPlan,
-                    trackplan::geo::MissionOptions::default(),
+                    trackplan::missions::mission_options(prepared.scenario()),
                     "trackplan city-3d delta 0.9".to_string(),
                 )
                 .map_err(bad)?;

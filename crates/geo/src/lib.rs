@@ -43,7 +43,8 @@ mod stations;
 pub use flight::{
     area_fence_m, flight_items, to_qgc_plan_flight, to_waypoints_flight, write_flight_mission,
     write_flight_mission_planned, Firmware, FirmwareParameter, FlightPlan, MissionEnd, MissionItem,
-    MissionOptions, UnfencedZone, Vehicle, DEFAULT_LANDING_SLOPE_DEG,
+    MissionOptions, UnfencedZone, Vehicle, DEFAULT_LANDING_SLOPE_DEG, MAV_CMD_DO_VTOL_TRANSITION,
+    MAX_LANDING_SLOPE_DEG,
 };
 pub use gis::{
     coverage_geojson, path_geojson, path_kml, stations_geojson, GisCell, GisError, GisStation,

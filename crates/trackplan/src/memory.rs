@@ -20,7 +20,7 @@ pub const COVERAGE_JSON_BYTES_PER_AU: u64 = 340;
 /// At least the number of AUs of the scenario's grid, without building it.
 pub fn au_count(scenario: &Scenario) -> u64 {
     let area = scenario.area();
-    HexGrid::count_bound(area.width_m, area.height_m, area.au_radius_m)
+    HexGrid::count_bound(area.width_m, area.height_m, area.au_radius_m, area.au_set)
 }
 
 /// Moves per node of the planning graph at most: one to each of the six neighbours at each of

@@ -16,12 +16,7 @@ use std::path::{Path, PathBuf};
 /// Pairs known to import each other, each being broken apart now. Every pair listed must still
 /// exist (so that the list cannot go stale), and no other pair may: the list only shrinks, to
 /// empty. Paths are from the workspace root.
-const KNOWN_PAIRS: [(&str, &str); 3] = [
-    // the cellular model and the coverage map
-    (
-        "crates/trackplan/src/cellular.rs",
-        "crates/trackplan/src/coverage.rs",
-    ),
+const KNOWN_PAIRS: [(&str, &str); 2] = [
     // the planner's bounds and its hop table
     ("crates/planner/src/bounds.rs", "crates/planner/src/hops.rs"),
     // the planner's dive heuristic and its search

@@ -14,6 +14,7 @@
 
 mod cellular;
 mod flight;
+mod network;
 mod preset;
 mod raw;
 mod strict;
@@ -26,7 +27,8 @@ use trackplan_radio::{wavelength_m, Db, Dbm, LinkParams, Mcs, Propagation, Propa
 
 pub use cellular::{Cellular, PropagationModel, RawSectors, PROPAGATION_NAMES};
 pub use flight::{default_mass_kg, Flight, RawAirspace, RawZone};
-pub use preset::{city_3d_demo, Preset, UnknownPreset, DEFAULT_STATION_COUNT};
+pub use network::{network_seed, Network, RawNetwork, MAX_NETWORKS};
+pub use preset::{city_3d_demo, city_two_operators, Preset, UnknownPreset, DEFAULT_STATION_COUNT};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
     RawUav, DEFAULT_SEED,
@@ -98,6 +100,15 @@ pub struct Area {
     pub height_m: f64,
     /// Circumradius (= side) `a` of the hexagonal AUs, m.
     pub au_radius_m: f64,
+    /// Which hexagons are the AUs.
+    pub au_set: trackplan_hex::AuSet,
+}
+
+impl Area {
+    /// The grid of AUs of the area.
+    pub fn grid(&self) -> trackplan_hex::HexGrid {
+        trackplan_hex::HexGrid::with_set(self.width_m, self.height_m, self.au_radius_m, self.au_set)
+    }
 }
 
 /// The drone.
@@ -115,6 +126,9 @@ pub struct Uav {
     pub message_period_s: f64,
     /// Message (MPDU) size `D`, bytes.
     pub message_bytes: u64,
+    /// Steepest glide slope of a fixed-wing landing approach, degrees (PX4's `FW_LND_ANG`): the
+    /// mission files' approach keeps to it.
+    pub landing_slope_deg: f64,
 }
 
 /// Radio parameters shared by every station.
@@ -235,6 +249,9 @@ pub struct Scenario {
     pub(crate) terrain: Option<TerrainSpec>,
     /// The elevation model, once the caller has read it ([`Scenario::with_terrain`]).
     pub(crate) terrain_model: Option<TerrainModel>,
+    /// `[[networks]]`, if given (then `radio` is the first network's and `stations` every
+    /// network's); empty for a scenario of one network.
+    pub(crate) networks: Vec<Network>,
 }
 
 impl Scenario {
@@ -271,9 +288,11 @@ impl Scenario {
         if self.flight.altitudes_m.len() == 1 {
             self.flight.altitudes_m = vec![altitude_m];
         }
-        if let Some(c) = &self.radio.cellular {
-            let h_bs = c.channel.scenario.nominal_station_height_m();
-            cellular::check_height(c, "--altitude", h_bs, altitude_m)?;
+        for radio in std::iter::once(&self.radio).chain(self.networks.iter().map(|n| &n.radio)) {
+            if let Some(c) = &radio.cellular {
+                let h_bs = c.channel.scenario.nominal_station_height_m();
+                cellular::check_height(c, "--altitude", h_bs, altitude_m)?;
+            }
         }
         Ok(self)
     }
@@ -304,12 +323,13 @@ impl Scenario {
         &self.uav
     }
 
-    /// The radio parameters shared by every station.
+    /// The radio parameters shared by every station (with several networks: the first
+    /// network's; see [`Scenario::networks`] and [`Scenario::radio_of_station`]).
     pub fn radio(&self) -> &Radio {
         &self.radio
     }
 
-    /// The base stations.
+    /// The base stations (with several networks: every network's, in network order).
     pub fn stations(&self) -> &[Station] {
         &self.stations
     }
@@ -406,6 +426,7 @@ mod tests {
             width_m: 250.0,
             height_m: 250.0,
             au_radius_m: 5.0,
+            au_set: trackplan_hex::AuSet::Centres,
         };
         let a = random_positions(10, 3, &area);
         assert_eq!(a, random_positions(10, 3, &area));
@@ -432,6 +453,38 @@ mod tests {
 
     fn minimal(extra: &str) -> String {
         format!("[stations]\nrandom = {{ count = 3 }}\n{extra}")
+    }
+
+    #[test]
+    fn the_au_set_is_read_defaulted_written_and_set_by_the_presets() {
+        use trackplan_hex::AuSet;
+        let default = Scenario::from_toml(&minimal("")).unwrap();
+        assert_eq!(default.area.au_set, AuSet::Centres);
+        let text = format!("[area]\nau_set = \"cover\"\n{}", minimal(""));
+        let cover = Scenario::from_toml(&text).unwrap();
+        assert_eq!(cover.area.au_set, AuSet::Cover);
+        assert_eq!(cover.area.grid().len(), 1003);
+        assert_eq!(default.area.grid().len(), 986);
+        let text = format!("[area]\nau_set = \"all\"\n{}", minimal(""));
+        let err = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(err.contains("au_set") && err.contains("cover"), "{err}");
+        for (s, set) in [
+            (
+                Scenario::preset(Preset::Paper, 5, 1).unwrap(),
+                AuSet::Centres,
+            ),
+            (
+                Scenario::preset(Preset::Demo, 5, 1).unwrap(),
+                AuSet::Centres,
+            ),
+            (Scenario::preset(Preset::City, 0, 1).unwrap(), AuSet::Cover),
+            (city_3d_demo(1).validate().unwrap(), AuSet::Cover),
+        ] {
+            assert_eq!(s.area.au_set, set, "{}", s.name);
+            let text = to_toml(&s);
+            assert!(text.contains(&format!("au_set = \"{set}\"")), "{}", s.name);
+            assert_eq!(Scenario::from_toml(&text).unwrap().area, s.area);
+        }
     }
 
     #[test]

@@ -34,8 +34,9 @@ pub struct RawScenario {
     /// The radio shared by every station.
     #[serde(default, deserialize_with = "strict::table")]
     pub radio: RawRadio,
-    /// The base stations: a random layout or a list.
-    #[serde(deserialize_with = "strict::table")]
+    /// The base stations: a random layout or a list (with `networks`: none here, each network
+    /// has its own).
+    #[serde(default, deserialize_with = "strict::table")]
     pub stations: RawStations,
     /// O, D and delta.
     #[serde(default, deserialize_with = "strict::table")]
@@ -58,14 +59,19 @@ pub struct RawScenario {
         skip_serializing_if = "Option::is_none"
     )]
     pub terrain: Option<super::RawTerrain>,
+    /// Several networks, each with its own name, radio and stations, instead of `radio` and
+    /// `stations` (`[[networks]]`).
+    #[serde(
+        default,
+        deserialize_with = "strict::opt_table_vec",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub networks: Option<Vec<super::RawNetwork>>,
 }
 
 fn default_name() -> String {
     "scenario".to_string()
 }
-/// Default seed of a scenario file without `seed`, and of a preset without `--seed`.
-pub const DEFAULT_SEED: u64 = 7;
-
 fn default_seed() -> u64 {
     DEFAULT_SEED
 }
@@ -80,6 +86,12 @@ pub struct RawArea {
     pub height_m: f64,
     /// Circumradius `a` of the hexagonal AUs, m (default 5).
     pub au_radius_m: f64,
+    /// Which hexagons are AUs: `centres` (default: those whose centre is in the area, the paper's
+    /// rule) or `cover` (every hexagon that overlaps the area). Left out of the serde form when
+    /// it is the default, so that the records holding a raw scenario (a sweep's `base`) keep their
+    /// bytes; the TOML writer always states it.
+    #[serde(skip_serializing_if = "is_default")]
+    pub au_set: trackplan_hex::AuSet,
 }
 impl Default for RawArea {
     fn default() -> Self {
@@ -87,6 +99,7 @@ impl Default for RawArea {
             width_m: 250.0,
             height_m: 250.0,
             au_radius_m: 5.0,
+            au_set: trackplan_hex::AuSet::Centres,
         }
     }
 }
@@ -134,6 +147,10 @@ pub struct RawUav {
     /// Share of the battery kept in reserve (default 0.2).
     #[serde(skip_serializing_if = "is_default_reserve")]
     pub battery_reserve: f64,
+    /// Steepest glide slope of a fixed-wing landing approach in mission files, degrees in (0, 45]
+    /// (default 5, PX4's `FW_LND_ANG` default).
+    #[serde(skip_serializing_if = "is_default_landing_slope")]
+    pub landing_slope_deg: f64,
 }
 impl Default for RawUav {
     fn default() -> Self {
@@ -153,6 +170,7 @@ impl Default for RawUav {
             max_takeoff_mass_kg: None,
             battery_wh: None,
             battery_reserve: DEFAULT_BATTERY_RESERVE,
+            landing_slope_deg: trackplan_geo::DEFAULT_LANDING_SLOPE_DEG,
         }
     }
 }
@@ -278,6 +296,18 @@ pub struct RawStations {
     #[serde(default, skip_serializing_if = "is_default")]
     pub sectors: RawSectors,
 }
+impl Default for RawStations {
+    /// No stations, at the default height and gain.
+    fn default() -> Self {
+        RawStations {
+            height_m: default_bs_height(),
+            antenna_gain_dbi: default_bs_gain(),
+            random: None,
+            list: Vec::new(),
+            sectors: RawSectors::default(),
+        }
+    }
+}
 pub(super) fn default_bs_height() -> f64 {
     8.0
 }
@@ -380,6 +410,8 @@ impl RawScenario {
     }
 }
 
+/// Default seed of a scenario, and of a preset without `--seed`.
+pub const DEFAULT_SEED: u64 = 7;
 /// Default sector transmit power of the cellular models, dBm (46 dBm: a 3GPP macro cell at 10 MHz).
 pub const DEFAULT_SECTOR_POWER_DBM: f64 = 46.0;
 /// Default noise figure of the UAV's receiver, dB (9 dB: the 3GPP UE).
@@ -417,6 +449,9 @@ fn is_default_state_draws(v: &u32) -> bool {
 }
 fn is_false(v: &bool) -> bool {
     !*v
+}
+fn is_default_landing_slope(v: &f64) -> bool {
+    *v == trackplan_geo::DEFAULT_LANDING_SLOPE_DEG
 }
 fn is_default_climb(v: &f64) -> bool {
     *v == DEFAULT_CLIMB_RATE_M_PER_S
