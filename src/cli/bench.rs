@@ -886,7 +886,7 @@ fn synthetic_dem() -> Result<Vec<u8>> {
 /// `n` seeded rectangular footprints (10-40 m sides, 6-45 m high) over a `w` x `h` m area, as a
 /// GeoJSON text in the area's metres.
 fn synthetic_buildings(n: usize, w: f64, h: f64, seed: u64) -> String {
-    let mut rng = trackplan::radio::draws::SplitMix64::new(seed);
+    let mut rng = trackplan::radio::SplitMix64::new(seed);
     let features: Vec<String> = (0..n)
         .map(|k| {
             let (x, y) = (w * rng.uniform(), h * rng.uniform());

@@ -65,7 +65,10 @@ pub fn run(a: &ExportArgs, max_memory: Option<u64>) -> Result<()> {
     let instance = prepared.instance(&request).map_err(bad)?;
     let mut outputs = Outputs::default();
     if let Some(path) = &a.instance {
-        outputs.add(path, instance.to_json().into_bytes());
+        outputs.add(
+            path,
+            trackplan::instance_file::to_json(&instance).into_bytes(),
+        );
     }
     if let Some(path) = &a.lp {
         outputs.add(path, write_lp(&instance).into_bytes());

@@ -139,7 +139,8 @@ enum Source {
 }
 
 fn load_instance(path: &Path) -> Result<Instance> {
-    Instance::from_json(&read_text(path)?).map_err(|e| bad(format!("{}: {e}", path.display())))
+    trackplan::instance_file::parse(&read_text(path)?)
+        .map_err(|e| bad(format!("{}: {e}", path.display())))
 }
 
 /// Most simulated position messages of one `plan --simulate` (flights times messages per flight):

@@ -24,7 +24,10 @@
 //! the model the plan and its radio maps were computed on. AMSL altitudes from that same model
 //! make every firmware fly the planned altitudes.
 
-use crate::flight::{FlightMission, FlightPlan, MAV_CMD_NAV_LAND, MAV_CMD_NAV_VTOL_LAND};
+use crate::flight::{
+    plan_flight, qgc_plan_text, waypoints_text, FlightPlan, MAV_CMD_NAV_LAND, MAV_CMD_NAV_VTOL_LAND,
+};
+use crate::mission::FlightMission;
 use crate::mission::{MissionError, MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT};
 
 /// Spacing of the ground samples along a line, m.
@@ -147,11 +150,11 @@ pub fn write_flight_mission_amsl(
     ground: &dyn Ground,
 ) -> Result<(String, FlightPlan), MissionError> {
     use crate::MissionFormat;
-    let mut plan = crate::plan_flight(m, opts)?;
+    let mut plan = plan_flight(m, opts)?;
     to_amsl(&mut plan, m, ground)?;
     let text = match format {
-        MissionFormat::QgcPlan => crate::qgc_plan_text(m, opts, &plan),
-        MissionFormat::Waypoints => crate::waypoints_text(m, &plan),
+        MissionFormat::QgcPlan => qgc_plan_text(m, opts, &plan),
+        MissionFormat::Waypoints => waypoints_text(m, &plan),
         MissionFormat::Kml => crate::gis::path_kml(m)?,
         MissionFormat::GeoJson => crate::gis::path_geojson(m)?,
     };

@@ -123,7 +123,7 @@ pub struct Buildings {
 
 impl Buildings {
     /// Reads a GeoJSON buildings file's `bytes` (named `file` in messages; gzip accepted, at most
-    /// [`trackplan_geo::stations::MAX_GEOJSON_TEXT_BYTES`] of text, bounded while decoded) and
+    /// `MAX_GEOJSON_TEXT_BYTES` (`trackplan_geo`) of text, bounded while decoded) and
     /// places its footprints ([`Buildings::new`]).
     pub fn from_geojson(
         file: &str,
@@ -131,13 +131,12 @@ impl Buildings {
         crs: BuildingCrs,
         plane: Option<&LocalTangentPlane>,
     ) -> Result<Buildings, BuildingsError> {
-        let text =
-            trackplan_geo::stations::decode_station_reader(bytes, true).map_err(|source| {
-                BuildingsError::Text {
-                    file: file.to_string(),
-                    source,
-                }
-            })?;
+        let text = trackplan_geo::decode_station_reader(bytes, true).map_err(|source| {
+            BuildingsError::Text {
+                file: file.to_string(),
+                source,
+            }
+        })?;
         let records = trackplan_geo::parse_buildings_geojson(&text, crs).map_err(|source| {
             BuildingsError::Parse {
                 file: file.to_string(),

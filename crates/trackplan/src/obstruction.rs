@@ -20,7 +20,7 @@ use crate::buildings::{BuildingEdge, Buildings};
 use crate::terrain::{LinkObstruction, Terrain, EARTH_RADIUS_M, EFFECTIVE_EARTH_FACTOR};
 use serde::{Deserialize, Serialize};
 use trackplan_hex::PointM;
-use trackplan_radio::diffraction::{deygout_loss, ProfilePoint};
+use trackplan_radio::{deygout_loss, ProfilePoint};
 
 /// What decides whether a link of a 3GPP model is in line of sight.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -235,7 +235,7 @@ mod tests {
         // Boxes on a 1 km square, seeded positions.
         let mut records = Vec::new();
         let mut boxes = Vec::new();
-        let mut rng = trackplan_radio::draws::SplitMix64::new(11);
+        let mut rng = trackplan_radio::SplitMix64::new(11);
         let mut next = || rng.uniform();
         for k in 0..40 {
             let (x, y) = (100.0 + 800.0 * next(), 100.0 + 800.0 * next());
@@ -312,8 +312,8 @@ mod tests {
         let link = map.link([0.0, 0.0, 5.0], [200.0, 0.0, 5.0], wl, &mut scratch);
         let bulge = 100.0 * 100.0 / (2.0 * EFFECTIVE_EARTH_FACTOR * EARTH_RADIUS_M);
         // Two edges 0.1 m apart: the principal one and the other beside it.
-        let v = trackplan_radio::diffraction::fresnel_parameter(5.0 + bulge, 99.95, 100.05, wl);
-        let j = trackplan_radio::diffraction::knife_edge_loss(v).0;
+        let v = trackplan_radio::fresnel_parameter(5.0 + bulge, 99.95, 100.05, wl);
+        let j = trackplan_radio::knife_edge_loss(v).0;
         assert!(link.blocked);
         assert!(
             link.obstruction_db >= j - 1e-6 && link.obstruction_db < j + 8.0,

@@ -32,12 +32,10 @@ pub use flight::{
     default_mass_kg, AltitudeReference, Flight, RawAirspace, RawZone, MIN_HEIGHT_AGL_M,
 };
 pub use network::{network_seed, Network, RawNetwork, MAX_NETWORKS};
-pub use preset::{
-    city_3d_demo, city_two_operators, Preset, UnknownPreset, DEFAULT_SEED, DEFAULT_STATION_COUNT,
-};
+pub use preset::{city_3d_demo, city_two_operators, Preset, UnknownPreset, DEFAULT_STATION_COUNT};
 pub use raw::{
     RawArea, RawGeo, RawMission, RawRadio, RawRandomLayout, RawScenario, RawStation, RawStations,
-    RawUav,
+    RawUav, DEFAULT_SEED,
 };
 pub use terrain::{RawTerrain, TerrainModel, TerrainSpec};
 pub use validate::{check_delta, random_positions, GROUND_ALT_RANGE_M};

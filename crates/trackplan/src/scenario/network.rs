@@ -87,7 +87,7 @@ impl Network {
 /// that it draws what it would draw alone), SplitMix64's finaliser of the seed and `k` for the
 /// others (so that the networks' draws are independent, as the product of their losses assumes).
 pub fn network_seed(seed: u64, k: usize) -> u64 {
-    use trackplan_radio::draws::mix64;
+    use trackplan_radio::mix64;
     if k == 0 {
         seed
     } else {

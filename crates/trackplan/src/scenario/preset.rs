@@ -83,7 +83,6 @@ impl FromStr for Preset {
 
 /// Default number of stations of a preset without `--bs`.
 pub const DEFAULT_STATION_COUNT: usize = 25;
-pub use super::raw::DEFAULT_SEED;
 
 impl RawScenario {
     /// The raw form of a preset.
