@@ -358,7 +358,7 @@ fn compute_networks(
 /// unobstructed power is below the best obstructed one (a loss is never negative). Where the
 /// model has no data under the AU or a station, that link has no loss. For `amsl` layers the
 /// drone's height above ground is the layer less the AU's ground
-/// ([`crate::terrain::height_above_ground_m`]).
+/// ([`height_above_ground_m`]).
 fn compute_over_map(
     scenario: &Scenario,
     grid: &HexGrid,
@@ -444,7 +444,7 @@ impl<'a> MapContext<'a> {
             let x = c.x_m.clamp(0.0, self.grid.width_m());
             self.map.ground_m(x, c.y_m.clamp(0.0, self.grid.height_m()))
         });
-        let h = crate::terrain::height_above_ground_m(self.amsl, self.altitude_m, ground);
+        let h = height_above_ground_m(self.amsl, self.altitude_m, ground);
         let order = &mut scratch.order;
         order.clear();
         order.extend(
@@ -677,6 +677,17 @@ fn gain_bounds(model: &Propagation, d_min: f64, d_max: f64, z_uav: f64, z_bs: f6
         }
     }
     (lo, hi)
+}
+
+/// The drone's height above ground over `ground_m` (m above the datum) at a layer of altitude
+/// `layer_m`, m: the layer itself for `agl` layers; `layer_m - ground_m` for `amsl` layers, at
+/// least [`crate::scenario::MIN_HEIGHT_AGL_M`] (where the layer is lower it is not flyable, and
+/// the radio map is evaluated at that least height). Without ground data, the layer.
+fn height_above_ground_m(amsl: bool, layer_m: f64, ground_m: Option<f64>) -> f64 {
+    match ground_m {
+        Some(g) if amsl => (layer_m - g).max(crate::scenario::MIN_HEIGHT_AGL_M),
+        _ => layer_m,
+    }
 }
 
 #[cfg(test)]

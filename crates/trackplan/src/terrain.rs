@@ -400,19 +400,6 @@ impl Terrain {
     }
 }
 
-// Altitude frames: heights above ground and altitudes above the model's datum.
-
-/// The drone's height above ground over `ground_m` (m above the datum) at a layer of altitude
-/// `layer_m`, m: the layer itself for `agl` layers; `layer_m - ground_m` for `amsl` layers, at
-/// least [`crate::scenario::MIN_HEIGHT_AGL_M`] (where the layer is lower it is not flyable, and
-/// the radio map is evaluated at that least height). Without ground data, the layer.
-pub fn height_above_ground_m(amsl: bool, layer_m: f64, ground_m: Option<f64>) -> f64 {
-    match ground_m {
-        Some(g) if amsl => (layer_m - g).max(crate::scenario::MIN_HEIGHT_AGL_M),
-        _ => layer_m,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,15 +16,7 @@ use std::path::{Path, PathBuf};
 /// Pairs known to import each other, each being broken apart now. Every pair listed must still
 /// exist (so that the list cannot go stale), and no other pair may: the list only shrinks, to
 /// empty. Paths are from the workspace root.
-const KNOWN_PAIRS: [(&str, &str); 2] = [
-    // the planner's bounds and its hop table
-    ("crates/planner/src/bounds.rs", "crates/planner/src/hops.rs"),
-    // the planner's dive heuristic and its search
-    (
-        "crates/planner/src/heur/dive.rs",
-        "crates/planner/src/search.rs",
-    ),
-];
+const KNOWN_PAIRS: [(&str, &str); 0] = [];
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
