@@ -130,6 +130,46 @@ pub struct LinkBudget {
     /// Cellular models: the distribution over the large-scale states.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub states: Option<StateSummary>,
+    /// The serving sector as its station and its sector at that station (`None` when no station
+    /// is in range).
+    pub serving_sector: Option<ServingSector>,
+    /// With `link = "both"`: the downlink and the uplink at mean powers, each with its noise,
+    /// interference and SINR (the fields above show the downlink).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub directions: Option<Directions>,
+}
+
+/// A sector named by its station and its index at that station.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct ServingSector {
+    /// Index of the station (in the scenario's station order).
+    pub station: usize,
+    /// Index of the sector at that station.
+    pub sector: usize,
+}
+
+/// Both directions of a link at mean powers.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Directions {
+    /// Station to drone.
+    pub downlink: DirectionBudget,
+    /// Drone to station.
+    pub uplink: DirectionBudget,
+}
+
+/// One direction of the serving link at mean powers.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct DirectionBudget {
+    /// Received power of the serving sector's link, dBm.
+    pub rx_power_dbm: f64,
+    /// Noise at the receiver, dBm: downlink `kTB + NF`; uplink the scenario's
+    /// `noise_plus_interference` (which holds the uplink's interference).
+    pub noise_dbm: f64,
+    /// Downlink interference: `load x` the mean power of every other sector, dBm (`None` uplink:
+    /// it is part of the uplink's level).
+    pub interference_dbm: Option<f64>,
+    /// SINR, dB: received power against noise plus interference.
+    pub sinr_db: f64,
 }
 
 /// The best server among `sectors`: the highest mean received power, ties to the lower index.
@@ -476,10 +516,16 @@ impl<'a> Context<'a> {
     /// The antenna gain (dBi) and mean received power (dBm) of one sector of `scratch`:
     /// `P_t + G_sector + G_uav + 10 log10 E[g]`.
     fn sector_db(&self, scratch: &Scratch, s: &SectorRx) -> (Db, f64) {
+        self.sector_db_towards(scratch, s, self.cellular.direction == LinkDirection::Uplink)
+    }
+
+    /// The sector's antenna gain and its link's mean received power, dBm, on the uplink (the
+    /// drone's transmit power) or the downlink (the sector's).
+    fn sector_db_towards(&self, scratch: &Scratch, s: &SectorRx, uplink: bool) -> (Db, f64) {
         let (ls, direction) = &scratch.channels[s.channel];
         let site = &self.sites[s.station];
         let gain = site.sectors[s.sector].gain_dbi(direction.as_ref());
-        let tx = if self.cellular.direction == LinkDirection::Uplink {
+        let tx = if uplink {
             site.uplink_power
         } else {
             self.cellular.sector_power
@@ -718,6 +764,8 @@ impl<'a> Context<'a> {
                 mcs: None,
                 p_loss: 1.0,
                 states: None,
+                serving_sector: None,
+                directions: None,
             };
         };
         let (sinr, interference_mw) = self.mean_sinr(&scratch, i);
@@ -729,7 +777,32 @@ impl<'a> Context<'a> {
             ),
         };
         let shown = st.down.or(st.up).expect("a direction is shown");
+        let directions = (self.cellular.direction == LinkDirection::Both).then(|| {
+            let (_, down_rx) = self.sector_db_towards(&scratch, &scratch.sectors[i], false);
+            let (_, up_rx) = self.sector_db_towards(&scratch, &scratch.sectors[i], true);
+            let down_n = Dbm::from_mw(self.downlink_noise_mw + interference_mw);
+            Directions {
+                downlink: DirectionBudget {
+                    rx_power_dbm: down_rx,
+                    noise_dbm: self.cellular.downlink_noise.0,
+                    interference_dbm: Some(Dbm::from_mw(interference_mw).0),
+                    sinr_db: (Dbm(down_rx) - down_n).0,
+                },
+                uplink: DirectionBudget {
+                    rx_power_dbm: up_rx,
+                    noise_dbm: self.uplink_noise.0,
+                    interference_dbm: None,
+                    sinr_db: (Dbm(up_rx) - self.uplink_noise).0,
+                },
+            }
+        });
+        let serving_sector = Some(ServingSector {
+            station: scratch.sectors[i].station,
+            sector: scratch.sectors[i].sector,
+        });
         LinkBudget {
+            directions,
+            serving_sector,
             sectors,
             serving: Some(i),
             noise_dbm: noise.0,

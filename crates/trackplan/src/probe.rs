@@ -82,6 +82,9 @@ pub fn probe(scenario: &Scenario, point: PointM, altitude_m: Option<f64>) -> Pro
             for s in &mut budget.sectors {
                 s.station += n.station_range().start;
             }
+            if let Some(s) = &mut budget.serving_sector {
+                s.station += n.station_range().start;
+            }
             NetworkProbe {
                 name: n.name().to_string(),
                 model: n.radio().model().name(),
@@ -170,6 +173,10 @@ fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
     let sinr = serving.map_or(Db(f64::NEG_INFINITY), |i| Dbm(sectors[i].rx_power_dbm) - n);
     let link = evaluate_link(sinr, &radio.amc, &radio.link);
     LinkBudget {
+        serving_sector: serving.map(|i| crate::cellular::ServingSector {
+            station: sectors[i].station,
+            sector: sectors[i].sector,
+        }),
         sectors,
         serving,
         noise_dbm: n.0,
@@ -178,6 +185,7 @@ fn paper_budget(scenario: &Scenario, point: PointM, z: f64) -> LinkBudget {
         mcs: link.mcs,
         p_loss: link.p_loss,
         states: None,
+        directions: None,
     }
 }
 
@@ -228,6 +236,35 @@ mod tests {
                 assert!((drop - 6.0).abs() < 1e-9, "z {z}: {drop}");
             }
         }
+    }
+
+    #[test]
+    fn a_probe_names_its_server_and_gives_both_directions_of_a_two_way_link() {
+        let sc = Scenario::preset(Preset::City, 0, 7).unwrap();
+        let p = probe(&sc, PointM::new(1100.0, 1050.0), Some(60.0));
+        let i = p.budget.serving.unwrap();
+        let named = p.budget.serving_sector.unwrap();
+        assert_eq!(
+            (named.station, named.sector),
+            (p.budget.sectors[i].station, p.budget.sectors[i].sector)
+        );
+        // The city's link is "both": each direction with its own noise and SINR.
+        let d = p.budget.directions.expect("link = both");
+        assert_eq!(d.downlink.sinr_db, p.budget.sinr_db, "the fields above show the downlink");
+        assert_eq!(d.downlink.interference_dbm, p.budget.interference_dbm);
+        assert_eq!(d.uplink.interference_dbm, None);
+        assert_eq!(d.uplink.noise_dbm, sc.radio().noise_plus_interference.0);
+        // The uplink SINR is its received power over its level, by definition.
+        assert!((d.uplink.rx_power_dbm - d.uplink.noise_dbm - d.uplink.sinr_db).abs() < 1e-9);
+        assert!(d.downlink.noise_dbm.is_finite() && d.uplink.sinr_db.is_finite());
+        let json = serde_json::to_value(&p).unwrap();
+        assert_eq!(json["serving_sector"]["station"], named.station);
+        assert!(json["directions"]["uplink"]["sinr_db"].is_number());
+        // The paper's WiFi probe names its station (one sector, 0) and has one direction.
+        let paper = Scenario::preset(Preset::Paper, 25, 7).unwrap();
+        let q = probe(&paper, PointM::new(300.0, 300.0), None);
+        assert_eq!(q.budget.serving_sector.unwrap().sector, 0);
+        assert!(q.budget.directions.is_none());
     }
 
     #[test]
