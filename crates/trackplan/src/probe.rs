@@ -250,7 +250,10 @@ mod tests {
         );
         // The city's link is "both": each direction with its own noise and SINR.
         let d = p.budget.directions.expect("link = both");
-        assert_eq!(d.downlink.sinr_db, p.budget.sinr_db, "the fields above show the downlink");
+        assert_eq!(
+            d.downlink.sinr_db, p.budget.sinr_db,
+            "the fields above show the downlink"
+        );
         assert_eq!(d.downlink.interference_dbm, p.budget.interference_dbm);
         assert_eq!(d.uplink.interference_dbm, None);
         assert_eq!(d.uplink.noise_dbm, sc.radio().noise_plus_interference.0);
