@@ -91,54 +91,18 @@ pub fn parse_buildings_geojson(
     text: &str,
     crs: BuildingCrs,
 ) -> Result<Vec<BuildingRecord>, BuildingsError> {
-    let text = crate::stations::strip_bom(text);
-    let whole = |reason: String| BuildingsError::Json {
-        line: 0,
-        column: 0,
-        reason,
+    let json = |f: crate::geojson::JsonFault| BuildingsError::Json {
+        line: f.line,
+        column: f.column,
+        reason: f.reason,
     };
-    let not_a_collection =
-        || whole("the top-level object must have \"type\": \"FeatureCollection\"".to_string());
-    // Members kept as checked raw text; each feature parsed on its own (as the station reader).
-    let members: std::collections::BTreeMap<String, &serde_json::value::RawValue> =
-        serde_json::from_str(text).map_err(|e| match e.classify() {
-            serde_json::error::Category::Data => not_a_collection(),
-            _ => BuildingsError::Json {
-                line: e.line(),
-                column: e.column(),
-                reason: e.to_string(),
-            },
-        })?;
-    let member = |name: &str| -> Option<Value> {
-        members
-            .get(name)
-            .and_then(|raw| serde_json::from_str(raw.get()).ok())
-    };
-    if member("type").as_ref().and_then(Value::as_str) != Some("FeatureCollection") {
-        return Err(not_a_collection());
-    }
+    let collection = crate::geojson::feature_collection(text).map_err(json)?;
     if crs == BuildingCrs::Wgs84 {
-        if let Some(c) = member("crs").filter(|c| !c.is_null()) {
-            let name = c
-                .pointer("/properties/name")
-                .and_then(Value::as_str)
-                .unwrap_or("");
-            let wgs84 = ["CRS84", "EPSG::4326", "EPSG:4326"]
-                .iter()
-                .any(|w| name.to_ascii_uppercase().ends_with(w));
-            if !wgs84 {
-                return Err(BuildingsError::UnknownCrs(if name.is_empty() {
-                    c.to_string()
-                } else {
-                    format!("{name:?}")
-                }));
-            }
+        if let Some(name) = collection.foreign_crs() {
+            return Err(BuildingsError::UnknownCrs(name));
         }
     }
-    let features: Vec<&serde_json::value::RawValue> = members
-        .get("features")
-        .and_then(|raw| serde_json::from_str(raw.get()).ok())
-        .ok_or_else(|| whole("\"features\" must be an array".to_string()))?;
+    let features = collection.features().map_err(json)?;
     if features.len() > MAX_BUILDINGS {
         return Err(BuildingsError::TooLarge(format!(
             "{} features; at most {MAX_BUILDINGS}",

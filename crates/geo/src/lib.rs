@@ -37,6 +37,7 @@
 mod altitude;
 mod buildings;
 mod flight;
+mod geojson;
 mod gis;
 mod legs;
 mod ltp;

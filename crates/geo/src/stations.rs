@@ -773,56 +773,22 @@ pub fn parse_geojson(
     if let Some(a) = opts.area_m {
         check_area("area_m", a)?;
     }
-    let text = strip_bom(text);
-    let whole = |reason: String| BsFileError::Json {
-        line: 0,
-        column: 0,
-        reason,
+    let json = |f: crate::geojson::JsonFault| BsFileError::Json {
+        line: f.line,
+        column: f.column,
+        reason: f.reason,
     };
-    let not_a_collection =
-        || whole("the top-level object must have \"type\": \"FeatureCollection\"".to_string());
-    // The top level's members are kept as raw text (checked JSON, not parsed into a tree), and
-    // each feature is parsed on its own when it is read, so that the memory taken is about the
-    // text's, not the several times more of a whole parse tree.
-    let members: std::collections::BTreeMap<String, &serde_json::value::RawValue> =
-        serde_json::from_str(text).map_err(|e| match e.classify() {
-            serde_json::error::Category::Data => not_a_collection(),
-            _ => BsFileError::Json {
-                line: e.line(),
-                column: e.column(),
-                reason: e.to_string(),
-            },
-        })?;
-    let member = |name: &str| -> Option<Value> {
-        members
-            .get(name)
-            .and_then(|raw| serde_json::from_str(raw.get()).ok())
-    };
-    let doc_type = member("type");
-    if doc_type.as_ref().and_then(Value::as_str) != Some("FeatureCollection") {
-        return Err(not_a_collection());
+    let collection = crate::geojson::feature_collection(text).map_err(json)?;
+    if let Some(crs) = collection.foreign_crs() {
+        return Err(BsFileError::Json {
+            line: 0,
+            column: 0,
+            reason: format!(
+                "\"crs\" is {crs}: only WGS84 longitude/latitude (RFC 7946, CRS84 or EPSG:4326) is read; reproject the file, e.g. ogr2ogr -t_srs EPSG:4326 out.geojson in.geojson"
+            ),
+        });
     }
-    // RFC 7946 has no `crs`: coordinates are WGS84 degrees. An older file may name another system
-    // (e.g. EPSG:3857, web Mercator metres), whose numbers are not degrees: refused.
-    if let Some(crs) = member("crs").filter(|c| !c.is_null()) {
-        let name = crs
-            .pointer("/properties/name")
-            .and_then(Value::as_str)
-            .unwrap_or("");
-        let wgs84 = ["CRS84", "EPSG::4326", "EPSG:4326"]
-            .iter()
-            .any(|w| name.to_ascii_uppercase().ends_with(w));
-        if !wgs84 {
-            return Err(whole(format!(
-                "\"crs\" is {}: only WGS84 longitude/latitude (RFC 7946, CRS84 or EPSG:4326) is read; reproject the file, e.g. ogr2ogr -t_srs EPSG:4326 out.geojson in.geojson",
-                if name.is_empty() { crs.to_string() } else { format!("{name:?}") }
-            )));
-        }
-    }
-    let features: Vec<&serde_json::value::RawValue> = members
-        .get("features")
-        .and_then(|raw| serde_json::from_str(raw.get()).ok())
-        .ok_or_else(|| whole("\"features\" must be an array".to_string()))?;
+    let features = collection.features().map_err(json)?;
     if features.len() > MAX_STATION_ROWS {
         return Err(too_many_rows());
     }
