@@ -33,7 +33,7 @@ pub(crate) struct Collection<'a> {
 /// The top level of `text` (a leading byte-order mark allowed), which must be a
 /// `FeatureCollection`.
 pub(crate) fn feature_collection(text: &str) -> Result<Collection<'_>, JsonFault> {
-    let text = crate::stations::strip_bom(text);
+    let text = crate::text::strip_bom(text);
     let not_a_collection =
         || JsonFault::whole("the top-level object must have \"type\": \"FeatureCollection\"");
     let members: BTreeMap<String, &RawValue> =

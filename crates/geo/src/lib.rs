@@ -44,6 +44,7 @@ mod ltp;
 mod mission;
 mod raster;
 mod stations;
+mod text;
 
 pub use altitude::{to_amsl, write_flight_mission_amsl, Ground, GROUND_SAMPLE_M};
 pub use buildings::{parse_buildings_geojson, BuildingCrs, BuildingRecord, BuildingsError};

@@ -928,14 +928,6 @@ fn read_feature(f: &Value, plane: &LocalTangentPlane) -> Result<Option<StationRe
     }))
 }
 
-/// The UTF-8 byte-order mark, which some spreadsheet programs write at the start of a CSV.
-const UTF8_BOM: char = '\u{FEFF}';
-
-/// `text` without a leading UTF-8 byte-order mark.
-pub fn strip_bom(text: &str) -> &str {
-    text.strip_prefix(UTF8_BOM).unwrap_or(text)
-}
-
 /// Checks a merge radius: finite and >= 0 metres (0 disables merging). Every reader applies this
 /// same check ([`read_station_file`]), whether or not its format merges.
 ///
@@ -1063,8 +1055,8 @@ pub fn decode_station_reader<R: Read>(input: R, geojson: bool) -> Result<String,
     let mut text = String::from_utf8(bytes).map_err(|e| BsFileError::NotUtf8 {
         offset: e.utf8_error().valid_up_to(),
     })?;
-    if text.starts_with(UTF8_BOM) {
-        text.drain(..UTF8_BOM.len_utf8());
+    if text.starts_with(crate::text::UTF8_BOM) {
+        text.drain(..crate::text::UTF8_BOM.len_utf8());
     }
     Ok(text)
 }
@@ -1151,7 +1143,7 @@ impl StationFormat {
         if matches!(ext, "geojson" | "json") {
             return StationFormat::GeoJson;
         }
-        let first = strip_bom(text)
+        let first = crate::text::strip_bom(text)
             .lines()
             .next()
             .unwrap_or("")
