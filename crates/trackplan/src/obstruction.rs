@@ -57,6 +57,9 @@ pub struct Obstacles<'a> {
 pub struct LinkScratch {
     edges: Vec<BuildingEdge>,
     index: (Vec<u32>, Vec<f64>),
+    /// The profile's crossing parameters and points, reused from link to link.
+    ts: Vec<f64>,
+    points: Vec<ProfilePoint>,
 }
 
 impl Obstacles<'_> {
@@ -86,20 +89,32 @@ impl Obstacles<'_> {
         drone: [f64; 3],
         scratch: &mut LinkScratch,
     ) -> (f64, Vec<ProfilePoint>) {
-        let (length_m, mut points) = match self.terrain {
-            Some(t) => t.profile(station, drone),
-            None => (
-                (drone[0] - station[0]).hypot(drone[1] - station[1]),
-                Vec::new(),
-            ),
+        let length_m = self.profile_in(station, drone, scratch);
+        (length_m, scratch.points.clone())
+    }
+
+    /// [`Obstacles::profile`] into `scratch.points`, without an allocation per link.
+    fn profile_in(&self, station: [f64; 3], drone: [f64; 3], scratch: &mut LinkScratch) -> f64 {
+        let LinkScratch {
+            edges,
+            index,
+            ts,
+            points,
+        } = scratch;
+        let length_m = match self.terrain {
+            Some(t) => t.profile_into(station, drone, ts, points),
+            None => {
+                points.clear();
+                (drone[0] - station[0]).hypot(drone[1] - station[1])
+            }
         };
         if let Some(b) = self.buildings {
             let (a, z) = (
                 PointM::new(station[0], station[1]),
                 PointM::new(drone[0], drone[1]),
             );
-            b.edges(a, z, &mut scratch.index, &mut scratch.edges);
-            for e in &scratch.edges {
+            b.edges(a, z, index, edges);
+            for e in edges.iter() {
                 // The obstruction surface (the model's bilinear surface through the tabulated
                 // pixel map, as the terrain's own profile samples), else the flat ground.
                 let ground = match self.terrain {
@@ -119,7 +134,7 @@ impl Obstacles<'_> {
                 });
             }
         }
-        (length_m, points)
+        length_m
     }
 
     /// Whether the link is blocked and its diffraction loss at `wavelength_m`.
@@ -130,7 +145,8 @@ impl Obstacles<'_> {
         wavelength_m: f64,
         scratch: &mut LinkScratch,
     ) -> LinkObstruction {
-        let (length_m, points) = self.profile(station, drone, scratch);
+        let length_m = self.profile_in(station, drone, scratch);
+        let points = &scratch.points;
         if length_m <= 0.0 {
             return LinkObstruction {
                 blocked: false,
@@ -141,7 +157,7 @@ impl Obstacles<'_> {
             let line = station[2] + (drone[2] - station[2]) * p.d_m / length_m;
             p.h_m > line
         });
-        let loss = deygout_loss(&points, station[2], drone[2], length_m, wavelength_m);
+        let loss = deygout_loss(points, station[2], drone[2], length_m, wavelength_m);
         LinkObstruction {
             blocked,
             obstruction_db: loss.0,
@@ -155,9 +171,9 @@ impl Obstacles<'_> {
         drone: [f64; 3],
         scratch: &mut LinkScratch,
     ) -> bool {
-        let (length_m, points) = self.profile(station, drone, scratch);
+        let length_m = self.profile_in(station, drone, scratch);
         length_m > 0.0
-            && points.iter().any(|p| {
+            && scratch.points.iter().any(|p| {
                 let line = station[2] + (drone[2] - station[2]) * p.d_m / length_m;
                 p.h_m > line
             })

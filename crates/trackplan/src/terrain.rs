@@ -312,8 +312,23 @@ impl Terrain {
     /// centres: the samples are the track's crossings of those lines (found on the straight
     /// track in pixel coordinates between the ends) and the midpoints between crossings.
     pub fn profile(&self, a: [f64; 3], b: [f64; 3]) -> (f64, Vec<ProfilePoint>) {
+        let (mut ts, mut points) = (Vec::new(), Vec::new());
+        let length_m = self.profile_into(a, b, &mut ts, &mut points);
+        (length_m, points)
+    }
+
+    /// [`Terrain::profile`] into the caller's buffers (`ts` is work space): the length, with the
+    /// points in `points`. The same points, without an allocation per link.
+    pub fn profile_into(
+        &self,
+        a: [f64; 3],
+        b: [f64; 3],
+        ts: &mut Vec<f64>,
+        points: &mut Vec<ProfilePoint>,
+    ) -> f64 {
         let length_m = (b[0] - a[0]).hypot(b[1] - a[1]);
-        let mut ts = vec![0.0, 1.0];
+        ts.clear();
+        ts.extend([0.0, 1.0]);
         let ends = self
             .pixels
             .pixel_of(a[0], a[1])
@@ -337,7 +352,7 @@ impl Terrain {
         }
         ts.sort_by(f64::total_cmp);
         ts.dedup();
-        let mut points = Vec::with_capacity(2 * ts.len());
+        points.clear();
         let mut push = |f: f64| {
             // Within the map the track is straight in pixel coordinates too (the map from metres
             // to pixels is smooth, and affine to far below a pixel over a link).
@@ -365,7 +380,7 @@ impl Terrain {
                 push(t);
             }
         }
-        (length_m, points)
+        length_m
     }
 
     /// Whether the terrain rises above the straight line from `station` to `drone` (both
