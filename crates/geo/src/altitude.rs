@@ -25,7 +25,7 @@
 //! make every firmware fly the planned altitudes.
 
 use crate::flight::{
-    plan_flight, qgc_plan_text, waypoints_text, FlightPlan, MAV_CMD_NAV_LAND, MAV_CMD_NAV_VTOL_LAND,
+    mission_text, plan_flight, FlightPlan, MAV_CMD_NAV_LAND, MAV_CMD_NAV_VTOL_LAND,
 };
 use crate::mission::FlightMission;
 use crate::mission::{MissionError, MAV_FRAME_GLOBAL, MAV_FRAME_GLOBAL_RELATIVE_ALT};
@@ -149,15 +149,9 @@ pub fn write_flight_mission_amsl(
     opts: &crate::MissionOptions,
     ground: &dyn Ground,
 ) -> Result<(String, FlightPlan), MissionError> {
-    use crate::MissionFormat;
     let mut plan = plan_flight(m, opts)?;
     to_amsl(&mut plan, m, ground)?;
-    let text = match format {
-        MissionFormat::QgcPlan => qgc_plan_text(m, opts, &plan),
-        MissionFormat::Waypoints => waypoints_text(m, &plan),
-        MissionFormat::Kml => crate::gis::path_kml(m)?,
-        MissionFormat::GeoJson => crate::gis::path_geojson(m)?,
-    };
+    let text = mission_text(format, m, opts, &plan)?;
     Ok((text, plan))
 }
 

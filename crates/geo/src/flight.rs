@@ -1196,13 +1196,24 @@ pub fn write_flight_mission_planned(
     opts: &MissionOptions,
 ) -> Result<(String, FlightPlan), MissionError> {
     let plan = plan_flight(m, opts)?;
-    let text = match format {
-        MissionFormat::QgcPlan => qgc_plan_text(m, opts, &plan),
-        MissionFormat::Waypoints => waypoints_text(m, &plan),
+    let text = mission_text(format, m, opts, &plan)?;
+    Ok((text, plan))
+}
+
+/// The text of `m`'s mission in `format`, from its planned items `plan` (the KML and GeoJSON
+/// paths are drawn from the points themselves).
+pub(crate) fn mission_text(
+    format: MissionFormat,
+    m: &FlightMission,
+    opts: &MissionOptions,
+    plan: &FlightPlan,
+) -> Result<String, MissionError> {
+    Ok(match format {
+        MissionFormat::QgcPlan => qgc_plan_text(m, opts, plan),
+        MissionFormat::Waypoints => waypoints_text(m, plan),
         MissionFormat::Kml => crate::gis::path_kml(m)?,
         MissionFormat::GeoJson => crate::gis::path_geojson(m)?,
-    };
-    Ok((text, plan))
+    })
 }
 
 #[cfg(test)]

@@ -17,10 +17,13 @@
 //!   all the buildings of the area).
 
 use crate::buildings::{BuildingEdge, Buildings};
-use crate::terrain::{LinkObstruction, Terrain, EARTH_RADIUS_M, EFFECTIVE_EARTH_FACTOR};
+use crate::terrain::{
+    line_blocked, profile_obstruction, LinkObstruction, Terrain, EARTH_RADIUS_M,
+    EFFECTIVE_EARTH_FACTOR,
+};
 use serde::{Deserialize, Serialize};
 use trackplan_hex::PointM;
-use trackplan_radio::{deygout_loss, ProfilePoint};
+use trackplan_radio::ProfilePoint;
 
 /// What decides whether a link of a 3GPP model is in line of sight.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -146,22 +149,13 @@ impl Obstacles<'_> {
         scratch: &mut LinkScratch,
     ) -> LinkObstruction {
         let length_m = self.profile_in(station, drone, scratch);
-        let points = &scratch.points;
-        if length_m <= 0.0 {
-            return LinkObstruction {
-                blocked: false,
-                obstruction_db: 0.0,
-            };
-        }
-        let blocked = points.iter().any(|p| {
-            let line = station[2] + (drone[2] - station[2]) * p.d_m / length_m;
-            p.h_m > line
-        });
-        let loss = deygout_loss(points, station[2], drone[2], length_m, wavelength_m);
-        LinkObstruction {
-            blocked,
-            obstruction_db: loss.0,
-        }
+        profile_obstruction(
+            &scratch.points,
+            station[2],
+            drone[2],
+            length_m,
+            wavelength_m,
+        )
     }
 
     /// Whether the straight line from `station` to `drone` is blocked (above the datum).
@@ -172,11 +166,7 @@ impl Obstacles<'_> {
         scratch: &mut LinkScratch,
     ) -> bool {
         let length_m = self.profile_in(station, drone, scratch);
-        length_m > 0.0
-            && scratch.points.iter().any(|p| {
-                let line = station[2] + (drone[2] - station[2]) * p.d_m / length_m;
-                p.h_m > line
-            })
+        line_blocked(&scratch.points, station[2], drone[2], length_m)
     }
 
     /// The map's LoS probability of a link between a station `station_h_m` above the ground at

@@ -387,31 +387,51 @@ impl Terrain {
     /// `[x_m, y_m, z_m]` above the model's datum): the map's answer to "line of sight?".
     pub fn los_blocked(&self, station: [f64; 3], drone: [f64; 3]) -> bool {
         let (length_m, points) = self.profile(station, drone);
-        length_m > 0.0
-            && points.iter().any(|p| {
-                let line = station[2] + (drone[2] - station[2]) * p.d_m / length_m;
-                p.h_m > line
-            })
+        line_blocked(&points, station[2], drone[2], length_m)
     }
 
     /// Whether the link is blocked and its diffraction loss at `wavelength_m`.
     pub fn link(&self, station: [f64; 3], drone: [f64; 3], wavelength_m: f64) -> LinkObstruction {
         let (length_m, points) = self.profile(station, drone);
-        if length_m <= 0.0 {
-            return LinkObstruction {
-                blocked: false,
-                obstruction_db: 0.0,
-            };
-        }
-        let blocked = points.iter().any(|p| {
-            let line = station[2] + (drone[2] - station[2]) * p.d_m / length_m;
+        profile_obstruction(&points, station[2], drone[2], length_m, wavelength_m)
+    }
+}
+
+/// Whether a profile point of a link `length_m` long rises above the straight line from the
+/// station at `station_z_m` to the drone at `drone_z_m` (heights above the datum, points as
+/// [`Terrain::profile`] gives them). A link of no length is clear.
+pub(crate) fn line_blocked(
+    points: &[ProfilePoint],
+    station_z_m: f64,
+    drone_z_m: f64,
+    length_m: f64,
+) -> bool {
+    length_m > 0.0
+        && points.iter().any(|p| {
+            let line = station_z_m + (drone_z_m - station_z_m) * p.d_m / length_m;
             p.h_m > line
-        });
-        let loss = deygout_loss(&points, station[2], drone[2], length_m, wavelength_m);
-        LinkObstruction {
-            blocked,
-            obstruction_db: loss.0,
-        }
+        })
+}
+
+/// A link's obstruction from its profile: blocked ([`line_blocked`]) and the Deygout loss at
+/// `wavelength_m`; a link of no length is clear, with no loss.
+pub(crate) fn profile_obstruction(
+    points: &[ProfilePoint],
+    station_z_m: f64,
+    drone_z_m: f64,
+    length_m: f64,
+    wavelength_m: f64,
+) -> LinkObstruction {
+    if length_m <= 0.0 {
+        return LinkObstruction {
+            blocked: false,
+            obstruction_db: 0.0,
+        };
+    }
+    let loss = deygout_loss(points, station_z_m, drone_z_m, length_m, wavelength_m);
+    LinkObstruction {
+        blocked: line_blocked(points, station_z_m, drone_z_m, length_m),
+        obstruction_db: loss.0,
     }
 }
 
